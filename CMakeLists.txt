@@ -1,0 +1,83 @@
+cmake_minimum_required(VERSION 3.25)
+project(mpmplan VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(MPM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(MPM_BUILD_BENCHMARKS "Build the Google Benchmark timings" ON)
+option(MPM_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# Warnings for every target of ours.
+add_library(mpm_warnings INTERFACE)
+target_compile_options(mpm_warnings INTERFACE -Wall -Wextra -Wpedantic
+  $<$<BOOL:${MPM_WARNINGS_AS_ERRORS}>:-Werror>
+  # GCC 12's -Wrestrict misfires on std::string operator+ (GCC bug 105651).
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
+
+# The default robot is the shipped YAML file, embedded verbatim: one source of truth.
+file(READ ${CMAKE_SOURCE_DIR}/examples/robots/thesis.yaml MPM_THESIS_ROBOT_YAML)
+configure_file(cmake/embedded_robot.cpp.in ${CMAKE_BINARY_DIR}/generated/embedded_robot.cpp @ONLY)
+
+add_library(mpm
+  src/model/model.cpp
+  src/io/robot_yaml.cpp
+  src/io/json.cpp
+  src/kinematics/base.cpp
+  src/kinematics/delta.cpp
+  src/kinematics/mpm_kinematics.cpp
+  src/kinematics/redundancy.cpp
+  src/kinematics/workspace.cpp
+  ${CMAKE_BINARY_DIR}/generated/embedded_robot.cpp)
+add_library(mpm::mpm ALIAS mpm)
+set_target_properties(mpm PROPERTIES EXPORT_NAME mpm OUTPUT_NAME mpmplan)
+target_include_directories(mpm PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(mpm PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE yaml-cpp
+  $<BUILD_INTERFACE:mpm_warnings>)
+
+add_executable(mpm_cli apps/mpm/main.cpp)
+set_target_properties(mpm_cli PROPERTIES OUTPUT_NAME mpm)
+target_link_libraries(mpm_cli PRIVATE mpm nlohmann_json::nlohmann_json CLI11::CLI11 mpm_warnings)
+
+install(TARGETS mpm EXPORT mpmplanTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS mpm_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/mpm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES examples/robots/thesis.yaml DESTINATION ${CMAKE_INSTALL_DATADIR}/mpmplan/robots)
+install(EXPORT mpmplanTargets NAMESPACE mpm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mpmplan)
+configure_package_config_file(cmake/mpmplanConfig.cmake.in
+  ${CMAKE_BINARY_DIR}/mpmplanConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mpmplan)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/mpmplanConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/mpmplanConfig.cmake ${CMAKE_BINARY_DIR}/mpmplanConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mpmplan)
+
+if(MPM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(MPM_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

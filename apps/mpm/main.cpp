@@ -1,0 +1,209 @@
+// mpm — command-line front end of mpmplan. A thin layer over the library: parse, call, print.
+// Every subcommand takes --json (exactly one JSON object on stdout); errors go to stderr with a
+// message naming the bad input and a non-zero exit code.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "mpm/io/json.hpp"
+#include "mpm/io/robot_yaml.hpp"
+#include "mpm/kinematics/kinematics.hpp"
+#include "mpm/kinematics/workspace.hpp"
+
+namespace {
+
+using mpm::InputError;
+
+struct Common {
+  std::string robot;  // empty: the embedded thesis robot
+  bool json = false;
+};
+
+void add_common(CLI::App* sub, Common& c, bool uses_robot = true) {
+  if (uses_robot)
+    sub->add_option("--robot", c.robot, "robot YAML file (default: the embedded thesis robot)");
+  sub->add_flag("--json", c.json, "print exactly one JSON object on stdout");
+}
+
+mpm::Model resolve_model(const Common& c) {
+  return c.robot.empty() ? mpm::default_model() : mpm::load_model(c.robot);
+}
+
+// Finite-value check for numeric options (CLI11 accepts "nan" and "inf" as doubles).
+void require_finite(const std::vector<double>& v, const std::string& name) {
+  for (size_t i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i]))
+      throw InputError(name + "[" + std::to_string(i) + "]", "value must be finite");
+}
+
+mpm::Vector5 joints_arg(const std::vector<double>& v, const mpm::Model& model, const std::string& name) {
+  require_finite(v, name);
+  mpm::Vector5 q;
+  static const char* names[5] = {"thL", "thR", "th1", "th2", "th3"};
+  for (int i = 0; i < 5; ++i) {
+    q[i] = v[i];
+    if (q[i] < model.limits.q_min[i] || q[i] > model.limits.q_max[i])
+      throw InputError(name + " " + names[i],
+                       "value " + std::to_string(q[i]) + " outside the joint limits [" +
+                           std::to_string(model.limits.q_min[i]) + ", " +
+                           std::to_string(model.limits.q_max[i]) + "]");
+  }
+  return q;
+}
+
+mpm::BasePose base_arg(const std::vector<double>& v, const std::string& name) {
+  require_finite(v, name);
+  return {v[0], v[1], v[2]};
+}
+
+void print(const nlohmann::json& j, bool json, const std::function<void()>& text) {
+  if (json)
+    std::cout << j.dump(2) << "\n";
+  else
+    text();
+}
+
+std::string fmt_vec(const nlohmann::json& a) {
+  std::string s = "[";
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (i) s += ", ";
+    s += a[i].is_null() ? "null" : std::to_string(a[i].get<double>());
+  }
+  return s + "]";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "mpm — kinematics, dynamics and trajectory planning of a mobile parallel manipulator\n"
+      "(a 3-RRPaR Delta-like robot on a two-wheeled differential-drive base).\n"
+      "Joint order everywhere: thL thR th1 th2 th3 (radians). SI units."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "mpmplan 0.1.0");
+
+  // --- model ---------------------------------------------------------------------------------
+  Common model_opt;
+  CLI::App* model_cmd = app.add_subcommand("model", "print the resolved robot model");
+  add_common(model_cmd, model_opt);
+  bool model_yaml = false;
+  model_cmd->add_flag("--yaml", model_yaml, "print the model as a robot file");
+
+  // --- fk ------------------------------------------------------------------------------------
+  Common fk_opt;
+  std::vector<double> fk_joints, fk_base{0, 0, 0};
+  CLI::App* fk_cmd = app.add_subcommand(
+      "fk", "forward kinematics: platform position, world pose, Jacobians, singularity, conditioning");
+  add_common(fk_cmd, fk_opt);
+  fk_cmd->add_option("--joints", fk_joints, "thL thR th1 th2 th3 (rad)")->expected(5)->required();
+  fk_cmd->add_option("--base", fk_base, "base pose xm ym phim (m, m, rad; default 0 0 0)")->expected(3);
+
+  // --- ik ------------------------------------------------------------------------------------
+  Common ik_opt;
+  std::vector<double> ik_platform, ik_pose, ik_base{0, 0, 0};
+  CLI::App* ik_cmd = app.add_subcommand(
+      "ik", "inverse kinematics of the Delta from a platform position (frame B) or a world point");
+  add_common(ik_cmd, ik_opt);
+  auto* plat_o = ik_cmd->add_option("--platform", ik_platform, "xp yp zp in frame B (m)")->expected(3);
+  auto* pose_o = ik_cmd->add_option("--pose", ik_pose, "x y z of P in the world (m)")->expected(3);
+  ik_cmd->add_option("--base", ik_base, "base pose xm ym phim for --pose (default 0 0 0)")->expected(3);
+  plat_o->excludes(pose_o);
+
+  // --- workspace -------------------------------------------------------------------------------
+  Common ws_opt;
+  int ws_resolution = 15;
+  bool ws_summary = false;
+  CLI::App* ws_cmd = app.add_subcommand(
+      "workspace", "sample the reachable platform positions (frame B) with their condition numbers");
+  add_common(ws_cmd, ws_opt);
+  ws_cmd->add_option("--resolution", ws_resolution, "grid points per axis (2..400)");
+  ws_cmd->add_flag("--summary", ws_summary, "omit the list of points");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  try {
+    if (*model_cmd) {
+      const mpm::Model model = resolve_model(model_opt);
+      if (model_yaml) {
+        std::cout << mpm::model_to_yaml(model);
+        return 0;
+      }
+      const nlohmann::json j = mpm::model_to_json(model);
+      print(j, model_opt.json, [&] { std::cout << j.dump(2) << "\n"; });
+    } else if (*fk_cmd) {
+      const mpm::Model model = resolve_model(fk_opt);
+      const mpm::Vector5 q = joints_arg(fk_joints, model, "--joints");
+      const mpm::BasePose base = base_arg(fk_base, "--base");
+      mpm::Data data(model);
+      const mpm::FkFailure f = mpm::kinematic_analysis(model, data, base, q);
+      if (f != mpm::FkFailure::none) throw InputError("--joints", mpm::to_string(f));
+      const nlohmann::json j = mpm::kinematics_to_json(data);
+      print(j, fk_opt.json, [&] {
+        std::cout << "platform (frame B): " << fmt_vec(j["platform"]) << " m\n"
+                  << "pose [x y z phi]:   " << fmt_vec(j["pose"]) << "\n"
+                  << "det A = " << data.det_a << ", det B = " << data.det_b
+                  << ", singularity: " << mpm::to_string(data.singularity) << "\n"
+                  << "condition number of J = " << data.condition_number
+                  << ", manipulability = " << data.manipulability << "\n"
+                  << "J =\n" << data.J << "\n";
+      });
+    } else if (*ik_cmd) {
+      const mpm::Model model = resolve_model(ik_opt);
+      mpm::DeltaIkResult ik;
+      nlohmann::json j;
+      if (!ik_platform.empty()) {
+        require_finite(ik_platform, "--platform");
+        ik = mpm::delta_ik(model, {ik_platform[0], ik_platform[1], ik_platform[2]});
+        j["platform"] = ik_platform;
+      } else if (!ik_pose.empty()) {
+        require_finite(ik_pose, "--pose");
+        const mpm::BasePose base = base_arg(ik_base, "--base");
+        ik = mpm::inverse_kinematics_world(model, base, {ik_pose[0], ik_pose[1], ik_pose[2]});
+        j["pose"] = ik_pose;
+        j["base"] = ik_base;
+      } else {
+        throw InputError("ik", "give --platform xp yp zp or --pose x y z [--base xm ym phim]");
+      }
+      j["reachable"] = ik.reachable;
+      j["delta"] = ik.reachable ? mpm::json_vector(ik.theta) : nlohmann::json();
+      if (ik.reachable) {
+        nlohmann::json br = nlohmann::json::array();
+        for (auto b : ik.branch) br.push_back(b == mpm::LimbBranch::working ? "working" : "other");
+        j["branch"] = br;
+      } else {
+        j["reason"] = std::string("limb ") + std::to_string(ik.failed_limb + 1) + ": " +
+                      mpm::to_string(ik.failure);
+      }
+      print(j, ik_opt.json, [&] {
+        if (ik.reachable)
+          std::cout << "delta [th1 th2 th3] = " << fmt_vec(j["delta"]) << " rad\n";
+        else
+          std::cout << "unreachable (" << j["reason"].get<std::string>() << ")\n";
+      });
+    } else if (*ws_cmd) {
+      const mpm::Model model = resolve_model(ws_opt);
+      const mpm::WorkspaceResult ws = mpm::sample_workspace(model, {ws_resolution});
+      nlohmann::json j = mpm::workspace_to_json(ws);
+      if (ws_summary) j.erase("points");
+      print(j, ws_opt.json, [&] {
+        std::cout << ws.points.size() << " of " << ws.grid_points << " grid points reachable in box "
+                  << fmt_vec(j["box_min"]) << " .. " << fmt_vec(j["box_max"]) << "\n"
+                  << "condition number of J in [" << j["condition_number_min"] << ", "
+                  << j["condition_number_max"] << "]\n";
+      });
+    }
+  } catch (const InputError& e) {
+    std::cerr << "mpm: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "mpm: internal error: " << e.what() << "\n";
+    return 3;
+  }
+  return 0;
+}

@@ -1,0 +1,30 @@
+#pragma once
+/// \file
+/// JSON forms of the library's results (the CLI's --json output, SPEC §7 names).
+#include <nlohmann/json.hpp>
+
+#include "mpm/kinematics/workspace.hpp"
+#include "mpm/model/data.hpp"
+
+namespace mpm {
+
+/// Non-finite numbers become null (JSON has no inf/NaN).
+nlohmann::json json_number(double v);
+nlohmann::json json_vector(const Eigen::Ref<const Eigen::VectorXd>& v);
+/// Row-major list of rows.
+nlohmann::json json_matrix(const Eigen::Ref<const Eigen::MatrixXd>& m);
+
+/// The resolved robot: `geometry`, `inertia`, `limits` (SPEC §7 field names), `friction`, ...
+nlohmann::json model_to_json(const Model& model);
+
+/// `platform`, `pose`, `jacobian`, `jacobian_parallel`, `det_a`, `det_b`, `singularity`,
+/// `condition_number`, `manipulability`, `null_space` (after kinematic_analysis).
+nlohmann::json kinematics_to_json(const Data& data);
+
+nlohmann::json workspace_to_json(const WorkspaceResult& ws);
+
+/// Writes `text` to `path` atomically (a temporary file in the same folder, then rename), so a
+/// failed run never leaves a half-written file. Throws InputError on failure.
+void write_file_atomic(const std::string& path, const std::string& text);
+
+}  // namespace mpm

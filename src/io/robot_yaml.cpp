@@ -1,0 +1,261 @@
+#include "mpm/io/robot_yaml.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace mpm {
+namespace {
+
+// Reads YAML maps with strict key checking; every message names source + key path.
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& reason) const {
+    throw InputError(source_ + (key.empty() ? "" : ": " + key), reason);
+  }
+
+  void check_keys(const YAML::Node& map, const std::string& path,
+                  const std::set<std::string>& allowed) const {
+    if (!map.IsMap()) fail(path, "expected a mapping of keys");
+    for (const auto& kv : map) {
+      const std::string k = kv.first.as<std::string>();
+      if (!allowed.count(k)) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        fail(join(path, k), "unknown key (allowed: " + list + ")");
+      }
+    }
+  }
+
+  static std::string join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
+
+  YAML::Node require(const YAML::Node& map, const std::string& path, const std::string& key) const {
+    YAML::Node n = map[key];
+    if (!n) fail(join(path, key), "missing required key");
+    return n;
+  }
+
+  double number(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsScalar()) fail(key, "expected a number");
+    double v = 0;
+    const std::string s = n.Scalar();
+    // yaml-cpp accepts .nan/.inf: catch them explicitly to name the reason.
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(key, "expected a number, got '" + s + "'");
+    }
+    if (!std::isfinite(v)) fail(key, "value must be finite, got '" + s + "'");
+    return v;
+  }
+
+  Vector5 vector5(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsSequence()) fail(key, "expected a list of 5 numbers [thL, thR, th1, th2, th3]");
+    if (n.size() != 5)
+      fail(key, "expected 5 numbers [thL, thR, th1, th2, th3], got " + std::to_string(n.size()));
+    Vector5 v;
+    for (int i = 0; i < 5; ++i) v[i] = number(n[i], key + "[" + std::to_string(i) + "]");
+    return v;
+  }
+
+ private:
+  std::string source_;
+};
+
+void check_positive(const Reader& rd, double v, const std::string& key) {
+  if (!(v > 0)) rd.fail(key, "must be positive, got " + std::to_string(v));
+}
+
+}  // namespace
+
+void validate_model(const Model& m, const std::string& source) {
+  Reader rd(source);
+  const Geometry& g = m.geometry;
+  const std::pair<double, const char*> lengths[] = {{g.a, "geometry.a"}, {g.b, "geometry.b"},
+                                                   {g.e, "geometry.e"}, {g.u, "geometry.u"},
+                                                   {g.d, "geometry.d"}, {g.h, "geometry.h"},
+                                                   {g.r, "geometry.r"}};
+  for (auto [v, k] : lengths) {
+    if (!std::isfinite(v)) rd.fail(k, "value must be finite");
+    check_positive(rd, v, k);
+  }
+  // l_a and l_b are offsets along -X_M: any finite value (zero or negative = in front) is valid.
+  if (!std::isfinite(g.l_a)) rd.fail("geometry.l_a", "value must be finite");
+  if (!std::isfinite(g.l_b)) rd.fail("geometry.l_b", "value must be finite");
+  const Inertia& in = m.inertia;
+  const std::pair<double, const char*> masses[] = {
+      {in.m_a, "inertia.m_a"}, {in.m_b, "inertia.m_b"}, {in.m_p, "inertia.m_p"},
+      {in.m_c, "inertia.m_c"}, {in.I_p, "inertia.I_p"}, {in.I_c, "inertia.I_c"},
+      {in.I_f, "inertia.I_f"}};
+  for (auto [v, k] : masses) {
+    if (!std::isfinite(v)) rd.fail(k, "value must be finite");
+    check_positive(rd, v, k);
+  }
+  if (!std::isfinite(m.gravity) || m.gravity < 0) rd.fail("gravity", "must be finite and >= 0");
+  const Limits& L = m.limits;
+  auto finite5 = [&](const Vector5& v, const char* k) {
+    if (!v.allFinite()) rd.fail(std::string("limits.") + k, "values must be finite");
+  };
+  finite5(L.q_min, "q_min");
+  finite5(L.q_max, "q_max");
+  finite5(L.qd_max, "qd_max");
+  finite5(L.qdd_max, "qdd_max");
+  finite5(L.qddd_max, "qddd_max");
+  finite5(L.tau_min, "tau_min");
+  finite5(L.tau_max, "tau_max");
+  for (int i = 0; i < 5; ++i) {
+    const std::string idx = "[" + std::to_string(i) + "]";
+    if (!(L.q_min[i] < L.q_max[i]))
+      rd.fail(std::string("limits.q_min").append(idx), "inverted limits: q_min " + std::to_string(L.q_min[i]) +
+                                         " must be < q_max " + std::to_string(L.q_max[i]));
+    if (!(L.tau_min[i] < L.tau_max[i]))
+      rd.fail(std::string("limits.tau_min").append(idx), "inverted limits: tau_min " + std::to_string(L.tau_min[i]) +
+                                           " must be < tau_max " + std::to_string(L.tau_max[i]));
+    check_positive(rd, L.qd_max[i], std::string("limits.qd_max").append(idx));
+    check_positive(rd, L.qdd_max[i], std::string("limits.qdd_max").append(idx));
+    check_positive(rd, L.qddd_max[i], std::string("limits.qddd_max").append(idx));
+    if (!(m.friction.viscous[i] >= 0) || !std::isfinite(m.friction.viscous[i]))
+      rd.fail(std::string("friction.viscous").append(idx), "must be finite and >= 0");
+    if (!(m.friction.coulomb[i] >= 0) || !std::isfinite(m.friction.coulomb[i]))
+      rd.fail(std::string("friction.coulomb").append(idx), "must be finite and >= 0");
+  }
+  if (!std::isfinite(L.h_min) || !(L.h_min > 0)) rd.fail("limits.h_min", "must be positive");
+  if (!std::isfinite(L.h_max) || !(L.h_max > L.h_min))
+    rd.fail("limits.h_max", "inverted limits: h_max must be > h_min");
+  if (!std::isfinite(m.friction.coulomb_velocity) || !(m.friction.coulomb_velocity > 0))
+    rd.fail("friction.coulomb_velocity", "must be positive");
+  if (!std::isfinite(m.singularity_tolerance) || !(m.singularity_tolerance > 0) ||
+      m.singularity_tolerance >= 1)
+    rd.fail("singularity_tolerance", "must lie in (0, 1)");
+}
+
+Model model_from_yaml(const std::string& text, const std::string& source) {
+  Reader rd(source);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& ex) {
+    throw InputError(source, std::string("malformed YAML: ") + ex.what());
+  }
+  if (!root || root.IsNull()) rd.fail("", "empty robot file");
+  rd.check_keys(root, "",
+                {"name", "geometry", "inertia", "gravity", "limits", "friction", "dynamics",
+                 "singularity_tolerance"});
+  Model m;
+  if (root["name"]) {
+    if (!root["name"].IsScalar()) rd.fail("name", "expected a string");
+    m.name = root["name"].Scalar();
+  }
+  {
+    const YAML::Node g = rd.require(root, "", "geometry");
+    rd.check_keys(g, "geometry", {"a", "b", "e", "u", "d", "h", "r", "l_a", "l_b"});
+    auto get = [&](const char* k) { return rd.number(rd.require(g, "geometry", k), std::string("geometry.") + k); };
+    m.geometry = {get("a"), get("b"), get("e"), get("u"), get("d"),
+                  get("h"), get("r"), get("l_a"), get("l_b")};
+  }
+  {
+    const YAML::Node n = rd.require(root, "", "inertia");
+    rd.check_keys(n, "inertia", {"m_a", "m_b", "m_p", "m_c", "I_p", "I_c", "I_f"});
+    auto get = [&](const char* k) { return rd.number(rd.require(n, "inertia", k), std::string("inertia.") + k); };
+    m.inertia = {get("m_a"), get("m_b"), get("m_p"), get("m_c"), get("I_p"), get("I_c"), get("I_f")};
+  }
+  if (root["gravity"]) m.gravity = rd.number(root["gravity"], "gravity");
+  {
+    const YAML::Node n = rd.require(root, "", "limits");
+    rd.check_keys(n, "limits",
+                  {"q_min", "q_max", "qd_max", "qdd_max", "qddd_max", "tau_min", "tau_max", "h_min",
+                   "h_max"});
+    auto vec = [&](const char* k) { return rd.vector5(rd.require(n, "limits", k), std::string("limits.") + k); };
+    m.limits.q_min = vec("q_min");
+    m.limits.q_max = vec("q_max");
+    m.limits.qd_max = vec("qd_max");
+    m.limits.qdd_max = vec("qdd_max");
+    m.limits.qddd_max = vec("qddd_max");
+    m.limits.tau_min = vec("tau_min");
+    m.limits.tau_max = vec("tau_max");
+    m.limits.h_min = rd.number(rd.require(n, "limits", "h_min"), "limits.h_min");
+    m.limits.h_max = rd.number(rd.require(n, "limits", "h_max"), "limits.h_max");
+  }
+  if (const YAML::Node f = root["friction"]) {
+    rd.check_keys(f, "friction", {"viscous", "coulomb", "coulomb_velocity"});
+    if (f["viscous"]) m.friction.viscous = rd.vector5(f["viscous"], "friction.viscous");
+    if (f["coulomb"]) m.friction.coulomb = rd.vector5(f["coulomb"], "friction.coulomb");
+    if (f["coulomb_velocity"])
+      m.friction.coulomb_velocity = rd.number(f["coulomb_velocity"], "friction.coulomb_velocity");
+  }
+  if (const YAML::Node d = root["dynamics"]) {
+    const std::string v = d.IsScalar() ? d.Scalar() : "";
+    if (v == "coupled")
+      m.dynamics = DynamicsVariant::coupled;
+    else if (v == "thesis")
+      m.dynamics = DynamicsVariant::thesis;
+    else
+      rd.fail("dynamics", "expected 'coupled' or 'thesis', got '" + v + "'");
+  }
+  if (root["singularity_tolerance"])
+    m.singularity_tolerance = rd.number(root["singularity_tolerance"], "singularity_tolerance");
+  validate_model(m, source);
+  return m;
+}
+
+Model load_model(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, "cannot open robot file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return model_from_yaml(ss.str(), path);
+}
+
+std::string model_to_yaml(const Model& m) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  auto vec = [&](const Vector5& v) {
+    out << YAML::Flow << YAML::BeginSeq;
+    for (int i = 0; i < 5; ++i) out << v[i];
+    out << YAML::EndSeq;
+  };
+  out << YAML::BeginMap;
+  out << YAML::Key << "name" << YAML::Value << m.name;
+  const Geometry& g = m.geometry;
+  out << YAML::Key << "geometry" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "a" << YAML::Value << g.a << YAML::Key << "b" << YAML::Value << g.b;
+  out << YAML::Key << "e" << YAML::Value << g.e << YAML::Key << "u" << YAML::Value << g.u;
+  out << YAML::Key << "d" << YAML::Value << g.d << YAML::Key << "h" << YAML::Value << g.h;
+  out << YAML::Key << "r" << YAML::Value << g.r << YAML::Key << "l_a" << YAML::Value << g.l_a;
+  out << YAML::Key << "l_b" << YAML::Value << g.l_b << YAML::EndMap;
+  const Inertia& in = m.inertia;
+  out << YAML::Key << "inertia" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "m_a" << YAML::Value << in.m_a << YAML::Key << "m_b" << YAML::Value << in.m_b;
+  out << YAML::Key << "m_p" << YAML::Value << in.m_p << YAML::Key << "m_c" << YAML::Value << in.m_c;
+  out << YAML::Key << "I_p" << YAML::Value << in.I_p << YAML::Key << "I_c" << YAML::Value << in.I_c;
+  out << YAML::Key << "I_f" << YAML::Value << in.I_f << YAML::EndMap;
+  out << YAML::Key << "gravity" << YAML::Value << m.gravity;
+  const Limits& L = m.limits;
+  out << YAML::Key << "limits" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "q_min" << YAML::Value; vec(L.q_min);
+  out << YAML::Key << "q_max" << YAML::Value; vec(L.q_max);
+  out << YAML::Key << "qd_max" << YAML::Value; vec(L.qd_max);
+  out << YAML::Key << "qdd_max" << YAML::Value; vec(L.qdd_max);
+  out << YAML::Key << "qddd_max" << YAML::Value; vec(L.qddd_max);
+  out << YAML::Key << "tau_min" << YAML::Value; vec(L.tau_min);
+  out << YAML::Key << "tau_max" << YAML::Value; vec(L.tau_max);
+  out << YAML::Key << "h_min" << YAML::Value << L.h_min;
+  out << YAML::Key << "h_max" << YAML::Value << L.h_max << YAML::EndMap;
+  out << YAML::Key << "friction" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "viscous" << YAML::Value; vec(m.friction.viscous);
+  out << YAML::Key << "coulomb" << YAML::Value; vec(m.friction.coulomb);
+  out << YAML::Key << "coulomb_velocity" << YAML::Value << m.friction.coulomb_velocity << YAML::EndMap;
+  out << YAML::Key << "dynamics" << YAML::Value << to_string(m.dynamics);
+  out << YAML::Key << "singularity_tolerance" << YAML::Value << m.singularity_tolerance;
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+}  // namespace mpm

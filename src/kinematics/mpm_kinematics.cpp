@@ -1,0 +1,172 @@
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <cmath>
+#include <limits>
+
+#include "mpm/kinematics/kinematics.hpp"
+
+namespace mpm {
+
+Matrix3 rotation_z(double phi) {
+  const double c = std::cos(phi), s = std::sin(phi);
+  Matrix3 R;
+  R << c, -s, 0, s, c, 0, 0, 0, 1;
+  return R;
+}
+
+Vector3 delta_base_position(const Model& model, const BasePose& base) {
+  const Geometry& g = model.geometry;
+  return {base.x - g.l_b * std::cos(base.phi), base.y - g.l_b * std::sin(base.phi), g.h};
+}
+
+Vector4 world_pose(const Model& model, const BasePose& base, const Vector3& platform) {
+  Vector4 pose;
+  pose.head<3>() = delta_base_position(model, base) + rotation_z(base.phi) * platform;
+  pose[3] = base.phi;
+  return pose;
+}
+
+FkFailure forward_kinematics(const Model& model, Data& data, const BasePose& base, const Vector5& q) {
+  const DeltaFkResult fk = delta_fk(model, q.tail<3>());
+  if (!fk.ok) return fk.failure;
+  if (!std::isfinite(base.x) || !std::isfinite(base.y) || !std::isfinite(base.phi))
+    return FkFailure::not_finite;
+  data.platform = fk.platform;
+  data.pose = world_pose(model, base, fk.platform);
+  return FkFailure::none;
+}
+
+namespace {
+// Body-frame (X_M, Y_M) velocity of P per unit wheel rate, for the left and right wheel.
+void wheel_columns_body(const Geometry& g, const Vector3& p, Eigen::Vector2d& left,
+                        Eigen::Vector2d& right) {
+  const double rd = g.r / g.d;
+  left << g.r * 0.5 + rd * p.y(), rd * (g.l_b - p.x());
+  right << g.r * 0.5 - rd * p.y(), -rd * (g.l_b - p.x());
+}
+
+// Unit vector n with J n = 0: the generalised cross product of the four rows
+// (n_j = (-1)^j det J_{:, -j}), oriented with the wheels rolling forward.
+Vector5 null_vector(const Matrix4x5& J) {
+  Vector5 n;
+  for (int j = 0; j < 5; ++j) {
+    Eigen::Matrix4d M;
+    for (int c = 0, k = 0; c < 5; ++c)
+      if (c != j) M.col(k++) = J.col(c);
+    n[j] = ((j % 2) ? -1.0 : 1.0) * M.determinant();
+  }
+  const double norm = n.norm();
+  if (!(norm > 0)) return Vector5::Zero();
+  n /= norm;
+  if (n[0] + n[1] < 0) n = -n;
+  return n;
+}
+}  // namespace
+
+void jacobian(const Model& model, Data& data, const BasePose& base, const Vector5& q) {
+  const Geometry& g = model.geometry;
+  delta_jacobians(model, data, q.tail<3>(), data.platform);
+  Eigen::Vector2d left, right;
+  wheel_columns_body(g, data.platform, left, right);
+  const double c = std::cos(base.phi), s = std::sin(base.phi);
+  Eigen::Matrix2d R2;
+  R2 << c, -s, s, c;
+  data.J.setZero();
+  data.J.block<2, 1>(0, 0) = R2 * left;
+  data.J.block<2, 1>(0, 1) = R2 * right;
+  data.J.block<2, 3>(0, 2) = R2 * data.Jp.topRows<2>();
+  data.J.block<1, 3>(2, 2) = data.Jp.row(2);
+  data.J(3, 0) = -g.r / g.d;
+  data.J(3, 1) = g.r / g.d;
+  data.null_space = null_vector(data.J);
+}
+
+void jacobian_derivatives(const Model& model, Data& data, const BasePose& base, const Vector5& q) {
+  const Geometry& g = model.geometry;
+  const Matrix3 Ainv = data.A.inverse();
+  const double c = std::cos(base.phi), s = std::sin(base.phi);
+  Eigen::Matrix2d R2, dR2;
+  R2 << c, -s, s, c;
+  dR2 << -s, -c, c, -s;
+  Vector3 bi[3], dbi[3];
+  for (int i = 0; i < 3; ++i) {
+    const Vector3 dir = limb_direction(i);
+    const double ci = std::cos(q[2 + i]), si = std::sin(q[2 + i]);
+    bi[i] = g.b * Vector3(ci * dir.x(), ci * dir.y(), si);
+    dbi[i] = g.b * Vector3(-si * dir.x(), -si * dir.y(), ci);
+  }
+  const double rd = g.r / g.d;
+  for (int k = 0; k < 3; ++k) {
+    const Vector3 dp = data.Jp.col(k);  // dp/dth_k
+    Matrix3 dA;
+    Vector3 dB;
+    for (int i = 0; i < 3; ++i) {
+      const Vector3 dlink = dp - (i == k ? dbi[i] : Vector3::Zero());
+      dA.row(i) = dlink.transpose();
+      const Vector3 link = data.A.row(i).transpose();
+      dB[i] = dlink.dot(dbi[i]) + (i == k ? link.dot(-bi[i]) : 0.0);
+    }
+    // A Jp = diag(B)  =>  dJp = A^{-1} (diag(dB) - dA Jp).
+    data.dJp[k] = Ainv * (Matrix3(dB.asDiagonal()) - dA * data.Jp);
+    Matrix4x5& dJ = data.dJ[k];
+    dJ.setZero();
+    const Eigen::Vector2d dleft(rd * dp.y(), -rd * dp.x());
+    dJ.block<2, 1>(0, 0) = R2 * dleft;
+    dJ.block<2, 1>(0, 1) = -(R2 * dleft);
+    dJ.block<2, 3>(0, 2) = R2 * data.dJp[k].topRows<2>();
+    dJ.block<1, 3>(2, 2) = data.dJp[k].row(2);
+  }
+  // Rows 0-1 of J are R(phi) times body-frame rows.
+  Eigen::Vector2d left, right;
+  wheel_columns_body(g, data.platform, left, right);
+  data.dJ_dphi.setZero();
+  data.dJ_dphi.block<2, 1>(0, 0) = dR2 * left;
+  data.dJ_dphi.block<2, 1>(0, 1) = dR2 * right;
+  data.dJ_dphi.block<2, 3>(0, 2) = dR2 * data.Jp.topRows<2>();
+}
+
+Matrix4x5 jacobian_time_derivative(const Data& data, const Vector5& qd, double phidot) {
+  return data.dJ[0] * qd[2] + data.dJ[1] * qd[3] + data.dJ[2] * qd[4] + data.dJ_dphi * phidot;
+}
+
+Singularity classify_singularity(double det_a_n, double min_b_n, double tol) {
+  const bool a = std::abs(det_a_n) < tol;
+  const bool b = std::abs(min_b_n) < tol;
+  if (a && b) return Singularity::type3;
+  if (a) return Singularity::type1;
+  if (b) return Singularity::type2;
+  return Singularity::none;
+}
+
+void kinematic_indices(const Model& model, Data& data) {
+  const Geometry& g = model.geometry;
+  const double det_a_n = data.det_a / (g.a * g.a * g.a);
+  const double min_b_n = data.B.cwiseAbs().minCoeff() / (g.a * g.b);
+  data.singularity = classify_singularity(det_a_n, min_b_n, model.singularity_tolerance);
+  if (!data.J.allFinite() || std::abs(det_a_n) < std::numeric_limits<double>::epsilon()) {
+    data.condition_number = std::numeric_limits<double>::infinity();
+    data.manipulability = std::numeric_limits<double>::infinity();
+    return;
+  }
+  const Eigen::Matrix4d JJt = data.J * data.J.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(JJt, Eigen::EigenvaluesOnly);
+  const Eigen::Vector4d ev = eig.eigenvalues();  // ascending
+  data.condition_number = ev[0] > 0 ? std::sqrt(ev[3] / ev[0]) : std::numeric_limits<double>::infinity();
+  data.manipulability = std::sqrt(std::max(0.0, ev.prod()));
+}
+
+FkFailure kinematic_analysis(const Model& model, Data& data, const BasePose& base, const Vector5& q) {
+  const FkFailure f = forward_kinematics(model, data, base, q);
+  if (f != FkFailure::none) return f;
+  jacobian(model, data, base, q);
+  kinematic_indices(model, data);
+  return FkFailure::none;
+}
+
+DeltaIkResult inverse_kinematics_world(const Model& model, const BasePose& base, const Vector3& point) {
+  const Vector3 platform =
+      rotation_z(base.phi).transpose() * (point - delta_base_position(model, base));
+  return delta_ik(model, platform);
+}
+
+}  // namespace mpm

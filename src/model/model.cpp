@@ -1,0 +1,39 @@
+#include "mpm/model/model.hpp"
+
+#include "mpm/io/robot_yaml.hpp"
+#include "mpm/model/data.hpp"
+
+namespace mpm {
+
+namespace detail {
+extern const std::string_view kEmbeddedThesisRobotYaml;
+}
+
+double Model::limb_angle(int limb) { return (limb + 1) * 1.5707963267948966; }
+
+const Model& default_model() {
+  static const Model model = model_from_yaml(default_model_yaml(), "<embedded thesis robot>");
+  return model;
+}
+
+std::string default_model_yaml() { return std::string(detail::kEmbeddedThesisRobotYaml); }
+
+const char* to_string(DynamicsVariant v) {
+  switch (v) {
+    case DynamicsVariant::coupled: return "coupled";
+    case DynamicsVariant::thesis: return "thesis";
+  }
+  return "?";
+}
+
+const char* to_string(Singularity s) {
+  switch (s) {
+    case Singularity::none: return "none";
+    case Singularity::type1: return "type1";
+    case Singularity::type2: return "type2";
+    case Singularity::type3: return "type3";
+  }
+  return "?";
+}
+
+}  // namespace mpm
