@@ -51,6 +51,8 @@ set_target_properties(mpm PROPERTIES EXPORT_NAME mpm OUTPUT_NAME mpmplan)
 target_include_directories(mpm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# errno from libm is never read: let the compiler fuse sin/cos and inline sqrt.
+target_compile_options(mpm PRIVATE -fno-math-errno)
 target_link_libraries(mpm PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE yaml-cpp
   $<BUILD_INTERFACE:mpm_warnings>)
 

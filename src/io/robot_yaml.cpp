@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -22,8 +23,13 @@ class Reader {
   void check_keys(const YAML::Node& map, const std::string& path,
                   const std::set<std::string>& allowed) const {
     if (!map.IsMap()) fail(path, "expected a mapping of keys");
+    std::set<std::string> seen;
     for (const auto& kv : map) {
-      const std::string k = kv.first.as<std::string>();
+      // A non-scalar key (`? [1, 2]`) would make as<std::string>() throw a YAML exception.
+      if (!kv.first.IsScalar()) fail(path, "keys must be plain names, got a non-scalar key");
+      const std::string k = kv.first.Scalar();
+      // yaml-cpp keeps the first of duplicate keys silently: a second value would be ignored.
+      if (!seen.insert(k).second) fail(join(path, k), "duplicate key");
       if (!allowed.count(k)) {
         std::string list;
         for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
@@ -206,6 +212,10 @@ Model model_from_yaml(const std::string& text, const std::string& source) {
 }
 
 Model load_model(const std::string& path) {
+  // An ifstream opens a directory without error on Linux; reading it then yields no text.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(path, "cannot open robot file: is a directory");
   std::ifstream in(path);
   if (!in) throw InputError(path, "cannot open robot file");
   std::stringstream ss;

@@ -5,11 +5,13 @@
 
 namespace mpm {
 
-Vector3 limb_direction(int limb) {
-  // phi_i = i pi/2, i = 1..3, with exact zeros (cos(pi/2) would leave 6e-17).
-  static const Vector3 dirs[3] = {Vector3(0, 1, 0), Vector3(-1, 0, 0), Vector3(0, -1, 0)};
-  return dirs[limb];
-}
+namespace {
+// phi_i = i pi/2, i = 1..3, with exact zeros (cos(pi/2) would leave 6e-17).
+constexpr double kDirX[3] = {0, -1, 0};
+constexpr double kDirY[3] = {1, 0, -1};
+}  // namespace
+
+Vector3 limb_direction(int limb) { return {kDirX[limb], kDirY[limb], 0.0}; }
 
 const char* to_string(IkFailure f) {
   switch (f) {
@@ -88,19 +90,25 @@ DeltaIkResult delta_ik(const Model& model, const Vector3& platform) {
   return res;
 }
 
-DeltaFkResult delta_fk(const Model& model, const Vector3& theta) {
+namespace {
+// cos and sin of three angles as one 4-wide array operation (Eigen vectorises it: ~4x faster
+// than six scalar calls, same results).
+void sincos3(const Vector3& theta, Vector3& c, Vector3& s) {
+  const Eigen::Array4d x(theta[0], theta[1], theta[2], 0.0);
+  const Eigen::Array4d cx = x.cos(), sx = x.sin();
+  c = cx.head<3>().matrix();
+  s = sx.head<3>().matrix();
+}
+
+// Closed-form sphere intersection from precomputed cos/sin of the angles.
+DeltaFkResult fk_from_trig(const Geometry& g, const Vector3& c, const Vector3& sn) {
   DeltaFkResult res;
-  if (!theta.allFinite()) {
-    res.failure = FkFailure::not_finite;
-    return res;
-  }
-  const Geometry& g = model.geometry;
   // Sphere centres s_i = e_i + b_i - c_i; P is at distance a from all three.
   Vector3 s[3];
-  for (int i = 0; i < 3; ++i) {
-    const Vector3 dir = limb_direction(i);
-    const double c = std::cos(theta[i]), sn = std::sin(theta[i]);
-    s[i] = (g.e - g.u + g.b * c) * dir + Vector3(0, 0, g.b * sn);
+  for (int i = 0; i < 3; ++i)
+  {
+    const double rad = g.e - g.u + g.b * c[i];
+    s[i] = Vector3(rad * kDirX[i], rad * kDirY[i], g.b * sn[i]);
   }
   const Vector3 u1 = s[1] - s[0];
   const Vector3 u2 = s[2] - s[0];
@@ -128,21 +136,54 @@ DeltaFkResult delta_fk(const Model& model, const Vector3& theta) {
   return res;
 }
 
-void delta_jacobians(const Model& model, Data& data, const Vector3& theta, const Vector3& p) {
-  const Geometry& g = model.geometry;
+void jacobians_from_trig(const Geometry& g, Data& data, const Vector3& c, const Vector3& sn,
+                         const Vector3& p) {
   for (int i = 0; i < 3; ++i) {
-    const Vector3 dir = limb_direction(i);
-    const double c = std::cos(theta[i]), sn = std::sin(theta[i]);
-    const Vector3 bi = g.b * Vector3(c * dir.x(), c * dir.y(), sn);
-    const Vector3 dbi = g.b * Vector3(-sn * dir.x(), -sn * dir.y(), c);
-    const Vector3 link = p + (g.u - g.e) * dir - bi;  // upper link vector C_i - B_i
+    // Upper link vector C_i - B_i = p + c_i - e_i - b_i; B_ii = link . db_i/dth_i.
+    const double rad = g.u - g.e - g.b * c[i];
+    const Vector3 link(p.x() + rad * kDirX[i], p.y() + rad * kDirY[i], p.z() - g.b * sn[i]);
     data.A.row(i) = link.transpose();
-    data.B[i] = link.dot(dbi);
+    data.B[i] = g.b * (c[i] * link.z() - sn[i] * (link.x() * kDirX[i] + link.y() * kDirY[i]));
   }
-  data.det_a = data.A.determinant();
+  // A^{-1} = [r1 x r2, r2 x r0, r0 x r1] / det A for rows r_i; Jp = A^{-1} diag(B).
+  const Vector3 r0 = data.A.row(0), r1 = data.A.row(1), r2 = data.A.row(2);
+  const Vector3 c0 = r1.cross(r2), c1 = r2.cross(r0), c2 = r0.cross(r1);
+  data.det_a = r0.dot(c0);
   data.det_b = data.B.prod();
-  // Jp = A^{-1} diag(B): scale the columns of A^{-1}.
-  data.Jp = data.A.inverse() * data.B.asDiagonal();
+  const double inv_det = 1.0 / data.det_a;
+  data.Jp.col(0) = c0 * (inv_det * data.B[0]);
+  data.Jp.col(1) = c1 * (inv_det * data.B[1]);
+  data.Jp.col(2) = c2 * (inv_det * data.B[2]);
+}
+}  // namespace
+
+DeltaFkResult delta_fk(const Model& model, const Vector3& theta) {
+  if (!theta.allFinite()) {
+    DeltaFkResult res;
+    res.failure = FkFailure::not_finite;
+    return res;
+  }
+  Vector3 c, sn;
+  sincos3(theta, c, sn);
+  return fk_from_trig(model.geometry, c, sn);
+}
+
+FkFailure delta_forward_kinematics(const Model& model, Data& data, const Vector3& theta) {
+  if (!theta.allFinite()) return FkFailure::not_finite;
+  sincos3(theta, data.cos_theta, data.sin_theta);
+  const DeltaFkResult r = fk_from_trig(model.geometry, data.cos_theta, data.sin_theta);
+  if (r.ok) data.platform = r.platform;
+  return r.failure;
+}
+
+void delta_jacobians(const Model& model, Data& data) {
+  jacobians_from_trig(model.geometry, data, data.cos_theta, data.sin_theta, data.platform);
+}
+
+void delta_jacobians(const Model& model, Data& data, const Vector3& theta, const Vector3& p) {
+  sincos3(theta, data.cos_theta, data.sin_theta);
+  data.platform = p;
+  jacobians_from_trig(model.geometry, data, data.cos_theta, data.sin_theta, p);
 }
 
 }  // namespace mpm

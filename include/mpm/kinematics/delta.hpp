@@ -60,6 +60,13 @@ struct DeltaFkResult {
 /// see ERRATA K5). Consistent with delta_ik: delta_ik(delta_fk(th)) = th on the working branch.
 DeltaFkResult delta_fk(const Model& model, const Vector3& theta);
 
+/// delta_fk into `data`: fills data.platform and the cached cos/sin of the angles.
+FkFailure delta_forward_kinematics(const Model& model, Data& data, const Vector3& theta);
+
+/// Requires delta_forward_kinematics (or forward_kinematics) at the same angles: fills data.A,
+/// data.B, data.det_a, data.det_b and data.Jp = A^{-1} B from the cached values.
+void delta_jacobians(const Model& model, Data& data);
+
 /// Fills data.A, data.B, data.det_a, data.det_b and data.Jp = A^{-1} B for the given angles and
 /// platform position (which must satisfy the loop closure, e.g. from delta_fk).
 void delta_jacobians(const Model& model, Data& data, const Vector3& theta, const Vector3& platform);

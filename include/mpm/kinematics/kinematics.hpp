@@ -40,6 +40,9 @@ Matrix4x5 jacobian_time_derivative(const Data& data, const Vector5& qd, double p
 /// Requires jacobian. Fills singularity, condition_number, manipulability.
 void kinematic_indices(const Model& model, Data& data);
 
+/// (lambda_min, lambda_max) of a symmetric positive semi-definite 4x4 matrix (used for cond(J)).
+Eigen::Vector2d extreme_eigenvalues_psd(const Eigen::Matrix4d& S);
+
 /// Singularity class from the normalised determinants (|det A|/a^3, min_i |B_ii|/(a b)).
 Singularity classify_singularity(double det_a_normalised, double min_b_normalised, double tolerance);
 
