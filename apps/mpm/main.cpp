@@ -124,6 +124,16 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    // CLI11 checks "a subcommand is required" before it reports unexpected words, so `mpm foo`
+    // would not name `foo`: name the first word it could not place instead.
+    if (app.get_subcommands().empty() && !app.remaining().empty()) {
+      std::string names;
+      for (const CLI::App* sub : app.get_subcommands({}))
+        names += (names.empty() ? "" : ", ") + sub->get_name();
+      std::cerr << "mpm: error: unknown subcommand or argument '" << app.remaining().front()
+                << "' (subcommands: " << names << "; run with --help for more information)\n";
+      return static_cast<int>(CLI::ExitCodes::ExtrasError);
+    }
     return app.exit(e);
   }
 
