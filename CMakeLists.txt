@@ -34,6 +34,7 @@ target_compile_options(mpm_warnings INTERFACE -Wall -Wextra -Wpedantic
 
 # The default robot is the shipped YAML file, embedded verbatim: one source of truth.
 file(READ ${CMAKE_SOURCE_DIR}/examples/robots/thesis.yaml MPM_THESIS_ROBOT_YAML)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS examples/robots/thesis.yaml)
 configure_file(cmake/embedded_robot.cpp.in ${CMAKE_BINARY_DIR}/generated/embedded_robot.cpp @ONLY)
 
 add_library(mpm
@@ -45,6 +46,7 @@ add_library(mpm
   src/kinematics/mpm_kinematics.cpp
   src/kinematics/redundancy.cpp
   src/kinematics/workspace.cpp
+  src/dynamics/dynamics.cpp
   ${CMAKE_BINARY_DIR}/generated/embedded_robot.cpp)
 add_library(mpm::mpm ALIAS mpm)
 set_target_properties(mpm PROPERTIES EXPORT_NAME mpm OUTPUT_NAME mpmplan)

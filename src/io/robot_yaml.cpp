@@ -202,8 +202,10 @@ Model model_from_yaml(const std::string& text, const std::string& source) {
       m.dynamics = DynamicsVariant::coupled;
     else if (v == "thesis")
       m.dynamics = DynamicsVariant::thesis;
+    else if (v == "thesis_simplified")
+      m.dynamics = DynamicsVariant::thesis_simplified;
     else
-      rd.fail("dynamics", "expected 'coupled' or 'thesis', got '" + v + "'");
+      rd.fail("dynamics", "expected 'coupled', 'thesis' or 'thesis_simplified', got '" + v + "'");
   }
   if (root["singularity_tolerance"])
     m.singularity_tolerance = rd.number(root["singularity_tolerance"], "singularity_tolerance");

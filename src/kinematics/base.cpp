@@ -44,7 +44,7 @@ BasePose integrate_base(const Model& model, const BasePose& pose, double qd0_lef
   // below 0.05 rad, where the rule's error is below 1e-16 relative.
   static constexpr double kNodes[4] = {0.1834346424956498, 0.5255324099163290,
                                        0.7966664774136267, 0.9602898564975363};
-  static constexpr double kWeights[4] = {0.3626837833783620, 0.3137066238773194,
+  static constexpr double kWeights[4] = {0.3626837833783620, 0.3137066458778873,
                                          0.2223810344533745, 0.1012285362903763};
   const double max_rate = std::abs(t0.omega) + std::abs(a.omega) * std::abs(dt);
   const int pieces = std::max(1, static_cast<int>(std::ceil(max_rate * std::abs(dt) / 0.05)));

@@ -1,15 +1,14 @@
 #include "mpm/kinematics/delta.hpp"
 
+#include "mpm/kinematics/detail/delta_impl.hpp"
+
 #include <Eigen/LU>
 #include <cmath>
 
 namespace mpm {
 
-namespace {
-// phi_i = i pi/2, i = 1..3, with exact zeros (cos(pi/2) would leave 6e-17).
-constexpr double kDirX[3] = {0, -1, 0};
-constexpr double kDirY[3] = {1, 0, -1};
-}  // namespace
+using detail::kDirX;
+using detail::kDirY;
 
 Vector3 limb_direction(int limb) { return {kDirX[limb], kDirY[limb], 0.0}; }
 
@@ -100,60 +99,25 @@ void sincos3(const Vector3& theta, Vector3& c, Vector3& s) {
   s = sx.head<3>().matrix();
 }
 
-// Closed-form sphere intersection from precomputed cos/sin of the angles.
 DeltaFkResult fk_from_trig(const Geometry& g, const Vector3& c, const Vector3& sn) {
   DeltaFkResult res;
-  // Sphere centres s_i = e_i + b_i - c_i; P is at distance a from all three.
-  Vector3 s[3];
-  for (int i = 0; i < 3; ++i)
-  {
-    const double rad = g.e - g.u + g.b * c[i];
-    s[i] = Vector3(rad * kDirX[i], rad * kDirY[i], g.b * sn[i]);
+  switch (detail::delta_fk<double>(g, c, sn, res.platform)) {
+    case detail::FkCode::ok: res.ok = true; break;
+    case detail::FkCode::no_assembly: res.failure = FkFailure::no_assembly; break;
+    case detail::FkCode::degenerate: res.failure = FkFailure::degenerate; break;
   }
-  const Vector3 u1 = s[1] - s[0];
-  const Vector3 u2 = s[2] - s[0];
-  Vector3 n = u1.cross(u2);
-  const double n2 = n.squaredNorm();
-  const double scale2 = u1.squaredNorm() * u2.squaredNorm();
-  if (!(n2 > 1e-24 * scale2) || scale2 == 0) {
-    res.failure = FkFailure::degenerate;
-    return res;
-  }
-  // Circumcentre of the three centres (equal radii: P projects onto it).
-  const Vector3 cc = s[0] + (u1.squaredNorm() * u2 - u2.squaredNorm() * u1).cross(n) / (2 * n2);
-  const double t2 = g.a * g.a - (cc - s[0]).squaredNorm();
-  if (t2 < 0) {
-    res.failure = FkFailure::no_assembly;
-    return res;
-  }
-  if (n.z() < 0) n = -n;
-  if (!(n.z() > 1e-12 * std::sqrt(n2))) {  // vertical plane: "above" is undefined
-    res.failure = FkFailure::degenerate;
-    return res;
-  }
-  res.platform = cc + std::sqrt(t2 / n2) * n;
-  res.ok = true;
   return res;
 }
 
 void jacobians_from_trig(const Geometry& g, Data& data, const Vector3& c, const Vector3& sn,
                          const Vector3& p) {
-  for (int i = 0; i < 3; ++i) {
-    // Upper link vector C_i - B_i = p + c_i - e_i - b_i; B_ii = link . db_i/dth_i.
-    const double rad = g.u - g.e - g.b * c[i];
-    const Vector3 link(p.x() + rad * kDirX[i], p.y() + rad * kDirY[i], p.z() - g.b * sn[i]);
-    data.A.row(i) = link.transpose();
-    data.B[i] = g.b * (c[i] * link.z() - sn[i] * (link.x() * kDirX[i] + link.y() * kDirY[i]));
-  }
-  // A^{-1} = [r1 x r2, r2 x r0, r0 x r1] / det A for rows r_i; Jp = A^{-1} diag(B).
-  const Vector3 r0 = data.A.row(0), r1 = data.A.row(1), r2 = data.A.row(2);
-  const Vector3 c0 = r1.cross(r2), c1 = r2.cross(r0), c2 = r0.cross(r1);
-  data.det_a = r0.dot(c0);
-  data.det_b = data.B.prod();
-  const double inv_det = 1.0 / data.det_a;
-  data.Jp.col(0) = c0 * (inv_det * data.B[0]);
-  data.Jp.col(1) = c1 * (inv_det * data.B[1]);
-  data.Jp.col(2) = c2 * (inv_det * data.B[2]);
+  detail::DeltaJacobians<double> J;
+  detail::delta_jacobians<double>(g, c, sn, p, J);
+  data.A = J.A;
+  data.B = J.B;
+  data.Jp = J.Jp;
+  data.det_a = J.det_a;
+  data.det_b = J.B.prod();
 }
 }  // namespace
 

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "mpm/kinematics/kinematics.hpp"
+#include "mpm/kinematics/detail/delta_impl.hpp"
 
 namespace mpm {
 
@@ -89,32 +90,17 @@ void jacobian(const Model& model, Data& data, const BasePose& base, const Vector
 }
 
 void jacobian_derivatives(const Model& model, Data& data, const BasePose& base, const Vector5& q) {
+  (void)q;  // the angles enter through the values cached by forward_kinematics
   const Geometry& g = model.geometry;
-  const Matrix3 Ainv = data.A.inverse();
   const double c = std::cos(base.phi), s = std::sin(base.phi);
   Eigen::Matrix2d R2, dR2;
   R2 << c, -s, s, c;
   dR2 << -s, -c, c, -s;
-  Vector3 bi[3], dbi[3];
-  for (int i = 0; i < 3; ++i) {
-    const Vector3 dir = limb_direction(i);
-    const double ci = std::cos(q[2 + i]), si = std::sin(q[2 + i]);
-    bi[i] = g.b * Vector3(ci * dir.x(), ci * dir.y(), si);
-    dbi[i] = g.b * Vector3(-si * dir.x(), -si * dir.y(), ci);
-  }
+  detail::DeltaJacobians<double> DJ{data.A, data.B, data.Jp, data.det_a};
   const double rd = g.r / g.d;
   for (int k = 0; k < 3; ++k) {
+    detail::delta_jacobian_derivative<double>(g, data.cos_theta, data.sin_theta, DJ, k, data.dJp[k]);
     const Vector3 dp = data.Jp.col(k);  // dp/dth_k
-    Matrix3 dA;
-    Vector3 dB;
-    for (int i = 0; i < 3; ++i) {
-      const Vector3 dlink = dp - (i == k ? dbi[i] : Vector3::Zero());
-      dA.row(i) = dlink.transpose();
-      const Vector3 link = data.A.row(i).transpose();
-      dB[i] = dlink.dot(dbi[i]) + (i == k ? link.dot(-bi[i]) : 0.0);
-    }
-    // A Jp = diag(B)  =>  dJp = A^{-1} (diag(dB) - dA Jp).
-    data.dJp[k] = Ainv * (Matrix3(dB.asDiagonal()) - dA * data.Jp);
     Matrix4x5& dJ = data.dJ[k];
     dJ.setZero();
     const Eigen::Vector2d dleft(rd * dp.y(), -rd * dp.x());

@@ -22,6 +22,7 @@ const char* to_string(DynamicsVariant v) {
   switch (v) {
     case DynamicsVariant::coupled: return "coupled";
     case DynamicsVariant::thesis: return "thesis";
+    case DynamicsVariant::thesis_simplified: return "thesis_simplified";
   }
   return "?";
 }

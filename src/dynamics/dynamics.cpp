@@ -1,0 +1,130 @@
+#include "mpm/dynamics/dynamics.hpp"
+
+#include <unsupported/Eigen/AutoDiff>
+#include <cmath>
+
+#include "kane.hpp"
+#include "mpm/io/error.hpp"
+
+namespace mpm {
+namespace {
+
+using Elements = detail::MassElements<double>;
+
+void build_or_throw(const Model& model, const Vector5& q, const Vector5& qd, Elements& E) {
+  if (!q.allFinite() || !qd.allFinite())
+    throw InputError("dynamics", "non-finite joint position or velocity");
+  if (!detail::build_mass_elements<double>(model, q.tail<3>(), qd, E))
+    throw InputError("dynamics", "the Delta cannot be assembled at th = (" +
+                                     std::to_string(q[2]) + ", " + std::to_string(q[3]) + ", " +
+                                     std::to_string(q[4]) + ")");
+}
+
+}  // namespace
+
+Vector5 friction_torque(const Model& model, const Vector5& qd) {
+  const Friction& f = model.friction;
+  Vector5 out;
+  for (int i = 0; i < 5; ++i)
+    out[i] = f.viscous[i] * qd[i] + f.coulomb[i] * std::tanh(qd[i] / f.coulomb_velocity);
+  return out;
+}
+
+const Vector5& inverse_dynamics(const Model& model, DynamicsData& data, const Vector5& q,
+                                const Vector5& qd, const Vector5& qdd) {
+  Elements E;
+  build_or_throw(model, q, qd, E);
+  data.friction = friction_torque(model, qd);
+  data.tau = detail::model_tau<double>(model, E, q.tail<3>(), qdd, model.gravity) + data.friction;
+  return data.tau;
+}
+
+namespace {
+// tau is affine in qddot and in gravity: read M, c and g off the same mass elements.
+void terms_from_elements(const Model& model, const Elements& E, const Vector3& th, DynamicsData& data) {
+  const Vector5 zero = Vector5::Zero();
+  data.coriolis = detail::model_tau<double>(model, E, th, zero, 0.0);
+  data.gravity = detail::model_tau<double>(model, E, th, zero, model.gravity) - data.coriolis;
+  for (int j = 0; j < 5; ++j)
+    data.M.col(j) = detail::model_tau<double>(model, E, th, Vector5::Unit(j), 0.0) - data.coriolis;
+}
+}  // namespace
+
+void dynamics_terms(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd) {
+  Elements E;
+  build_or_throw(model, q, qd, E);
+  terms_from_elements(model, E, q.tail<3>(), data);
+  data.friction = friction_torque(model, qd);
+}
+
+const Matrix5& mass_matrix(const Model& model, DynamicsData& data, const Vector5& q) {
+  Elements E;
+  build_or_throw(model, q, Vector5::Zero(), E);
+  const Vector3 th = q.tail<3>();
+  const Vector5 c0 = detail::model_tau<double>(model, E, th, Vector5::Zero(), 0.0);
+  for (int j = 0; j < 5; ++j)
+    data.M.col(j) = detail::model_tau<double>(model, E, th, Vector5::Unit(j), 0.0) - c0;
+  return data.M;
+}
+
+const Vector5& forward_dynamics(const Model& model, DynamicsData& data, const Vector5& q,
+                                const Vector5& qd, const Vector5& tau) {
+  if (!tau.allFinite()) throw InputError("forward dynamics", "non-finite torque");
+  dynamics_terms(model, data, q, qd);
+  const Vector5 rhs = tau - data.coriolis - data.gravity - data.friction;
+  if (model.dynamics == DynamicsVariant::coupled)
+    data.qdd = data.M.llt().solve(rhs);
+  else  // the thesis variants' M is not symmetric
+    data.qdd = data.M.partialPivLu().solve(rhs);
+  return data.qdd;
+}
+
+void inverse_dynamics_derivatives(const Model& model, DynamicsData& data, const Vector5& q,
+                                  const Vector5& qd, const Vector5& qdd) {
+  using AD = Eigen::AutoDiffScalar<Eigen::Matrix<double, 8, 1>>;
+  // Seeds: directions 0..2 = th1..th3, 3..7 = qdot.
+  detail::Vec3<AD> th;
+  detail::Vec5<AD> qd_ad, qdd_ad;
+  for (int i = 0; i < 3; ++i) th[i] = AD(q[2 + i], 8, i);
+  for (int j = 0; j < 5; ++j) {
+    qd_ad[j] = AD(qd[j], 8, 3 + j);
+    qdd_ad[j] = AD(qdd[j]);
+    qdd_ad[j].derivatives().setZero();
+  }
+  if (!q.allFinite() || !qd.allFinite() || !qdd.allFinite())
+    throw InputError("dynamics", "non-finite joint position, velocity or acceleration");
+  detail::MassElements<AD> E;
+  if (!detail::build_mass_elements<AD>(model, th, qd_ad, E))
+    throw InputError("dynamics", "the Delta cannot be assembled");
+  const detail::Vec5<AD> tau = detail::model_tau<AD>(model, E, th, qdd_ad, model.gravity);
+  data.friction = friction_torque(model, qd);
+  data.dtau_ds.setZero();
+  for (int r = 0; r < 5; ++r) {
+    data.tau[r] = tau[r].value() + data.friction[r];
+    for (int k = 0; k < 3; ++k) data.dtau_ds(r, 5 + k) = tau[r].derivatives()[k];
+    for (int j = 0; j < 5; ++j) data.dtau_dqd(r, j) = tau[r].derivatives()[3 + j];
+  }
+  const Friction& f = model.friction;
+  for (int i = 0; i < 5; ++i) {
+    const double t = std::tanh(qd[i] / f.coulomb_velocity);
+    data.dtau_dqd(i, i) += f.viscous[i] + f.coulomb[i] * (1 - t * t) / f.coulomb_velocity;
+  }
+  data.dtau_dqdd = mass_matrix(model, data, q);
+}
+
+Energy energy(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd) {
+  Elements E;
+  build_or_throw(model, q, qd, E);
+  Model coupled = model;
+  coupled.dynamics = DynamicsVariant::coupled;
+  const Vector3 th = q.tail<3>();
+  const Vector5 c0 = detail::model_tau<double>(coupled, E, th, Vector5::Zero(), 0.0);
+  for (int j = 0; j < 5; ++j)
+    data.M.col(j) = detail::model_tau<double>(coupled, E, th, Vector5::Unit(j), 0.0) - c0;
+  Energy en;
+  en.kinetic = 0.5 * qd.dot(data.M * qd);
+  for (int k = 0; k < Elements::kPoints; ++k) en.potential += model.gravity * E.mass[k] * E.r[k].z();
+  return en;
+}
+
+}  // namespace mpm

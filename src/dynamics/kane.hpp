@@ -1,0 +1,179 @@
+#pragma once
+// Kane's equations of the MPM, templated on the scalar (double, or an autodiff scalar for the
+// exact derivatives). Internal header of src/dynamics. Frame: M (the base frame: origin M on the
+// floor, X_M forward, z up); every vector below is expressed in it. The base twist is
+// (v, omega) = ((r/2)(qdL + qdR), (r/d)(qdR - qdL)); M accelerates at (vdot, v omega, 0).
+#include <Eigen/Dense>
+
+#include "mpm/kinematics/detail/delta_impl.hpp"
+#include "mpm/model/model.hpp"
+
+namespace mpm::detail {
+
+template <class S>
+using Vec5 = Eigen::Matrix<S, 5, 1>;
+template <class S>
+using Mat35 = Eigen::Matrix<S, 3, 5>;
+
+/// Every mass element with its partial velocities V (v = V qdot), the acceleration at qddot = 0
+/// (beta; gravity not included), and for rotating bodies the inertia tensor, partial angular
+/// velocities W, angular velocity w and angular acceleration at qddot = 0.
+template <class S>
+struct MassElements {
+  static constexpr int kPoints = 11;  // cart A, platform P, C_1..3, B_1..3, lower-link centres G_1..3
+  static constexpr int kBodies = 5;   // cart, platform, lower links 1..3 (wheels handled apart)
+  double mass[kPoints];
+  Vec3<S> r[kPoints];
+  Mat35<S> V[kPoints];
+  Vec3<S> beta[kPoints];
+  Mat3<S> I[kBodies];
+  Mat35<S> W[kBodies];
+  Vec3<S> w[kBodies];
+  Vec3<S> alpha0[kBodies];
+  Vec3<S> platform;        // ^B p
+  Mat3<S> Jp;
+};
+
+template <class S>
+Vec3<S> z_cross(const Vec3<S>& a) {
+  return Vec3<S>(-a.y(), a.x(), S(0.0));
+}
+
+/// Builds the mass elements at (th, qd). Returns false if the Delta cannot be assembled.
+template <class S>
+bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& qd,
+                         MassElements<S>& E) {
+  using std::cos;
+  using std::sin;
+  const Geometry& g = model.geometry;
+  const Inertia& in = model.inertia;
+  Vec3<S> c, sn;
+  for (int i = 0; i < 3; ++i) {
+    c[i] = cos(th[i]);
+    sn[i] = sin(th[i]);
+  }
+  Vec3<S> p;
+  if (delta_fk<S>(g, c, sn, p) != FkCode::ok) return false;
+  DeltaJacobians<S> DJ;
+  delta_jacobians<S>(g, c, sn, p, DJ);
+  E.platform = p;
+  E.Jp = DJ.Jp;
+  const Vec3<S> thd = qd.template tail<3>();
+  // Jpdot thd = sum_k (dJp/dth_k thd_k) thd
+  Mat3<S> Jpdot = Mat3<S>::Zero();
+  for (int k = 0; k < 3; ++k) {
+    Mat3<S> dJp;
+    delta_jacobian_derivative<S>(g, c, sn, DJ, k, dJp);
+    Jpdot += dJp * thd[k];
+  }
+  const Vec3<S> p_bias = Jpdot * thd;
+
+  // Base rows: v = Vv qd, omega = Vw qd.
+  Eigen::Matrix<double, 1, 5> Vv, Vw;
+  Vv << 0.5 * g.r, 0.5 * g.r, 0, 0, 0;
+  Vw << -g.r / g.d, g.r / g.d, 0, 0, 0;
+  const S v = Vv.cast<S>().dot(qd.transpose());
+  const S om = Vw.cast<S>().dot(qd.transpose());
+  const Vec3<S> ex(S(1.0), S(0.0), S(0.0)), ez(S(0.0), S(0.0), S(1.0));
+
+  // A point at r with Delta Jacobian Jr (3x3) and bias rddot0 = Jrdot thd.
+  auto point = [&](int k, double m, const Vec3<S>& r, const Mat3<S>& Jr, const Vec3<S>& rdd0) {
+    E.mass[k] = m;
+    E.r[k] = r;
+    Mat35<S>& V = E.V[k];
+    V.col(0) = ex * S(Vv[0]) + z_cross<S>(r) * S(Vw[0]);
+    V.col(1) = ex * S(Vv[1]) + z_cross<S>(r) * S(Vw[1]);
+    V.template rightCols<3>() = Jr;
+    const Vec3<S> rd = Jr * thd;
+    const Vec3<S> rxy(r.x(), r.y(), S(0.0));
+    E.beta[k] = Vec3<S>(S(0.0), v * om, S(0.0)) - om * om * rxy + S(2.0) * om * z_cross<S>(rd) + rdd0;
+  };
+  const Vec3<S> B0(S(-g.l_b), S(0.0), S(g.h));
+  point(0, in.m_c, Vec3<S>(S(-g.l_a), S(0.0), S(0.0)), Mat3<S>::Zero(), Vec3<S>::Zero());
+  point(1, in.m_p, B0 + p, DJ.Jp, p_bias);
+  for (int i = 0; i < 3; ++i) {
+    const Vec3<S> ci(S(g.u * kDirX[i]), S(g.u * kDirY[i]), S(0.0));
+    point(2 + i, in.m_a, B0 + p + ci, DJ.Jp, p_bias);
+  }
+  for (int i = 0; i < 3; ++i) {
+    Vec3<S> bi, dbi;
+    lower_link<S>(g, i, c[i], sn[i], bi, dbi);
+    const Vec3<S> Ai = B0 + Vec3<S>(S(g.e * kDirX[i]), S(g.e * kDirY[i]), S(0.0));
+    Mat3<S> Jr = Mat3<S>::Zero();
+    Jr.col(i) = dbi;
+    const S thd2 = thd[i] * thd[i];
+    point(5 + i, in.m_a, Ai + bi, Jr, -bi * thd2);
+    Jr.col(i) = dbi * S(0.5);
+    point(8 + i, in.m_b, Ai + bi * S(0.5), Jr, -bi * (S(0.5) * thd2));
+    // Lower link as a thin uniform rod: inertia m b^2/12 (1 - u u^T) about its centre,
+    // spinning at omega e_z + thd_i k_i with k_i = dir_i x e_z fixed in M.
+    const Vec3<S> ki(S(kDirY[i]), S(-kDirX[i]), S(0.0));
+    const Vec3<S> uhat = bi / S(g.b);
+    E.I[2 + i] = S(in.m_b * g.b * g.b / 12.0) * (Mat3<S>::Identity() - uhat * uhat.transpose());
+    E.W[2 + i].setZero();
+    E.W[2 + i].row(2) = Vw.cast<S>();
+    E.W[2 + i].col(2 + i) += ki;
+    E.w[2 + i] = ez * om + ki * thd[i];
+    E.alpha0[2 + i] = z_cross<S>(ki) * (thd[i] * om);
+  }
+  for (int b = 0; b < 2; ++b) {
+    E.I[b] = Mat3<S>::Zero();
+    E.I[b](2, 2) = S(b == 0 ? in.I_c : in.I_p);
+    E.W[b].setZero();
+    E.W[b].row(2) = Vw.cast<S>();
+    E.w[b] = ez * om;
+    E.alpha0[b] = Vec3<S>::Zero();
+  }
+  return true;
+}
+
+/// Generalised inertia + gravity forces of the coupled model (no friction).
+template <class S>
+Vec5<S> coupled_tau(const Model& model, const MassElements<S>& E, const Vec5<S>& qdd, double grav) {
+  const Vec3<S> gz(S(0.0), S(0.0), S(grav));
+  Vec5<S> tau = Vec5<S>::Zero();
+  for (int k = 0; k < MassElements<S>::kPoints; ++k)
+    tau += E.V[k].transpose() * ((E.V[k] * qdd + E.beta[k] + gz) * S(E.mass[k]));
+  for (int b = 0; b < MassElements<S>::kBodies; ++b) {
+    const Vec3<S> Iw = E.I[b] * E.w[b];
+    tau += E.W[b].transpose() * (E.I[b] * (E.W[b] * qdd + E.alpha0[b]) + E.w[b].cross(Iw));
+  }
+  // Wheels: I_f about the axle; their yaw inertia is part of the cart.
+  tau[0] += S(model.inertia.I_f) * qdd[0];
+  tau[1] += S(model.inertia.I_f) * qdd[1];
+  return tau;
+}
+
+/// The thesis's model (Ch. 5, sign of lambda fixed, ERRATA D3): tau = H qdd + G, plus for the
+/// `thesis` variant the platform load (m_p + 3 m_a)(a_P + g e_z) through Jp^T on the Delta joints.
+template <class S>
+Vec5<S> thesis_tau(const Model& model, const MassElements<S>& E, const Vec3<S>& th,
+                   const Vec5<S>& qdd, double grav, bool with_constraint_forces) {
+  using std::cos;
+  const Geometry& g = model.geometry;
+  const Inertia& in = model.inertia;
+  Vec5<S> tau;
+  tau[0] = S(in.I_f) * qdd[0];
+  tau[1] = S(in.I_f) * qdd[1];
+  const double H = (in.m_b / 3 + in.m_a) * g.b * g.b;
+  for (int i = 0; i < 3; ++i)
+    tau[2 + i] = S(H) * qdd[2 + i] + S((in.m_b / 2 + in.m_a) * grav * g.b) * cos(th[i]);
+  if (with_constraint_forces) {
+    const Vec3<S> aP = E.V[1] * qdd + E.beta[1] + Vec3<S>(S(0.0), S(0.0), S(grav));
+    tau.template tail<3>() += E.Jp.transpose() * (aP * S(in.m_p + 3 * in.m_a));
+  }
+  return tau;
+}
+
+template <class S>
+Vec5<S> model_tau(const Model& model, const MassElements<S>& E, const Vec3<S>& th,
+                  const Vec5<S>& qdd, double grav) {
+  switch (model.dynamics) {
+    case DynamicsVariant::coupled: return coupled_tau<S>(model, E, qdd, grav);
+    case DynamicsVariant::thesis: return thesis_tau<S>(model, E, th, qdd, grav, true);
+    case DynamicsVariant::thesis_simplified: return thesis_tau<S>(model, E, th, qdd, grav, false);
+  }
+  return Vec5<S>::Zero();
+}
+
+}  // namespace mpm::detail
