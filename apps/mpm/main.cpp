@@ -187,8 +187,9 @@ int main(int argc, char** argv) {
         for (auto b : ik.branch) br.push_back(b == mpm::LimbBranch::working ? "working" : "other");
         j["branch"] = br;
       } else {
-        j["reason"] = std::string("limb ") + std::to_string(ik.failed_limb + 1) + ": " +
-                      mpm::to_string(ik.failure);
+        j["reason"] = ik.failed_limb >= 0 ? std::string("limb ") + std::to_string(ik.failed_limb + 1) +
+                                                ": " + mpm::to_string(ik.failure)
+                                          : std::string(mpm::to_string(ik.failure));
       }
       print(j, ik_opt.json, [&] {
         if (ik.reachable)

@@ -18,6 +18,8 @@ const char* to_string(IkFailure f) {
     case IkFailure::out_of_reach: return "out of reach of the limb";
     case IkFailure::joint_limit: return "outside the joint limits";
     case IkFailure::not_finite: return "non-finite input";
+    case IkFailure::assembly_mode:
+      return "below the plane of the sphere centres (the other assembly mode)";
   }
   return "?";
 }
@@ -84,6 +86,21 @@ DeltaIkResult delta_ik(const Model& model, const Vector3& platform) {
       res.failed_limb = i;
       return res;
     }
+  }
+  // Each limb alone cannot tell the two assembly modes apart: require P above the plane of the
+  // sphere centres, the mode delta_fk returns, so that delta_fk(delta_ik(p)) = p.
+  const Geometry& g = model.geometry;
+  Vector3 s[3];
+  for (int i = 0; i < 3; ++i) {
+    const double rad = g.e - g.u + g.b * std::cos(res.theta[i]);
+    s[i] = Vector3(rad * kDirX[i], rad * kDirY[i], g.b * std::sin(res.theta[i]));
+  }
+  Vector3 n = (s[1] - s[0]).cross(s[2] - s[0]);
+  if (n.z() < 0) n = -n;
+  if (n.dot(platform - s[0]) < -1e-12 * n.norm() * g.a) {
+    res.failure = IkFailure::assembly_mode;
+    res.failed_limb = -1;
+    return res;
   }
   res.reachable = true;
   return res;

@@ -22,6 +22,7 @@ enum class IkFailure {
   out_of_reach,  ///< |K| > R: the sphere of the upper link misses the lower link circle
   joint_limit,   ///< both roots lie outside [q_min, q_max] of the limb
   not_finite,    ///< the input has NaN or inf
+  assembly_mode, ///< every limb reaches, but P lies below the plane of the sphere centres
 };
 const char* to_string(IkFailure f);
 
@@ -30,7 +31,7 @@ struct DeltaIkResult {
   Vector3 theta = Vector3::Zero();  ///< (th1, th2, th3); meaningful only if reachable
   std::array<LimbBranch, 3> branch{LimbBranch::working, LimbBranch::working, LimbBranch::working};
   IkFailure failure = IkFailure::none;
-  int failed_limb = -1;  ///< 0..2 when !reachable
+  int failed_limb = -1;  ///< 0..2 when a limb failed (-1 for assembly_mode)
 };
 
 /// Both closed-form roots of one limb, without joint limits (nullopt-like: returns false if
