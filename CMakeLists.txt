@@ -47,6 +47,9 @@ add_library(mpm
   src/kinematics/redundancy.cpp
   src/kinematics/workspace.cpp
   src/dynamics/dynamics.cpp
+  src/trajectory/cycloid.cpp
+  src/control/task_space.cpp
+  src/control/simulation.cpp
   ${CMAKE_BINARY_DIR}/generated/embedded_robot.cpp)
 add_library(mpm::mpm ALIAS mpm)
 set_target_properties(mpm PROPERTIES EXPORT_NAME mpm OUTPUT_NAME mpmplan)

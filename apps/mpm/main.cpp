@@ -11,6 +11,9 @@
 #include "mpm/io/robot_yaml.hpp"
 #include "mpm/kinematics/kinematics.hpp"
 #include "mpm/kinematics/workspace.hpp"
+#include "mpm/control/simulation.hpp"
+#include "mpm/dynamics/dynamics.hpp"
+#include "mpm/trajectory/cycloid.hpp"
 
 namespace {
 
@@ -121,6 +124,47 @@ int main(int argc, char** argv) {
   ws_cmd->add_option("--resolution", ws_resolution, "grid points per axis (2..400)");
   ws_cmd->add_flag("--summary", ws_summary, "omit the list of points");
 
+  // --- profile -------------------------------------------------------------------------------
+  Common pr_opt;
+  std::vector<double> pr_from, pr_to;
+  int pr_samples = 81;
+  CLI::App* pr_cmd = app.add_subcommand(
+      "profile", "minimum-time cycloidal profile between two configurations, with its torques");
+  add_common(pr_cmd, pr_opt);
+  pr_cmd->add_option("--from", pr_from, "start thL thR th1 th2 th3 (rad)")->expected(5)->required();
+  pr_cmd->add_option("--to", pr_to, "goal thL thR th1 th2 th3 (rad)")->expected(5)->required();
+  pr_cmd->add_option("--samples", pr_samples, "number of samples including both ends (default 81)");
+
+  // --- dynamics ------------------------------------------------------------------------------
+  Common dy_opt;
+  std::vector<double> dy_joints, dy_qd{0, 0, 0, 0, 0}, dy_qdd{0, 0, 0, 0, 0}, dy_base{0, 0, 0};
+  CLI::App* dy_cmd = app.add_subcommand(
+      "dynamics", "inverse dynamics, mass matrix, gravity, Coriolis and energy at one state");
+  add_common(dy_cmd, dy_opt);
+  dy_cmd->add_option("--joints", dy_joints, "thL thR th1 th2 th3 (rad)")->expected(5)->required();
+  dy_cmd->add_option("--qd", dy_qd, "joint rates x5 (rad/s; default 0)")->expected(5);
+  dy_cmd->add_option("--qdd", dy_qdd, "joint accelerations x5 (rad/s^2; default 0)")->expected(5);
+  dy_cmd->add_option("--base", dy_base, "base pose xm ym phim (the dynamics do not depend on it)")->expected(3);
+
+  // --- simulate ------------------------------------------------------------------------------
+  Common si_opt;
+  std::string si_scenario = "line";
+  mpm::SimulationOptions si;
+  CLI::App* si_cmd = app.add_subcommand(
+      "simulate", "closed-loop task-space control of the thesis scenarios (RK4)");
+  add_common(si_cmd, si_opt);
+  si_cmd->add_option("--scenario", si_scenario, "line | parabola | hold")
+      ->check(CLI::IsMember({"line", "parabola", "hold"}));
+  si_cmd->add_option("--duration", si.duration, "seconds (default 10)");
+  si_cmd->add_option("--kp", si.gains.kp, "K_P = kp I (default 25)");
+  si_cmd->add_option("--kd", si.gains.kd, "K_D = kd I (default 10)");
+  si_cmd->add_option("--dt", si.dt, "RK4 step (default 0.001 s)");
+  si_cmd->add_option("--self-motion", si.self_motion_rate,
+                     "constant secondary rate qdot_s per joint (thesis Fig. 5.6/5.7: 0.001, 0.0001)");
+  si_cmd->add_option("--joint-limit-gain", si.joint_limit_gain,
+                     "gain of the joint-limit-avoidance secondary task (default 200)");
+  si_cmd->add_option("--sample-every", si.sample_every, "record every k-th step (default 10)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -207,6 +251,122 @@ int main(int argc, char** argv) {
                   << fmt_vec(j["box_min"]) << " .. " << fmt_vec(j["box_max"]) << "\n"
                   << "condition number of J in [" << j["condition_number_min"] << ", "
                   << j["condition_number_max"] << "]\n";
+      });
+    } else if (*pr_cmd) {
+      const mpm::Model model = resolve_model(pr_opt);
+      require_finite(pr_from, "--from");
+      require_finite(pr_to, "--to");
+      mpm::Vector5 qa, qb;
+      for (int i = 0; i < 5; ++i) {
+        qa[i] = pr_from[i];
+        qb[i] = pr_to[i];
+      }
+      const mpm::CycloidProfile prof = mpm::cycloid_min_time(model, qa, qb, "--from", "--to");
+      const mpm::ProfileTorques tq = mpm::profile_torques(model, prof, pr_samples);
+      nlohmann::json j;
+      j["duration"] = prof.duration;
+      j["per_joint"] = mpm::json_vector(prof.per_joint);
+      static const char* names[5] = {"thL", "thR", "th1", "th2", "th3"};
+      j["binding"] = {{"joint", prof.binding_joint >= 0 ? names[prof.binding_joint] : "none"},
+                      {"limit", mpm::to_string(prof.binding_limit)}};
+      j["torque_feasible"] = tq.feasible;
+      j["max_abs_tau"] = mpm::json_vector(tq.max_abs_tau);
+      j["clamped_samples"] = tq.clamped_samples;
+      j["max_torque_excess"] = mpm::json_vector(tq.max_excess);
+      nlohmann::json samples = nlohmann::json::array();
+      for (const mpm::ProfileSample& sm : tq.samples) {
+        nlohmann::json cl = nlohmann::json::array();
+        for (bool c : sm.clamped) cl.push_back(c);
+        samples.push_back({{"t", sm.t},
+                           {"q", mpm::json_vector(sm.state.q)},
+                           {"qd", mpm::json_vector(sm.state.qd)},
+                           {"qdd", mpm::json_vector(sm.state.qdd)},
+                           {"qddd", mpm::json_vector(sm.state.qddd)},
+                           {"tau", mpm::json_vector(sm.tau)},
+                           {"tau_clamped", mpm::json_vector(sm.tau_clamped)},
+                           {"clamped", cl}});
+      }
+      j["samples"] = std::move(samples);
+      print(j, pr_opt.json, [&] {
+        std::cout << "duration T = " << prof.duration << " s (binding: joint "
+                  << j["binding"]["joint"].get<std::string>() << ", "
+                  << j["binding"]["limit"].get<std::string>() << " limit)\n"
+                  << "per joint T_j = " << fmt_vec(j["per_joint"]) << "\n"
+                  << "max |tau| = " << fmt_vec(j["max_abs_tau"]) << " N m; "
+                  << (tq.feasible ? "within the torque limits" : "CLAMPED to the torque limits") << "\n";
+      });
+    } else if (*dy_cmd) {
+      const mpm::Model model = resolve_model(dy_opt);
+      const mpm::Vector5 q = joints_arg(dy_joints, model, "--joints");
+      require_finite(dy_qd, "--qd");
+      require_finite(dy_qdd, "--qdd");
+      (void)base_arg(dy_base, "--base");
+      mpm::Vector5 qd, qdd;
+      for (int i = 0; i < 5; ++i) {
+        qd[i] = dy_qd[i];
+        qdd[i] = dy_qdd[i];
+      }
+      mpm::DynamicsData dyn(model);
+      const mpm::Vector5 tau = mpm::inverse_dynamics(model, dyn, q, qd, qdd);
+      mpm::dynamics_terms(model, dyn, q, qd);
+      nlohmann::json j;
+      j["model"] = mpm::to_string(model.dynamics);
+      j["tau"] = mpm::json_vector(tau);
+      j["mass_matrix"] = mpm::json_matrix(dyn.M);
+      j["gravity"] = mpm::json_vector(dyn.gravity);
+      j["coriolis"] = mpm::json_vector(dyn.coriolis);
+      j["friction"] = mpm::json_vector(dyn.friction);
+      if (model.dynamics == mpm::DynamicsVariant::coupled) {
+        const mpm::Energy en = mpm::energy(model, dyn, q, qd);
+        j["energy"] = en.total();
+        j["kinetic_energy"] = en.kinetic;
+        j["potential_energy"] = en.potential;
+      } else {
+        j["energy"] = nullptr;  // the thesis variants have no consistent energy
+      }
+      print(j, dy_opt.json, [&] {
+        std::cout << "tau      = " << fmt_vec(j["tau"]) << " N m\n"
+                  << "gravity  = " << fmt_vec(j["gravity"]) << "\n"
+                  << "coriolis = " << fmt_vec(j["coriolis"]) << "\n"
+                  << "M =\n" << dyn.M << "\n";
+      });
+    } else if (*si_cmd) {
+      const mpm::Model model = resolve_model(si_opt);
+      si.scenario = si_scenario == "line"       ? mpm::Scenario::line
+                    : si_scenario == "parabola" ? mpm::Scenario::parabola
+                                                : mpm::Scenario::hold;
+      const mpm::SimulationResult r = mpm::simulate(model, si);
+      nlohmann::json j;
+      j["scenario"] = si_scenario;
+      j["duration"] = si.duration;
+      j["kp"] = si.gains.kp;
+      j["kd"] = si.gains.kd;
+      j["self_motion_rate"] = si.self_motion_rate;
+      j["max_position_error"] = r.max_position_error;
+      j["final_position_error"] = r.final_position_error;
+      j["final_heading_error"] = r.final_heading_error;
+      j["max_heading_error"] = r.max_heading_error;
+      j["max_condition_number"] = mpm::json_number(r.max_condition_number);
+      j["final_condition_number"] = mpm::json_number(r.final_condition_number);
+      nlohmann::json samples = nlohmann::json::array();
+      for (const mpm::SimulationSample& sm : r.samples)
+        samples.push_back({{"t", sm.t},
+                           {"base", {sm.base.x, sm.base.y, sm.base.phi}},
+                           {"q", mpm::json_vector(sm.q)},
+                           {"qd", mpm::json_vector(sm.qd)},
+                           {"tau", mpm::json_vector(sm.tau)},
+                           {"pose", mpm::json_vector(sm.pose)},
+                           {"pose_desired", mpm::json_vector(sm.pose_desired)},
+                           {"position_error", sm.position_error},
+                           {"heading_error", sm.heading_error},
+                           {"condition_number", mpm::json_number(sm.condition_number)}});
+      j["samples"] = std::move(samples);
+      print(j, si_opt.json, [&] {
+        std::cout << "scenario " << si_scenario << ", " << si.duration << " s: max position error "
+                  << r.max_position_error << " m, final " << r.final_position_error
+                  << " m, final heading error " << r.final_heading_error << " rad\n"
+                  << "condition number of J: max " << r.max_condition_number << ", final "
+                  << r.final_condition_number << "\n";
       });
     }
   } catch (const InputError& e) {
