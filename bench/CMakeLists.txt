@@ -1,3 +1,5 @@
 find_package(benchmark REQUIRED)
-add_executable(bench_kinematics timings-kinematics.cpp)
-target_link_libraries(bench_kinematics PRIVATE mpm benchmark::benchmark mpm_warnings)
+foreach(name kinematics dynamics)
+  add_executable(bench_${name} timings-${name}.cpp)
+  target_link_libraries(bench_${name} PRIVATE mpm benchmark::benchmark mpm_warnings)
+endforeach()

@@ -1,8 +1,10 @@
+// Eigen functors on the dual type must inline, or every scalar op becomes a call (5x slower).
+#define EIGEN_STRONG_INLINE inline __attribute__((always_inline))
 #include "mpm/dynamics/dynamics.hpp"
 
-#include <unsupported/Eigen/AutoDiff>
 #include <cmath>
 
+#include "dual.hpp"  // before kane.hpp: its value_of overloads must be visible there
 #include "kane.hpp"
 #include "mpm/io/error.hpp"
 
@@ -34,19 +36,30 @@ const Vector5& inverse_dynamics(const Model& model, DynamicsData& data, const Ve
                                 const Vector5& qd, const Vector5& qdd) {
   Elements E;
   build_or_throw(model, q, qd, E);
+  if (!qdd.allFinite()) throw InputError("dynamics", "non-finite joint acceleration");
   data.friction = friction_torque(model, qd);
   data.tau = detail::model_tau<double>(model, E, q.tail<3>(), qdd, model.gravity) + data.friction;
   return data.tau;
 }
 
 namespace {
+// M for the coupled model directly; for the thesis variants (not symmetric) read it off tau,
+// which is affine in qddot: M e_j = tau(e_j) - tau(0) at zero gravity (c0 = tau(0)).
+void fill_mass_matrix(const Model& model, const Elements& E, const Vector3& th, const Vector5& c0,
+                      Matrix5& M) {
+  if (model.dynamics == DynamicsVariant::coupled) {
+    M = detail::coupled_mass_matrix(model, E);
+    return;
+  }
+  for (int j = 0; j < 5; ++j) M.col(j) = detail::model_tau<double>(model, E, th, Vector5::Unit(j), 0.0) - c0;
+}
+
 // tau is affine in qddot and in gravity: read M, c and g off the same mass elements.
 void terms_from_elements(const Model& model, const Elements& E, const Vector3& th, DynamicsData& data) {
   const Vector5 zero = Vector5::Zero();
   data.coriolis = detail::model_tau<double>(model, E, th, zero, 0.0);
   data.gravity = detail::model_tau<double>(model, E, th, zero, model.gravity) - data.coriolis;
-  for (int j = 0; j < 5; ++j)
-    data.M.col(j) = detail::model_tau<double>(model, E, th, Vector5::Unit(j), 0.0) - data.coriolis;
+  fill_mass_matrix(model, E, th, data.coriolis, data.M);
 }
 }  // namespace
 
@@ -61,9 +74,10 @@ const Matrix5& mass_matrix(const Model& model, DynamicsData& data, const Vector5
   Elements E;
   build_or_throw(model, q, Vector5::Zero(), E);
   const Vector3 th = q.tail<3>();
-  const Vector5 c0 = detail::model_tau<double>(model, E, th, Vector5::Zero(), 0.0);
-  for (int j = 0; j < 5; ++j)
-    data.M.col(j) = detail::model_tau<double>(model, E, th, Vector5::Unit(j), 0.0) - c0;
+  const Vector5 c0 = model.dynamics == DynamicsVariant::coupled
+                         ? Vector5::Zero()
+                         : detail::model_tau<double>(model, E, th, Vector5::Zero(), 0.0);
+  fill_mass_matrix(model, E, th, c0, data.M);
   return data.M;
 }
 
@@ -81,46 +95,43 @@ const Vector5& forward_dynamics(const Model& model, DynamicsData& data, const Ve
 
 void inverse_dynamics_derivatives(const Model& model, DynamicsData& data, const Vector5& q,
                                   const Vector5& qd, const Vector5& qdd) {
-  using AD = Eigen::AutoDiffScalar<Eigen::Matrix<double, 8, 1>>;
+  using AD = detail::Dual<8>;
   // Seeds: directions 0..2 = th1..th3, 3..7 = qdot.
   detail::Vec3<AD> th;
-  detail::Vec5<AD> qd_ad, qdd_ad;
-  for (int i = 0; i < 3; ++i) th[i] = AD(q[2 + i], 8, i);
+  detail::Vec5<AD> qd_ad;
+  for (int i = 0; i < 3; ++i) th[i] = AD(q[2 + i], i);
   for (int j = 0; j < 5; ++j) {
-    qd_ad[j] = AD(qd[j], 8, 3 + j);
-    qdd_ad[j] = AD(qdd[j]);
-    qdd_ad[j].derivatives().setZero();
+    qd_ad[j] = AD(qd[j], 3 + j);
   }
   if (!q.allFinite() || !qd.allFinite() || !qdd.allFinite())
     throw InputError("dynamics", "non-finite joint position, velocity or acceleration");
   detail::MassElements<AD> E;
   if (!detail::build_mass_elements<AD>(model, th, qd_ad, E))
     throw InputError("dynamics", "the Delta cannot be assembled");
-  const detail::Vec5<AD> tau = detail::model_tau<AD>(model, E, th, qdd_ad, model.gravity);
+  const detail::Vec5<AD> tau = detail::model_tau<AD>(model, E, th, qdd, model.gravity);
   data.friction = friction_torque(model, qd);
   data.dtau_ds.setZero();
   for (int r = 0; r < 5; ++r) {
-    data.tau[r] = tau[r].value() + data.friction[r];
-    for (int k = 0; k < 3; ++k) data.dtau_ds(r, 5 + k) = tau[r].derivatives()[k];
-    for (int j = 0; j < 5; ++j) data.dtau_dqd(r, j) = tau[r].derivatives()[3 + j];
+    data.tau[r] = tau[r].v + data.friction[r];
+    for (int k = 0; k < 3; ++k) data.dtau_ds(r, 5 + k) = tau[r].d[k];
+    for (int j = 0; j < 5; ++j) data.dtau_dqd(r, j) = tau[r].d[3 + j];
   }
   const Friction& f = model.friction;
   for (int i = 0; i < 5; ++i) {
     const double t = std::tanh(qd[i] / f.coulomb_velocity);
     data.dtau_dqd(i, i) += f.viscous[i] + f.coulomb[i] * (1 - t * t) / f.coulomb_velocity;
   }
-  data.dtau_dqdd = mass_matrix(model, data, q);
+  if (model.dynamics == DynamicsVariant::coupled)
+    data.M = detail::coupled_mass_matrix(model, E);
+  else
+    mass_matrix(model, data, q);
+  data.dtau_dqdd = data.M;
 }
 
 Energy energy(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd) {
   Elements E;
   build_or_throw(model, q, qd, E);
-  Model coupled = model;
-  coupled.dynamics = DynamicsVariant::coupled;
-  const Vector3 th = q.tail<3>();
-  const Vector5 c0 = detail::model_tau<double>(coupled, E, th, Vector5::Zero(), 0.0);
-  for (int j = 0; j < 5; ++j)
-    data.M.col(j) = detail::model_tau<double>(coupled, E, th, Vector5::Unit(j), 0.0) - c0;
+  data.M = detail::coupled_mass_matrix(model, E);
   Energy en;
   en.kinetic = 0.5 * qd.dot(data.M * qd);
   for (int k = 0; k < Elements::kPoints; ++k) en.potential += model.gravity * E.mass[k] * E.r[k].z();

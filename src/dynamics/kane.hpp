@@ -61,9 +61,10 @@ bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& q
   const Vec3<S> thd = qd.template tail<3>();
   // Jpdot thd = sum_k (dJp/dth_k thd_k) thd
   Mat3<S> Jpdot = Mat3<S>::Zero();
+  const Mat3<S> A_inv = delta_A_inverse<S>(DJ);
   for (int k = 0; k < 3; ++k) {
     Mat3<S> dJp;
-    delta_jacobian_derivative<S>(g, c, sn, DJ, k, dJp);
+    delta_jacobian_derivative<S>(g, c, sn, DJ, A_inv, k, dJp);
     Jpdot += dJp * thd[k];
   }
   const Vec3<S> p_bias = Jpdot * thd;
@@ -81,12 +82,18 @@ bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& q
     E.mass[k] = m;
     E.r[k] = r;
     Mat35<S>& V = E.V[k];
-    V.col(0) = ex * S(Vv[0]) + z_cross<S>(r) * S(Vw[0]);
-    V.col(1) = ex * S(Vv[1]) + z_cross<S>(r) * S(Vw[1]);
+    // Column j: Vv_j e_x + Vw_j e_z x r (wheels), then Jr (Delta).
+    for (int j = 0; j < 2; ++j) {
+      V(0, j) = -r.y() * Vw[j] + Vv[j];
+      V(1, j) = r.x() * Vw[j];
+      V(2, j) = S(0.0);
+    }
     V.template rightCols<3>() = Jr;
     const Vec3<S> rd = Jr * thd;
-    const Vec3<S> rxy(r.x(), r.y(), S(0.0));
-    E.beta[k] = Vec3<S>(S(0.0), v * om, S(0.0)) - om * om * rxy + S(2.0) * om * z_cross<S>(rd) + rdd0;
+    // beta = (0, v om, 0) - om^2 (r_x, r_y, 0) + 2 om e_z x rd + rdd0
+    const S om2 = om * om, two_om = om * 2.0;
+    E.beta[k] = Vec3<S>(rdd0.x() - om2 * r.x() - two_om * rd.y(),
+                        rdd0.y() + v * om - om2 * r.y() + two_om * rd.x(), rdd0.z());
   };
   const Vec3<S> B0(S(-g.l_b), S(0.0), S(g.h));
   point(0, in.m_c, Vec3<S>(S(-g.l_a), S(0.0), S(0.0)), Mat3<S>::Zero(), Vec3<S>::Zero());
@@ -129,35 +136,59 @@ bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& q
 
 /// Generalised inertia + gravity forces of the coupled model (no friction).
 template <class S>
-Vec5<S> coupled_tau(const Model& model, const MassElements<S>& E, const Vec5<S>& qdd, double grav) {
-  const Vec3<S> gz(S(0.0), S(0.0), S(grav));
+Vec5<S> coupled_tau(const Model& model, const MassElements<S>& E, const Vec5<double>& qdd, double grav) {
   Vec5<S> tau = Vec5<S>::Zero();
-  for (int k = 0; k < MassElements<S>::kPoints; ++k)
-    tau += E.V[k].transpose() * ((E.V[k] * qdd + E.beta[k] + gz) * S(E.mass[k]));
+  for (int k = 0; k < MassElements<S>::kPoints; ++k) {
+    Vec3<S> f = E.V[k] * qdd + E.beta[k];  // acceleration (V * double vector: cheap)
+    f.z() += grav;
+    tau.noalias() += E.V[k].transpose() * (f * E.mass[k]);
+  }
   for (int b = 0; b < MassElements<S>::kBodies; ++b) {
     const Vec3<S> Iw = E.I[b] * E.w[b];
     tau += E.W[b].transpose() * (E.I[b] * (E.W[b] * qdd + E.alpha0[b]) + E.w[b].cross(Iw));
   }
   // Wheels: I_f about the axle; their yaw inertia is part of the cart.
-  tau[0] += S(model.inertia.I_f) * qdd[0];
-  tau[1] += S(model.inertia.I_f) * qdd[1];
+  tau[0] += model.inertia.I_f * qdd[0];
+  tau[1] += model.inertia.I_f * qdd[1];
   return tau;
+}
+
+inline double value_of(double x) { return x; }
+
+/// M = sum_k m_k V_k^T V_k + sum_b W_b^T I_b W_b + I_f (wheels) of the coupled model: the
+/// coefficient of qddot in coupled_tau, assembled directly (from the values, for any scalar).
+template <class S>
+Eigen::Matrix<double, 5, 5> coupled_mass_matrix(const Model& model, const MassElements<S>& E) {
+  auto val = [](const auto& m) { return m.unaryExpr([](const S& x) { return value_of(x); }).eval(); };
+  Eigen::Matrix<double, 5, 5> M = Eigen::Matrix<double, 5, 5>::Zero();
+  for (int k = 0; k < MassElements<S>::kPoints; ++k) {
+    const Eigen::Matrix<double, 3, 5> V = val(E.V[k]);
+    M.noalias() += E.mass[k] * V.transpose() * V;
+  }
+  for (int b = 0; b < MassElements<S>::kBodies; ++b) {
+    const Eigen::Matrix<double, 3, 5> W = val(E.W[b]);
+    const Eigen::Matrix3d I = val(E.I[b]);
+    M.noalias() += W.transpose() * I * W;
+  }
+  M(0, 0) += model.inertia.I_f;
+  M(1, 1) += model.inertia.I_f;
+  return M;
 }
 
 /// The thesis's model (Ch. 5, sign of lambda fixed, ERRATA D3): tau = H qdd + G, plus for the
 /// `thesis` variant the platform load (m_p + 3 m_a)(a_P + g e_z) through Jp^T on the Delta joints.
 template <class S>
 Vec5<S> thesis_tau(const Model& model, const MassElements<S>& E, const Vec3<S>& th,
-                   const Vec5<S>& qdd, double grav, bool with_constraint_forces) {
+                   const Vec5<double>& qdd, double grav, bool with_constraint_forces) {
   using std::cos;
   const Geometry& g = model.geometry;
   const Inertia& in = model.inertia;
   Vec5<S> tau;
-  tau[0] = S(in.I_f) * qdd[0];
-  tau[1] = S(in.I_f) * qdd[1];
+  tau[0] = S(in.I_f * qdd[0]);
+  tau[1] = S(in.I_f * qdd[1]);
   const double H = (in.m_b / 3 + in.m_a) * g.b * g.b;
   for (int i = 0; i < 3; ++i)
-    tau[2 + i] = S(H) * qdd[2 + i] + S((in.m_b / 2 + in.m_a) * grav * g.b) * cos(th[i]);
+    tau[2 + i] = S(H * qdd[2 + i]) + S((in.m_b / 2 + in.m_a) * grav * g.b) * cos(th[i]);
   if (with_constraint_forces) {
     const Vec3<S> aP = E.V[1] * qdd + E.beta[1] + Vec3<S>(S(0.0), S(0.0), S(grav));
     tau.template tail<3>() += E.Jp.transpose() * (aP * S(in.m_p + 3 * in.m_a));
@@ -167,7 +198,7 @@ Vec5<S> thesis_tau(const Model& model, const MassElements<S>& E, const Vec3<S>& 
 
 template <class S>
 Vec5<S> model_tau(const Model& model, const MassElements<S>& E, const Vec3<S>& th,
-                  const Vec5<S>& qdd, double grav) {
+                  const Vec5<double>& qdd, double grav) {
   switch (model.dynamics) {
     case DynamicsVariant::coupled: return coupled_tau<S>(model, E, qdd, grav);
     case DynamicsVariant::thesis: return thesis_tau<S>(model, E, th, qdd, grav, true);

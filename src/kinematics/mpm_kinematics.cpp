@@ -97,9 +97,11 @@ void jacobian_derivatives(const Model& model, Data& data, const BasePose& base, 
   R2 << c, -s, s, c;
   dR2 << -s, -c, c, -s;
   detail::DeltaJacobians<double> DJ{data.A, data.B, data.Jp, data.det_a};
+  const Matrix3 A_inv = detail::delta_A_inverse<double>(DJ);
   const double rd = g.r / g.d;
   for (int k = 0; k < 3; ++k) {
-    detail::delta_jacobian_derivative<double>(g, data.cos_theta, data.sin_theta, DJ, k, data.dJp[k]);
+    detail::delta_jacobian_derivative<double>(g, data.cos_theta, data.sin_theta, DJ, A_inv, k,
+                                              data.dJp[k]);
     const Vector3 dp = data.Jp.col(k);  // dp/dth_k
     Matrix4x5& dJ = data.dJ[k];
     dJ.setZero();

@@ -52,8 +52,8 @@ Vector5 friction_torque(const Model& model, const Vector5& qd);
 const Vector5& forward_dynamics(const Model& model, DynamicsData& data, const Vector5& q,
                                 const Vector5& qd, const Vector5& tau);
 
-/// Exact derivatives of inverse dynamics (forward-mode automatic differentiation, Eigen's
-/// AutoDiffScalar): fills data.tau, data.dtau_ds, data.dtau_dqd, data.dtau_dqdd.
+/// Exact derivatives of inverse dynamics (forward-mode automatic differentiation of the same
+/// templated Kane code, 8 directions: th1..th3 and qdot): fills data.tau, data.dtau_ds, data.dtau_dqd, data.dtau_dqdd.
 void inverse_dynamics_derivatives(const Model& model, DynamicsData& data, const Vector5& q,
                                   const Vector5& qd, const Vector5& qdd);
 

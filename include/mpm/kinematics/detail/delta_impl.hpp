@@ -87,20 +87,30 @@ void lower_link(const Geometry& g, int i, const S& c, const S& sn, Vec3<S>& bi, 
 /// d(link_i)/dth_k = Jp e_k - delta_ik db_i and dB_i = d(link_i) . db_i - delta_ik link_i . b_i.
 template <class S>
 void delta_jacobian_derivative(const Geometry& g, const Vec3<S>& c, const Vec3<S>& sn,
-                               const DeltaJacobians<S>& J, int k, Mat3<S>& dJp) {
-  Mat3<S> dA;
-  Vec3<S> dB;
+                               const DeltaJacobians<S>& J, const Mat3<S>& A_inv, int k, Mat3<S>& dJp) {
+  Mat3<S> rhs;  // diag(dB) - dA Jp
   for (int i = 0; i < 3; ++i) {
     Vec3<S> bi, dbi;
     lower_link(g, i, c[i], sn[i], bi, dbi);
     Vec3<S> dlink = J.Jp.col(k);
     if (i == k) dlink -= dbi;
-    dA.row(i) = dlink.transpose();
-    dB[i] = dlink.dot(dbi);
-    if (i == k) dB[i] -= J.A.row(i).dot(bi.transpose());
+    rhs.row(i) = -(dlink.transpose() * J.Jp);
+    S dB = dlink.dot(dbi);
+    if (i == k) dB -= J.A.row(i).dot(bi.transpose());
+    rhs(i, i) += dB;
   }
-  // A^{-1} M = Jp-style adjugate solve; A is 3x3, so use Eigen's fixed-size inverse.
-  dJp = J.A.inverse() * (Mat3<S>(dB.asDiagonal()) - dA * J.Jp);
+  dJp = A_inv * rhs;
+}
+
+/// A^{-1} from the cross products of the rows (the adjugate), as in delta_jacobians.
+template <class S>
+Mat3<S> delta_A_inverse(const DeltaJacobians<S>& J) {
+  const Vec3<S> r0 = J.A.row(0).transpose(), r1 = J.A.row(1).transpose(), r2 = J.A.row(2).transpose();
+  Mat3<S> inv;
+  inv.col(0) = r1.cross(r2);
+  inv.col(1) = r2.cross(r0);
+  inv.col(2) = r0.cross(r1);
+  return inv * (S(1.0) / J.det_a);
 }
 
 }  // namespace mpm::detail
