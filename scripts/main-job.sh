@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Sets everything up (apt packages, build) and runs the main job on the embedded thesis robot.
-# Output goes to out/ (override with OUT=dir).
+# Sets everything up (apt packages, build) and runs the main job on the embedded thesis robot:
+# the kinematic analysis of the thesis's start and target configurations (Sec. 7.5), the
+# minimum-time cycloidal trajectory between them with its torques (the planner's warm start),
+# the thesis's controller scenarios (Sec. 5.3.2), and the figures. Output: out/ (or $OUT).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -8,14 +10,30 @@ bash scripts/build.sh
 OUT=${OUT:-out}
 mkdir -p "$OUT"
 MPM=build/bin/mpm
-# Thesis Sec. 7.5: start and target configurations (base at the origin).
-$MPM fk --joints 0 0 1.3 0.8 1.4 --json > "$OUT/kinematics_start.json.tmp" && mv "$OUT/kinematics_start.json.tmp" "$OUT/kinematics_start.json"
-$MPM fk --joints 1 0.8 1.1 1.2 1.1 --json > "$OUT/kinematics_target.json.tmp" && mv "$OUT/kinematics_target.json.tmp" "$OUT/kinematics_target.json"
-$MPM workspace --resolution 21 --json > "$OUT/workspace.json.tmp" && mv "$OUT/workspace.json.tmp" "$OUT/workspace.json"
-echo "== start configuration q = [0, 0, 1.3, 0.8, 1.4]"
-$MPM fk --joints 0 0 1.3 0.8 1.4
-echo "== target configuration q = [1, 0.8, 1.1, 1.2, 1.1]"
-$MPM fk --joints 1 0.8 1.1 1.2 1.1
-echo "== workspace (21^3 grid)"
-$MPM workspace --resolution 21
-echo "results written to $OUT/"
+START="0 0 1.3 0.8 1.4"
+TARGET="1 0.8 1.1 1.2 1.1"
+# Each result goes to a temporary file first: a failed step never leaves a half-written file.
+run() {  # run FILE ARGS...: mpm ARGS --json > FILE atomically
+  local file="$OUT/$1"; shift
+  "$MPM" "$@" --json > "$file.tmp"
+  mv "$file.tmp" "$file"
+}
+run kinematics_start.json fk --joints $START
+run kinematics_target.json fk --joints $TARGET
+run workspace.json workspace --resolution 21 --summary
+run profile.json profile --from $START --to $TARGET --samples 201
+run simulate_line.json simulate --scenario line
+run simulate_parabola.json simulate --scenario parabola
+run condition_0.001.json simulate --scenario hold --self-motion 0.001 --joint-limit-gain 0
+run condition_0.0001.json simulate --scenario hold --self-motion 0.0001 --joint-limit-gain 0
+/usr/bin/python3 scripts/plot_results.py "$OUT"
+echo "== start configuration q = [$START]"
+$MPM fk --joints $START
+echo "== target configuration q = [$TARGET]"
+$MPM fk --joints $TARGET
+echo "== minimum-time cycloidal trajectory (warm start of the planner)"
+$MPM profile --from $START --to $TARGET
+echo "== task-space controller, thesis Sec. 5.3.2"
+$MPM simulate --scenario line
+$MPM simulate --scenario parabola
+echo "results and figures written to $OUT/"
