@@ -152,6 +152,7 @@ DeltaFkResult delta_fk(const Model& model, const Vector3& theta) {
 FkFailure delta_forward_kinematics(const Model& model, Data& data, const Vector3& theta) {
   if (!theta.allFinite()) return FkFailure::not_finite;
   sincos3(theta, data.cos_theta, data.sin_theta);
+  data.theta = theta;
   const DeltaFkResult r = fk_from_trig(model.geometry, data.cos_theta, data.sin_theta);
   if (r.ok) data.platform = r.platform;
   return r.failure;
@@ -163,6 +164,7 @@ void delta_jacobians(const Model& model, Data& data) {
 
 void delta_jacobians(const Model& model, Data& data, const Vector3& theta, const Vector3& p) {
   sincos3(theta, data.cos_theta, data.sin_theta);
+  data.theta = theta;
   data.platform = p;
   jacobians_from_trig(model.geometry, data, data.cos_theta, data.sin_theta, p);
 }

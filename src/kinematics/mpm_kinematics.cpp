@@ -72,8 +72,10 @@ Vector5 null_vector(const Geometry& g, const Data& data, const Matrix4x5& J) {
 
 void jacobian(const Model& model, Data& data, const BasePose& base, const Vector5& q) {
   const Geometry& g = model.geometry;
-  (void)q;  // the angles enter through the values cached by forward_kinematics
-  delta_jacobians(model, data);
+  // The angles enter through the cos/sin cached by forward_kinematics; refresh the cache if the
+  // caller filled data.platform some other way (a cheap compare, no trig in the common case).
+  if (q.tail<3>() != data.theta) delta_jacobians(model, data, q.tail<3>(), data.platform);
+  else delta_jacobians(model, data);
   Eigen::Vector2d left, right;
   wheel_columns_body(g, data.platform, left, right);
   const double c = std::cos(base.phi), s = std::sin(base.phi);
@@ -90,7 +92,7 @@ void jacobian(const Model& model, Data& data, const BasePose& base, const Vector
 }
 
 void jacobian_derivatives(const Model& model, Data& data, const BasePose& base, const Vector5& q) {
-  (void)q;  // the angles enter through the values cached by forward_kinematics
+  (void)q;  // requires jacobian() at the same q, which refreshed the cache
   const Geometry& g = model.geometry;
   const double c = std::cos(base.phi), s = std::sin(base.phi);
   Eigen::Matrix2d R2, dR2;

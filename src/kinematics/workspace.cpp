@@ -43,8 +43,6 @@ WorkspaceResult sample_workspace(const Model& model, const WorkspaceOptions& opt
         Vector5 q;
         q << 0, 0, ik.theta;
         data.platform = p;
-        data.cos_theta = ik.theta.array().cos().matrix();  // jacobian() reads the angles from
-        data.sin_theta = ik.theta.array().sin().matrix();  // the cache the FK would have filled
         data.pose = world_pose(model, base, p);
         jacobian(model, data, base, q);
         kinematic_indices(model, data);

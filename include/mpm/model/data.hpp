@@ -3,6 +3,7 @@
 /// mpm::Data: every buffer the kinematic algorithms write. Built once from a Model; the
 /// algorithms never allocate after that (Pinocchio's Model/Data split).
 #include <array>
+#include <limits>
 
 #include "mpm/model/model.hpp"
 
@@ -31,6 +32,7 @@ struct Data {
 
   // --- parallel robot, frame B -------------------------------------------------------------
   Vector3 platform = Vector3::Zero();  ///< ^B p, platform centre P in frame B
+  Vector3 theta = Vector3::Constant(std::numeric_limits<double>::quiet_NaN());  ///< angles of the cache
   Vector3 cos_theta = Vector3::Zero();  ///< cos(th_i), cached by the forward kinematics
   Vector3 sin_theta = Vector3::Zero();  ///< sin(th_i)
   Matrix3 A = Matrix3::Zero();         ///< rows (p + c_i - e_i - b_i)^T
