@@ -2,6 +2,7 @@
 // Every subcommand takes --json (exactly one JSON object on stdout); errors go to stderr with a
 // message naming the bad input and a non-zero exit code.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -342,6 +343,10 @@ int main(int argc, char** argv) {
       j["kp"] = si.gains.kp;
       j["kd"] = si.gains.kd;
       j["self_motion_rate"] = si.self_motion_rate;
+      j["joint_limit_gain"] = si.joint_limit_gain;
+      j["dt"] = si.dt;
+      j["max_joint_limit_violation"] = r.max_joint_limit_violation;
+      j["joint_limits_ok"] = r.max_joint_limit_violation <= 0;
       j["max_position_error"] = r.max_position_error;
       j["final_position_error"] = r.final_position_error;
       j["final_heading_error"] = r.final_heading_error;
@@ -366,10 +371,24 @@ int main(int argc, char** argv) {
                   << r.max_position_error << " m, final " << r.final_position_error
                   << " m, final heading error " << r.final_heading_error << " rad\n"
                   << "condition number of J: max " << r.max_condition_number << ", final "
-                  << r.final_condition_number << "\n";
+                  << r.final_condition_number << "\n"
+                  << (r.max_joint_limit_violation <= 0
+                          ? std::string("joint limits held")
+                          : "JOINT LIMITS VIOLATED by up to " + std::to_string(r.max_joint_limit_violation) + " rad")
+                  << "\n";
       });
     }
   } catch (const InputError& e) {
+    // Library options are named without dashes; say them as the user typed them.
+    static const char* kOptionInputs[] = {"duration", "dt", "kp", "kd", "self-motion",
+                                          "joint-limit-gain", "sample_every", "samples", "resolution"};
+    for (const char* name : kOptionInputs)
+      if (e.input() == name) {
+        std::string flag = name;
+        std::replace(flag.begin(), flag.end(), '_', '-');
+        std::cerr << "mpm: error: --" << flag << e.what() + e.input().size() << "\n";
+        return 2;
+      }
     std::cerr << "mpm: error: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {

@@ -38,5 +38,5 @@ friction:
   viscous: [0, 0, 0, 0, 0]     # N m s/rad
   coulomb: [0, 0, 0, 0, 0]     # N m
   coulomb_velocity: 0.01       # rad/s, smoothing of tanh(qd/v)
-dynamics: coupled              # coupled | thesis
+dynamics: coupled              # coupled | thesis | thesis_simplified
 singularity_tolerance: 1.0e-6

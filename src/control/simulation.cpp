@@ -131,6 +131,10 @@ SimulationResult simulate(const Model& model, const SimulationOptions& o) {
     res.max_position_error = std::max(res.max_position_error, pos_err);
     res.max_heading_error = std::max(res.max_heading_error, std::abs(head_err));
     res.max_condition_number = std::max(res.max_condition_number, e1.condition_number);
+    const Vector5 qk = y.segment<5>(3);
+    res.max_joint_limit_violation =
+        std::max({res.max_joint_limit_violation, (qk - model.limits.q_max).maxCoeff(),
+                  (model.limits.q_min - qk).maxCoeff()});
     if (k % o.sample_every == 0 || k == steps) {
       SimulationSample s;
       s.t = t;

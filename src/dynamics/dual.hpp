@@ -1,7 +1,8 @@
 #pragma once
 // A forward-mode dual number with N derivative directions, fully inline, for the exact
 // derivatives of inverse dynamics. Eigen's AutoDiffScalar computes the same values but its
-// expression templates do not inline here (4-5x slower, measured in bench/timings-dynamics.cpp);
+// expression templates do not inline here (34 us against 7 us per derivative call, measured with
+// bench_dynamics when this type replaced it);
 // this type is the minimum that kane.hpp needs: + - * /, sin, cos, sqrt, comparisons.
 #include <Eigen/Core>
 #include <array>

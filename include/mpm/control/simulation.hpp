@@ -54,6 +54,9 @@ struct SimulationResult {
   double max_heading_error = 0;
   double max_condition_number = 0;
   double final_condition_number = 0;
+  /// Largest amount by which any joint left [q_min, q_max] (0: the limits held). The simulator
+  /// does not enforce the limits; it reports them.
+  double max_joint_limit_violation = 0;
 };
 
 /// Desired extended pose, rate and acceleration of a scenario at time t (self-motion part 0).
