@@ -42,7 +42,7 @@ FkCode delta_fk(const Geometry& g, const Vec3<S>& c, const Vec3<S>& sn, Vec3<S>&
   const S t2 = S(g.a * g.a) - (cc - s[0]).squaredNorm();
   if (t2 < 0) return FkCode::no_assembly;
   if (n.z() < 0) n = -n;
-  if (!(n.z() > 1e-12 * sqrt(n2))) return FkCode::degenerate;  // vertical plane of centres
+  if (!(n.z() * n.z() > 1e-24 * n2)) return FkCode::degenerate;  // vertical plane of centres
   p = cc + sqrt(t2 / n2) * n;
   return FkCode::ok;
 }
