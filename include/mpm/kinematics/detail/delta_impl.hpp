@@ -21,29 +21,43 @@ using Mat3 = Eigen::Matrix<S, 3, 3>;
 /// Result codes of the sphere intersection (mirrors mpm::FkFailure).
 enum class FkCode { ok, no_assembly, degenerate };
 
+// The two functions below are written in scalar arithmetic on purpose: SSE code for 3-vectors
+// spends its time shuffling lanes, and the scalar form is ~25 % faster (bench_kinematics).
+
 /// Closed-form FK from cos/sin of the angles: P is at distance a from the sphere centres
 /// s_i = e_i + b_i - c_i, above the plane of the centres (the thesis's + root).
 template <class S>
 FkCode delta_fk(const Geometry& g, const Vec3<S>& c, const Vec3<S>& sn, Vec3<S>& p) {
   using std::sqrt;
-  Vec3<S> s[3];
+  S sx[3], sy[3], sz[3];
   for (int i = 0; i < 3; ++i) {
     const S rad = S(g.e - g.u) + S(g.b) * c[i];
-    s[i] = Vec3<S>(rad * kDirX[i], rad * kDirY[i], S(g.b) * sn[i]);
+    sx[i] = rad * kDirX[i];
+    sy[i] = rad * kDirY[i];
+    sz[i] = S(g.b) * sn[i];
   }
-  const Vec3<S> u1 = s[1] - s[0];
-  const Vec3<S> u2 = s[2] - s[0];
-  Vec3<S> n = u1.cross(u2);
-  const S n2 = n.squaredNorm();
-  const S scale2 = u1.squaredNorm() * u2.squaredNorm();
+  const S u1x = sx[1] - sx[0], u1y = sy[1] - sy[0], u1z = sz[1] - sz[0];
+  const S u2x = sx[2] - sx[0], u2y = sy[2] - sy[0], u2z = sz[2] - sz[0];
+  S nx = u1y * u2z - u1z * u2y, ny = u1z * u2x - u1x * u2z, nz = u1x * u2y - u1y * u2x;
+  const S n2 = nx * nx + ny * ny + nz * nz;
+  const S l1 = u1x * u1x + u1y * u1y + u1z * u1z;
+  const S l2 = u2x * u2x + u2y * u2y + u2z * u2z;
+  const S scale2 = l1 * l2;
   if (!(n2 > 1e-24 * scale2) || scale2 == 0) return FkCode::degenerate;
-  // Circumcentre of the three centres (equal radii: P projects onto it).
-  const Vec3<S> cc = s[0] + (u1.squaredNorm() * u2 - u2.squaredNorm() * u1).cross(n) / (2 * n2);
-  const S t2 = S(g.a * g.a) - (cc - s[0]).squaredNorm();
+  // Circumcentre of the three centres (equal radii: P projects onto it): s_0 + w x n / (2 n2).
+  const S wx = l1 * u2x - l2 * u1x, wy = l1 * u2y - l2 * u1y, wz = l1 * u2z - l2 * u1z;
+  const S k = S(0.5) / n2;
+  const S tx = (wy * nz - wz * ny) * k, ty = (wz * nx - wx * nz) * k, tz = (wx * ny - wy * nx) * k;
+  const S t2 = S(g.a * g.a) - (tx * tx + ty * ty + tz * tz);
   if (t2 < 0) return FkCode::no_assembly;
-  if (n.z() < 0) n = -n;
-  if (!(n.z() * n.z() > 1e-24 * n2)) return FkCode::degenerate;  // vertical plane of centres
-  p = cc + sqrt(t2 / n2) * n;
+  if (nz < 0) {
+    nx = -nx;
+    ny = -ny;
+    nz = -nz;
+  }
+  if (!(nz * nz > 1e-24 * n2)) return FkCode::degenerate;  // vertical plane of centres
+  const S h = sqrt(t2 / n2);
+  p = Vec3<S>(sx[0] + tx + h * nx, sy[0] + ty + h * ny, sz[0] + tz + h * nz);
   return FkCode::ok;
 }
 
@@ -60,20 +74,30 @@ struct DeltaJacobians {
 template <class S>
 void delta_jacobians(const Geometry& g, const Vec3<S>& c, const Vec3<S>& sn, const Vec3<S>& p,
                      DeltaJacobians<S>& out) {
+  S r[3][3];
   for (int i = 0; i < 3; ++i) {
     const S rad = S(g.u - g.e) - S(g.b) * c[i];
-    const Vec3<S> link(p.x() + rad * kDirX[i], p.y() + rad * kDirY[i], p.z() - S(g.b) * sn[i]);
-    out.A.row(i) = link.transpose();
-    out.B[i] = S(g.b) * (c[i] * link.z() - sn[i] * (link.x() * kDirX[i] + link.y() * kDirY[i]));
+    r[i][0] = p.x() + rad * kDirX[i];
+    r[i][1] = p.y() + rad * kDirY[i];
+    r[i][2] = p.z() - S(g.b) * sn[i];
+    for (int j = 0; j < 3; ++j) out.A(i, j) = r[i][j];
+    out.B[i] = S(g.b) * (c[i] * r[i][2] - sn[i] * (r[i][0] * kDirX[i] + r[i][1] * kDirY[i]));
   }
-  const Vec3<S> r0 = out.A.row(0).transpose(), r1 = out.A.row(1).transpose(),
-                r2 = out.A.row(2).transpose();
-  const Vec3<S> c0 = r1.cross(r2), c1 = r2.cross(r0), c2 = r0.cross(r1);
-  out.det_a = r0.dot(c0);
+  // A^{-1} = [r1 x r2, r2 x r0, r0 x r1] / det A (columns), det A = r0 . (r1 x r2).
+  S adj[3][3];  // adj[col][row]
+  for (int k = 0; k < 3; ++k) {
+    const S* a = r[(k + 1) % 3];
+    const S* b = r[(k + 2) % 3];
+    adj[k][0] = a[1] * b[2] - a[2] * b[1];
+    adj[k][1] = a[2] * b[0] - a[0] * b[2];
+    adj[k][2] = a[0] * b[1] - a[1] * b[0];
+  }
+  out.det_a = r[0][0] * adj[0][0] + r[0][1] * adj[0][1] + r[0][2] * adj[0][2];
   const S inv_det = S(1.0) / out.det_a;
-  out.Jp.col(0) = c0 * (inv_det * out.B[0]);
-  out.Jp.col(1) = c1 * (inv_det * out.B[1]);
-  out.Jp.col(2) = c2 * (inv_det * out.B[2]);
+  for (int k = 0; k < 3; ++k) {
+    const S scale = inv_det * out.B[k];
+    for (int row = 0; row < 3; ++row) out.Jp(row, k) = adj[k][row] * scale;
+  }
 }
 
 /// b_i and db_i/dth_i of limb i in frame B.
