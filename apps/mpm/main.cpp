@@ -264,30 +264,7 @@ int main(int argc, char** argv) {
       }
       const mpm::CycloidProfile prof = mpm::cycloid_min_time(model, qa, qb, "--from", "--to");
       const mpm::ProfileTorques tq = mpm::profile_torques(model, prof, pr_samples);
-      nlohmann::json j;
-      j["duration"] = prof.duration;
-      j["per_joint"] = mpm::json_vector(prof.per_joint);
-      static const char* names[5] = {"thL", "thR", "th1", "th2", "th3"};
-      j["binding"] = {{"joint", prof.binding_joint >= 0 ? names[prof.binding_joint] : "none"},
-                      {"limit", mpm::to_string(prof.binding_limit)}};
-      j["torque_feasible"] = tq.feasible;
-      j["max_abs_tau"] = mpm::json_vector(tq.max_abs_tau);
-      j["clamped_samples"] = tq.clamped_samples;
-      j["max_torque_excess"] = mpm::json_vector(tq.max_excess);
-      nlohmann::json samples = nlohmann::json::array();
-      for (const mpm::ProfileSample& sm : tq.samples) {
-        nlohmann::json cl = nlohmann::json::array();
-        for (bool c : sm.clamped) cl.push_back(c);
-        samples.push_back({{"t", sm.t},
-                           {"q", mpm::json_vector(sm.state.q)},
-                           {"qd", mpm::json_vector(sm.state.qd)},
-                           {"qdd", mpm::json_vector(sm.state.qdd)},
-                           {"qddd", mpm::json_vector(sm.state.qddd)},
-                           {"tau", mpm::json_vector(sm.tau)},
-                           {"tau_clamped", mpm::json_vector(sm.tau_clamped)},
-                           {"clamped", cl}});
-      }
-      j["samples"] = std::move(samples);
+      const nlohmann::json j = mpm::profile_to_json(prof, tq);
       print(j, pr_opt.json, [&] {
         std::cout << "duration T = " << prof.duration << " s (binding: joint "
                   << j["binding"]["joint"].get<std::string>() << ", "
@@ -310,21 +287,7 @@ int main(int argc, char** argv) {
       mpm::DynamicsData dyn(model);
       const mpm::Vector5 tau = mpm::inverse_dynamics(model, dyn, q, qd, qdd);
       mpm::dynamics_terms(model, dyn, q, qd);
-      nlohmann::json j;
-      j["model"] = mpm::to_string(model.dynamics);
-      j["tau"] = mpm::json_vector(tau);
-      j["mass_matrix"] = mpm::json_matrix(dyn.M);
-      j["gravity"] = mpm::json_vector(dyn.gravity);
-      j["coriolis"] = mpm::json_vector(dyn.coriolis);
-      j["friction"] = mpm::json_vector(dyn.friction);
-      if (model.dynamics == mpm::DynamicsVariant::coupled) {
-        const mpm::Energy en = mpm::energy(model, dyn, q, qd);
-        j["energy"] = en.total();
-        j["kinetic_energy"] = en.kinetic;
-        j["potential_energy"] = en.potential;
-      } else {
-        j["energy"] = nullptr;  // the thesis variants have no consistent energy
-      }
+      const nlohmann::json j = mpm::dynamics_to_json(model, dyn, q, qd, tau);
       print(j, dy_opt.json, [&] {
         std::cout << "tau      = " << fmt_vec(j["tau"]) << " N m\n"
                   << "gravity  = " << fmt_vec(j["gravity"]) << "\n"
@@ -337,35 +300,7 @@ int main(int argc, char** argv) {
                     : si_scenario == "parabola" ? mpm::Scenario::parabola
                                                 : mpm::Scenario::hold;
       const mpm::SimulationResult r = mpm::simulate(model, si);
-      nlohmann::json j;
-      j["scenario"] = si_scenario;
-      j["duration"] = si.duration;
-      j["kp"] = si.gains.kp;
-      j["kd"] = si.gains.kd;
-      j["self_motion_rate"] = si.self_motion_rate;
-      j["joint_limit_gain"] = si.joint_limit_gain;
-      j["dt"] = si.dt;
-      j["max_joint_limit_violation"] = r.max_joint_limit_violation;
-      j["joint_limits_ok"] = r.max_joint_limit_violation <= 0;
-      j["max_position_error"] = r.max_position_error;
-      j["final_position_error"] = r.final_position_error;
-      j["final_heading_error"] = r.final_heading_error;
-      j["max_heading_error"] = r.max_heading_error;
-      j["max_condition_number"] = mpm::json_number(r.max_condition_number);
-      j["final_condition_number"] = mpm::json_number(r.final_condition_number);
-      nlohmann::json samples = nlohmann::json::array();
-      for (const mpm::SimulationSample& sm : r.samples)
-        samples.push_back({{"t", sm.t},
-                           {"base", {sm.base.x, sm.base.y, sm.base.phi}},
-                           {"q", mpm::json_vector(sm.q)},
-                           {"qd", mpm::json_vector(sm.qd)},
-                           {"tau", mpm::json_vector(sm.tau)},
-                           {"pose", mpm::json_vector(sm.pose)},
-                           {"pose_desired", mpm::json_vector(sm.pose_desired)},
-                           {"position_error", sm.position_error},
-                           {"heading_error", sm.heading_error},
-                           {"condition_number", mpm::json_number(sm.condition_number)}});
-      j["samples"] = std::move(samples);
+      const nlohmann::json j = mpm::simulation_to_json(si, r);
       print(j, si_opt.json, [&] {
         std::cout << "scenario " << si_scenario << ", " << si.duration << " s: max position error "
                   << r.max_position_error << " m, final " << r.final_position_error

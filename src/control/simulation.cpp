@@ -7,6 +7,15 @@
 
 namespace mpm {
 
+const char* to_string(Scenario s) {
+  switch (s) {
+    case Scenario::line: return "line";
+    case Scenario::parabola: return "parabola";
+    case Scenario::hold: return "hold";
+  }
+  return "?";
+}
+
 namespace {
 constexpr double kSpeed = 0.03;    // base speed along the loci (m/s)
 constexpr double kTurnRate = 0.1;  // phi_d = 0.1 t on the parabola-like locus (rad/s)

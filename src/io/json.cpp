@@ -91,6 +91,87 @@ nlohmann::json workspace_to_json(const WorkspaceResult& ws) {
   return j;
 }
 
+nlohmann::json profile_to_json(const CycloidProfile& prof, const ProfileTorques& tq) {
+  nlohmann::json j;
+  j["duration"] = prof.duration;
+  j["per_joint"] = json_vector(prof.per_joint);
+  static const char* names[5] = {"thL", "thR", "th1", "th2", "th3"};
+  j["binding"] = {{"joint", prof.binding_joint >= 0 ? names[prof.binding_joint] : "none"},
+                  {"limit", to_string(prof.binding_limit)}};
+  j["torque_feasible"] = tq.feasible;
+  j["max_abs_tau"] = json_vector(tq.max_abs_tau);
+  j["clamped_samples"] = tq.clamped_samples;
+  j["max_torque_excess"] = json_vector(tq.max_excess);
+  nlohmann::json samples = nlohmann::json::array();
+  for (const ProfileSample& sm : tq.samples) {
+    nlohmann::json cl = nlohmann::json::array();
+    for (bool c : sm.clamped) cl.push_back(c);
+    samples.push_back({{"t", sm.t},
+                       {"q", json_vector(sm.state.q)},
+                       {"qd", json_vector(sm.state.qd)},
+                       {"qdd", json_vector(sm.state.qdd)},
+                       {"qddd", json_vector(sm.state.qddd)},
+                       {"tau", json_vector(sm.tau)},
+                       {"tau_clamped", json_vector(sm.tau_clamped)},
+                       {"clamped", cl}});
+  }
+  j["samples"] = std::move(samples);
+  return j;
+}
+
+nlohmann::json dynamics_to_json(const Model& model, DynamicsData& dyn, const Vector5& q,
+                                const Vector5& qd, const Vector5& tau) {
+  nlohmann::json j;
+  j["model"] = to_string(model.dynamics);
+  j["tau"] = json_vector(tau);
+  j["mass_matrix"] = json_matrix(dyn.M);
+  j["gravity"] = json_vector(dyn.gravity);
+  j["coriolis"] = json_vector(dyn.coriolis);
+  j["friction"] = json_vector(dyn.friction);
+  if (model.dynamics == DynamicsVariant::coupled) {
+    const Energy en = energy(model, dyn, q, qd);
+    j["energy"] = en.total();
+    j["kinetic_energy"] = en.kinetic;
+    j["potential_energy"] = en.potential;
+  } else {
+    j["energy"] = nullptr;  // the thesis variants have no consistent energy
+  }
+  return j;
+}
+
+nlohmann::json simulation_to_json(const SimulationOptions& si, const SimulationResult& r) {
+  nlohmann::json j;
+  j["scenario"] = to_string(si.scenario);
+  j["duration"] = si.duration;
+  j["kp"] = si.gains.kp;
+  j["kd"] = si.gains.kd;
+  j["self_motion_rate"] = si.self_motion_rate;
+  j["joint_limit_gain"] = si.joint_limit_gain;
+  j["dt"] = si.dt;
+  j["max_joint_limit_violation"] = r.max_joint_limit_violation;
+  j["joint_limits_ok"] = r.max_joint_limit_violation <= 0;
+  j["max_position_error"] = r.max_position_error;
+  j["final_position_error"] = r.final_position_error;
+  j["final_heading_error"] = r.final_heading_error;
+  j["max_heading_error"] = r.max_heading_error;
+  j["max_condition_number"] = json_number(r.max_condition_number);
+  j["final_condition_number"] = json_number(r.final_condition_number);
+  nlohmann::json samples = nlohmann::json::array();
+  for (const SimulationSample& sm : r.samples)
+    samples.push_back({{"t", sm.t},
+                       {"base", {sm.base.x, sm.base.y, sm.base.phi}},
+                       {"q", json_vector(sm.q)},
+                       {"qd", json_vector(sm.qd)},
+                       {"tau", json_vector(sm.tau)},
+                       {"pose", json_vector(sm.pose)},
+                       {"pose_desired", json_vector(sm.pose_desired)},
+                       {"position_error", sm.position_error},
+                       {"heading_error", sm.heading_error},
+                       {"condition_number", json_number(sm.condition_number)}});
+  j["samples"] = std::move(samples);
+  return j;
+}
+
 void write_file_atomic(const std::string& path, const std::string& text) {
   namespace fs = std::filesystem;
   const fs::path target(path);

@@ -18,6 +18,7 @@
 namespace mpm {
 
 enum class Scenario { line, parabola, hold };
+const char* to_string(Scenario s);
 
 struct SimulationOptions {
   Scenario scenario = Scenario::line;

@@ -3,7 +3,10 @@
 /// JSON forms of the library's results (the CLI's --json output, SPEC §7 names).
 #include <nlohmann/json.hpp>
 
+#include "mpm/control/simulation.hpp"
+#include "mpm/dynamics/dynamics.hpp"
 #include "mpm/kinematics/workspace.hpp"
+#include "mpm/trajectory/cycloid.hpp"
 #include "mpm/model/data.hpp"
 
 namespace mpm {
@@ -22,6 +25,17 @@ nlohmann::json model_to_json(const Model& model);
 nlohmann::json kinematics_to_json(const Data& data);
 
 nlohmann::json workspace_to_json(const WorkspaceResult& ws);
+
+/// `duration`, `per_joint`, `binding`, torque report and `samples` (t, q, qd, qdd, qddd, tau, ...).
+nlohmann::json profile_to_json(const CycloidProfile& profile, const ProfileTorques& torques);
+
+/// `model`, `tau`, `mass_matrix`, `gravity`, `coriolis`, `friction`, `energy` (+ kinetic and
+/// potential; null for the thesis variants) at (q, qd) with dyn filled by dynamics_terms.
+nlohmann::json dynamics_to_json(const Model& model, DynamicsData& dyn, const Vector5& q,
+                                const Vector5& qd, const Vector5& tau);
+
+/// The options echoed, the error summary and the recorded `samples`.
+nlohmann::json simulation_to_json(const SimulationOptions& options, const SimulationResult& result);
 
 /// Writes `text` to `path` atomically (a temporary file in the same folder, then rename), so a
 /// failed run never leaves a half-written file. Throws InputError on failure.
