@@ -15,7 +15,6 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -39,11 +38,7 @@ using mpm::Vector5;
 
 const mpm::Model& model() { return mpm::default_model(); }
 
-std::string sci(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3e", v);
-  return buf;
-}
+std::string sci(double v) { return mpm_test::sci(v, 3); }
 
 // ------------------------------------------------------------------------------------------
 // Kinematics at a point of a straight joint-space motion q(t) = q + qd t, the base integrated

@@ -13,7 +13,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -29,11 +28,7 @@ using mpm_test::kPi;
 
 const mpm::Model& model() { return mpm::default_model(); }
 
-std::string sci(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6e", v);
-  return buf;
-}
+std::string sci(double v) { return mpm_test::sci(v, 6); }
 
 const Vector5 kStart = (Vector5() << 0, 0, 1.3, 0.8, 1.4).finished();
 const Vector5 kGoal = (Vector5() << 1, 0.8, 1.1, 1.2, 1.1).finished();

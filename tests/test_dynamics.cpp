@@ -11,12 +11,12 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <random>
 #include <vector>
 
 #include "mpm/dynamics/dynamics.hpp"
 #include "mpm/io/error.hpp"
 #include "mpm/kinematics/delta.hpp"
+#include "test_util.hpp"
 
 namespace {
 
@@ -27,8 +27,11 @@ using mpm::Matrix5;
 using mpm::Model;
 using mpm::Vector3;
 using mpm::Vector5;
-
-constexpr double kPi = 3.14159265358979323846;
+using mpm_test::central_diff;
+using mpm_test::kPi;
+using mpm_test::make_q;
+using mpm_test::rel_err;
+using mpm_test::Rng;
 
 const Model& model() { return mpm::default_model(); }
 
@@ -46,45 +49,11 @@ Model with_friction() {
   return m;
 }
 
-class Rng {
- public:
-  explicit Rng(unsigned long long seed) : gen_(seed) {}
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(gen_); }
-  Vector5 vec5(double lo, double hi) {
-    Vector5 v;
-    for (int i = 0; i < 5; ++i) v[i] = uniform(lo, hi);
-    return v;
-  }
-
- private:
-  std::mt19937_64 gen_;
-};
-
-// Fourth-order central difference of f(t) at t = 0.
-template <class F>
-auto diff5(F&& f, double h) {
-  using T = std::decay_t<decltype(f(0.0))>;
-  const T out = (f(-2 * h) - f(2 * h) + 8.0 * (f(h) - f(-h))) / (12.0 * h);
-  return out;
-}
-
-template <class A, class B>
-double rel(const A& x, const B& ref, double floor = 1e-12) {
-  return (x - ref).norm() / std::max(ref.norm(), floor);
-}
-
-Vector5 make_q(double l, double r, const Vector3& th) {
-  Vector5 q;
-  q << l, r, th;
-  return q;
-}
-
 // Delta angles anywhere in the joint range where the Delta assembles.
 Vector3 random_reachable_theta(Rng& rng) {
   const Vector3 lo = model().limits.q_min.tail<3>(), hi = model().limits.q_max.tail<3>();
   for (;;) {
-    Vector3 th;
-    for (int i = 0; i < 3; ++i) th[i] = rng.uniform(lo[i], hi[i]);
+    const Vector3 th = rng.uniform3(lo, hi);
     if (mpm::delta_fk(model(), th).ok) return th;
   }
 }
@@ -93,21 +62,16 @@ Vector3 random_reachable_theta(Rng& rng) {
 // from the singularities (normalised |det A| and min |B_ii| not small).
 Vector3 random_regular_theta(Rng& rng) {
   const auto& g = model().geometry;
-  for (;;) {
-    const Vector3 th(rng.uniform(0.7, 1.6), rng.uniform(0.7, 1.6), rng.uniform(0.7, 1.6));
-    const mpm::DeltaFkResult fk = mpm::delta_fk(model(), th);
-    if (!fk.ok) continue;
-    mpm::Data kd(model());
-    mpm::delta_jacobians(model(), kd, th, fk.platform);
-    if (std::abs(kd.det_a) / std::pow(g.a, 3) < 0.02 || kd.B.cwiseAbs().minCoeff() / (g.a * g.b) < 0.1) continue;
-    bool ok = true;
-    for (int c = 0; c < 8 && ok; ++c) {
-      Vector3 d;
-      for (int i = 0; i < 3; ++i) d[i] = (c >> i & 1) ? 1e-2 : -1e-2;
-      ok = mpm::delta_fk(model(), th + d).ok;
-    }
-    if (ok) return th;
-  }
+  return mpm_test::random_regular_theta(
+      model(),
+      // The three draws as one expression, as before this sampler was shared (which component
+      // gets which draw is the compiler's order of evaluating the arguments).
+      [&] { return Vector3(rng.uniform(0.7, 1.6), rng.uniform(0.7, 1.6), rng.uniform(0.7, 1.6)); },
+      [&](const Vector3& th, const Vector3& p) {
+        mpm::Data kd(model());
+        mpm::delta_jacobians(model(), kd, th, p);
+        return std::abs(kd.det_a) / std::pow(g.a, 3) < 0.02 || kd.B.cwiseAbs().minCoeff() / (g.a * g.b) < 0.1;
+      });
 }
 
 const Vector3 kStart(1.3, 0.8, 1.4);
@@ -198,7 +162,7 @@ TEST(DynamicsEnergy, EnergyIndependentOfWheelAngles) {
   DynamicsData data(model());
   for (int s = 0; s < 50; ++s) {
     const Vector3 th = random_reachable_theta(rng);
-    const Vector5 qd = rng.vec5(-2, 2);
+    const Vector5 qd = rng.uniformN<5>(-2, 2);
     const mpm::Energy e0 = mpm::energy(model(), data, make_q(0, 0, th), qd);
     const mpm::Energy e1 = mpm::energy(model(), data, make_q(rng.uniform(-10, 10), rng.uniform(-10, 10), th), qd);
     EXPECT_NEAR(e1.kinetic, e0.kinetic, 1e-14 * e0.kinetic);
@@ -259,22 +223,22 @@ TEST(DynamicsConsistency, ForwardInverseRoundTrips) {
     DynamicsData data(m);
     for (int s = 0; s < 300; ++s) {
       const Vector5 q = make_q(rng.uniform(-10, 10), rng.uniform(-10, 10), random_regular_theta(rng));
-      const Vector5 qd = rng.vec5(-2, 2), qdd = rng.vec5(-5, 5);
+      const Vector5 qd = rng.uniformN<5>(-2, 2), qdd = rng.uniformN<5>(-5, 5);
       const Vector5 tau = mpm::inverse_dynamics(m, data, q, qd, qdd);
       const Vector5 qdd2 = mpm::forward_dynamics(m, data, q, qd, tau);
-      const double e1 = rel(qdd2, qdd);
+      const double e1 = rel_err(qdd2, qdd);
       worst_fi = std::max(worst_fi, e1);
       EXPECT_LT(e1, 1e-10) << mpm::to_string(m.dynamics) << " q = " << q.transpose();
-      const Vector5 tau_in = rng.vec5(-3, 3);
+      const Vector5 tau_in = rng.uniformN<5>(-3, 3);
       const Vector5 qdd3 = mpm::forward_dynamics(m, data, q, qd, tau_in);
       const Vector5 tau2 = mpm::inverse_dynamics(m, data, q, qd, qdd3);
-      const double e2 = rel(tau2, tau_in);
+      const double e2 = rel_err(tau2, tau_in);
       worst_if = std::max(worst_if, e2);
       EXPECT_LT(e2, 1e-10) << mpm::to_string(m.dynamics);
       // tau = M qdd + c + g + f with the terms of dynamics_terms.
       mpm::dynamics_terms(m, data, q, qd);
       const Vector5 sum = data.M * qdd + data.coriolis + data.gravity + data.friction;
-      EXPECT_LT(rel(sum, tau), 1e-12);
+      EXPECT_LT(rel_err(sum, tau), 1e-12);
     }
   }
   std::printf("  forward(inverse): max relative error %.2e; inverse(forward): %.2e\n", worst_fi, worst_if);
@@ -286,14 +250,14 @@ TEST(DynamicsConsistency, CoriolisQuadraticGravityIndependentOfVelocity) {
   DynamicsData data(model());
   for (int s = 0; s < 100; ++s) {
     const Vector5 q = make_q(0, 0, random_regular_theta(rng));
-    const Vector5 qd = rng.vec5(-2, 2);
+    const Vector5 qd = rng.uniformN<5>(-2, 2);
     mpm::dynamics_terms(model(), data, q, qd);
     const Vector5 c1 = data.coriolis, g1 = data.gravity;
     mpm::dynamics_terms(model(), data, q, 2.5 * qd);
-    EXPECT_LT(rel(data.coriolis, 6.25 * c1), 1e-12);
-    EXPECT_LT(rel(data.gravity, g1), 1e-14);
+    EXPECT_LT(rel_err(data.coriolis, 6.25 * c1), 1e-12);
+    EXPECT_LT(rel_err(data.gravity, g1), 1e-14);
     mpm::dynamics_terms(model(), data, q, -qd);
-    EXPECT_LT(rel(data.coriolis, c1), 1e-12);
+    EXPECT_LT(rel_err(data.coriolis, c1), 1e-12);
     // Instantaneous power balance: d/dt (1/2 qd^T M qd) = qd.(tau - c - g) + 1/2 qd^T Mdot qd must
     // equal qd.(tau - g), so qd.c = 1/2 qd^T Mdot qd (the base's gyroscopic terms do no work);
     // Mdot = sum_k dM/dth_k thd_k by finite differences.
@@ -303,7 +267,7 @@ TEST(DynamicsConsistency, CoriolisQuadraticGravityIndependentOfVelocity) {
       qt.tail<3>() += t * qd.tail<3>();
       return Matrix5(mpm::mass_matrix(model(), data, qt));
     };
-    const Matrix5 Mdot = diff5(Mt, h);
+    const Matrix5 Mdot = central_diff(Mt, h);
     EXPECT_NEAR(qd.dot(c1), 0.5 * qd.dot(Mdot * qd), 1e-9 * std::max(1.0, std::abs(qd.dot(c1))));
   }
 }
@@ -319,28 +283,28 @@ TEST(DynamicsDerivatives, MatchFiniteDifferences) {
     DynamicsData data(m), fd(m);
     for (int s = 0; s < 100; ++s) {
       const Vector5 q = make_q(rng.uniform(-10, 10), rng.uniform(-10, 10), random_regular_theta(rng));
-      const Vector5 qd = rng.vec5(-2, 2), qdd = rng.vec5(-5, 5);
+      const Vector5 qd = rng.uniformN<5>(-2, 2), qdd = rng.uniformN<5>(-5, 5);
       mpm::inverse_dynamics_derivatives(m, data, q, qd, qdd);
       const Vector5 tau = mpm::inverse_dynamics(m, fd, q, qd, qdd);
-      EXPECT_LT(rel(data.tau, tau), 1e-12);  // the same value, up to round-off
+      EXPECT_LT(rel_err(data.tau, tau), 1e-12);  // the same value, up to round-off
       EXPECT_TRUE(data.dtau_ds.leftCols<5>().isZero(0.0)) << data.dtau_ds;
       Eigen::Matrix<double, 5, 3> Dth;
       Matrix5 Dqd, Dqdd;
       for (int k = 0; k < 3; ++k)
-        Dth.col(k) = diff5([&](double t) { return Vector5(mpm::inverse_dynamics(m, fd, q + t * Vector5::Unit(2 + k), qd, qdd)); }, 1e-4);
+        Dth.col(k) = central_diff([&](double t) { return Vector5(mpm::inverse_dynamics(m, fd, q + t * Vector5::Unit(2 + k), qd, qdd)); }, 1e-4);
       for (int j = 0; j < 5; ++j) {
-        Dqd.col(j) = diff5([&](double t) { return Vector5(mpm::inverse_dynamics(m, fd, q, qd + t * Vector5::Unit(j), qdd)); }, 1e-4);
-        Dqdd.col(j) = diff5([&](double t) { return Vector5(mpm::inverse_dynamics(m, fd, q, qd, qdd + t * Vector5::Unit(j))); }, 1e-3);
+        Dqd.col(j) = central_diff([&](double t) { return Vector5(mpm::inverse_dynamics(m, fd, q, qd + t * Vector5::Unit(j), qdd)); }, 1e-4);
+        Dqdd.col(j) = central_diff([&](double t) { return Vector5(mpm::inverse_dynamics(m, fd, q, qd, qdd + t * Vector5::Unit(j))); }, 1e-3);
       }
-      const double e_th = rel(data.dtau_ds.rightCols<3>(), Dth), e_qd = rel(data.dtau_dqd, Dqd),
-                   e_qdd = rel(data.dtau_dqdd, Dqdd);
+      const double e_th = rel_err(data.dtau_ds.rightCols<3>(), Dth), e_qd = rel_err(data.dtau_dqd, Dqd),
+                   e_qdd = rel_err(data.dtau_dqdd, Dqdd);
       worst_th = std::max(worst_th, e_th);
       worst_qd = std::max(worst_qd, e_qd);
       worst_qdd = std::max(worst_qdd, e_qdd);
       EXPECT_LT(e_th, 1e-6) << mpm::to_string(m.dynamics);
       EXPECT_LT(e_qd, 1e-6) << mpm::to_string(m.dynamics);
       EXPECT_LT(e_qdd, 1e-6) << mpm::to_string(m.dynamics);
-      EXPECT_LT(rel(data.dtau_dqdd, Matrix5(mpm::mass_matrix(m, fd, q))), 1e-14);
+      EXPECT_LT(rel_err(data.dtau_dqdd, Matrix5(mpm::mass_matrix(m, fd, q))), 1e-14);
     }
   }
   std::printf("  derivatives vs finite differences: d/dth %.2e, d/dqd %.2e, d/dqdd %.2e (relative)\n", worst_th,
@@ -353,11 +317,11 @@ TEST(DynamicsDerivatives, TorqueIndependentOfWheelAngles) {
   DynamicsData data(model());
   for (int s = 0; s < 100; ++s) {
     const Vector3 th = random_reachable_theta(rng);
-    const Vector5 qd = rng.vec5(-2, 2), qdd = rng.vec5(-5, 5);
+    const Vector5 qd = rng.uniformN<5>(-2, 2), qdd = rng.uniformN<5>(-5, 5);
     const Vector5 tau0 = mpm::inverse_dynamics(model(), data, make_q(0, 0, th), qd, qdd);
     const Vector5 tau1 =
         mpm::inverse_dynamics(model(), data, make_q(rng.uniform(-10, 10), rng.uniform(-10, 10), th), qd, qdd);
-    EXPECT_LT(rel(tau1, tau0), 1e-14);
+    EXPECT_LT(rel_err(tau1, tau0), 1e-14);
   }
 }
 
@@ -386,7 +350,7 @@ TEST(DynamicsGravity, EqualsVirtualWorkAndGradientOfPotential) {
   for (int s = 0; s < 200; ++s) {
     const Vector3 th = s == 0 ? kStart : random_regular_theta(rng);
     const Vector5 q = make_q(rng.uniform(-10, 10), rng.uniform(-10, 10), th);
-    mpm::dynamics_terms(model(), data, q, rng.vec5(-2, 2));
+    mpm::dynamics_terms(model(), data, q, rng.uniformN<5>(-2, 2));
     const mpm::DeltaFkResult fk = mpm::delta_fk(model(), th);
     ASSERT_TRUE(fk.ok);
     mpm::Data kd(model());
@@ -394,15 +358,15 @@ TEST(DynamicsGravity, EqualsVirtualWorkAndGradientOfPotential) {
     Vector5 vw = Vector5::Zero();
     for (int i = 0; i < 3; ++i)
       vw[2 + i] = (in.m_b / 2 + in.m_a) * grav * g.b * std::cos(th[i]) + (in.m_p + 3 * in.m_a) * grav * kd.Jp(2, i);
-    worst_vw = std::max(worst_vw, rel(data.gravity, vw));
-    EXPECT_LT(rel(data.gravity, vw), 1e-12);
+    worst_vw = std::max(worst_vw, rel_err(data.gravity, vw));
+    EXPECT_LT(rel_err(data.gravity, vw), 1e-12);
     Vector5 dV = Vector5::Zero();
     for (int i = 0; i < 5; ++i)
-      dV[i] = diff5([&](double t) { return mpm::energy(model(), data, q + t * Vector5::Unit(i), Vector5::Zero()).potential; },
+      dV[i] = central_diff([&](double t) { return mpm::energy(model(), data, q + t * Vector5::Unit(i), Vector5::Zero()).potential; },
                     1e-4);
     mpm::dynamics_terms(model(), data, q, Vector5::Zero());
-    worst_fd = std::max(worst_fd, rel(data.gravity, dV));
-    EXPECT_LT(rel(data.gravity, dV), 1e-8);
+    worst_fd = std::max(worst_fd, rel_err(data.gravity, dV));
+    EXPECT_LT(rel_err(data.gravity, dV), 1e-8);
     EXPECT_EQ(data.gravity[0], 0.0);
     EXPECT_EQ(data.gravity[1], 0.0);
   }
@@ -418,7 +382,7 @@ TEST(DynamicsThesis, SimplifiedIsPrintedHandG) {
   const Vector5 H = (Vector5() << 9.0 / 20000, 9.0 / 20000, 11.0 / 750, 11.0 / 750, 11.0 / 750).finished();
   for (int s = 0; s < 100; ++s) {
     const Vector5 q = make_q(rng.uniform(-10, 10), rng.uniform(-10, 10), random_reachable_theta(rng));
-    const Vector5 qd = rng.vec5(-2, 2), qdd = rng.vec5(-5, 5);
+    const Vector5 qd = rng.uniformN<5>(-2, 2), qdd = rng.uniformN<5>(-5, 5);
     Vector5 ref = H.cwiseProduct(qdd);
     for (int i = 0; i < 3; ++i) ref[2 + i] += 0.8829 * std::cos(q[2 + i]);
     EXPECT_LT((mpm::inverse_dynamics(m, data, q, qd, qdd) - ref).cwiseAbs().maxCoeff(), 1e-13);
@@ -438,7 +402,7 @@ TEST(DynamicsThesis, FullEqualsCoupledWhenBaseIsStill) {
   double max_diff_moving = 0;
   for (int s = 0; s < 200; ++s) {
     const Vector5 q = make_q(rng.uniform(-10, 10), rng.uniform(-10, 10), random_regular_theta(rng));
-    Vector5 qd = rng.vec5(-2, 2), qdd = rng.vec5(-5, 5);
+    Vector5 qd = rng.uniformN<5>(-2, 2), qdd = rng.uniformN<5>(-5, 5);
     const Vector5 t_th = mpm::inverse_dynamics(th_m, b, q, qd, qdd);
     EXPECT_NEAR(t_th[0], model().inertia.I_f * qdd[0], 1e-15);
     EXPECT_NEAR(t_th[1], model().inertia.I_f * qdd[1], 1e-15);
@@ -448,7 +412,7 @@ TEST(DynamicsThesis, FullEqualsCoupledWhenBaseIsStill) {
     qdd.head<2>().setZero();
     const Vector5 tc = mpm::inverse_dynamics(model(), a, q, qd, qdd);
     const Vector5 tt = mpm::inverse_dynamics(th_m, b, q, qd, qdd);
-    EXPECT_LT(rel(tt.tail<3>(), Vector3(tc.tail<3>())), 1e-12) << q.transpose();
+    EXPECT_LT(rel_err(tt.tail<3>(), Vector3(tc.tail<3>())), 1e-12) << q.transpose();
   }
   // With the base moving they differ (the base motion acting on the links and the B_i masses).
   EXPECT_GT(max_diff_moving, 1e-3);
@@ -461,7 +425,7 @@ TEST(DynamicsFriction, ViscousPlusSmoothCoulomb) {
   const auto& f = m.friction;
   Rng rng(10);
   for (int s = 0; s < 200; ++s) {
-    const Vector5 qd = rng.vec5(-0.5, 0.5);
+    const Vector5 qd = rng.uniformN<5>(-0.5, 0.5);
     const Vector5 F = mpm::friction_torque(m, qd);
     for (int i = 0; i < 5; ++i) {
       EXPECT_NEAR(F[i], f.viscous[i] * qd[i] + f.coulomb[i] * std::tanh(qd[i] / f.coulomb_velocity), 1e-16);
@@ -472,7 +436,7 @@ TEST(DynamicsFriction, ViscousPlusSmoothCoulomb) {
   EXPECT_TRUE(mpm::friction_torque(m, Vector5::Zero()).isZero(0.0));
   // Smooth at zero velocity: slope viscous + coulomb / v, no jump.
   for (int i = 0; i < 5; ++i) {
-    const double slope = diff5([&](double t) { return mpm::friction_torque(m, t * Vector5::Unit(i))[i]; }, 1e-5);
+    const double slope = central_diff([&](double t) { return mpm::friction_torque(m, t * Vector5::Unit(i))[i]; }, 1e-5);
     EXPECT_NEAR(slope, f.viscous[i] + f.coulomb[i] / f.coulomb_velocity, 1e-6 * slope);
   }
   // The Coulomb part saturates at +-coulomb.
@@ -492,10 +456,10 @@ TEST(DynamicsFriction, AddsToInverseDynamics) {
   DynamicsData d0(model()), d1(m);
   for (int s = 0; s < 50; ++s) {
     const Vector5 q = make_q(0, 0, random_regular_theta(rng));
-    const Vector5 qd = rng.vec5(-2, 2), qdd = rng.vec5(-5, 5);
+    const Vector5 qd = rng.uniformN<5>(-2, 2), qdd = rng.uniformN<5>(-5, 5);
     const Vector5 diff = mpm::inverse_dynamics(m, d1, q, qd, qdd) - mpm::inverse_dynamics(model(), d0, q, qd, qdd);
-    EXPECT_LT(rel(diff, mpm::friction_torque(m, qd)), 1e-12);
-    EXPECT_LT(rel(d1.friction, mpm::friction_torque(m, qd)), 1e-15);
+    EXPECT_LT(rel_err(diff, mpm::friction_torque(m, qd)), 1e-12);
+    EXPECT_LT(rel_err(d1.friction, mpm::friction_torque(m, qd)), 1e-15);
   }
 }
 

@@ -19,11 +19,11 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <random>
 #include <vector>
 
 #include "mpm/dynamics/dynamics.hpp"
 #include "mpm/kinematics/delta.hpp"
+#include "test_util.hpp"
 
 namespace {
 
@@ -31,27 +31,13 @@ using Eigen::Matrix3d;
 using Eigen::Vector3d;
 using mpm::Matrix5;
 using mpm::Vector5;
-
-constexpr double kPi = 3.14159265358979323846;
+using mpm_test::central_diff;
+using mpm_test::kPi;
+using mpm_test::make_q;
+using mpm_test::rel_err;
+using mpm_test::Rng;
 
 const mpm::Model& model() { return mpm::default_model(); }
-
-class Rng {
- public:
-  explicit Rng(unsigned long long seed) : gen_(seed) {}
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(gen_); }
-
- private:
-  std::mt19937_64 gen_;
-};
-
-// Fourth-order central difference of a vector/matrix-valued f(t) at t = 0.
-template <class F>
-auto diff5(F&& f, double h) {
-  using T = std::decay_t<decltype(f(0.0))>;
-  const T out = (f(-2 * h) - f(2 * h) + 8.0 * (f(h) - f(-h))) / (12.0 * h);
-  return out;
-}
 
 struct BasePose {
   double x = 0, y = 0, phi = 0;
@@ -196,22 +182,6 @@ Vector3d random_theta(Rng& rng) {
   }
 }
 
-Vector5 random_vec(Rng& rng, double lo, double hi) {
-  Vector5 v;
-  for (int i = 0; i < 5; ++i) v[i] = rng.uniform(lo, hi);
-  return v;
-}
-
-Vector5 make_q(double l, double r, const Vector3d& th) {
-  Vector5 q;
-  q << l, r, th;
-  return q;
-}
-
-double rel(const Eigen::MatrixXd& x, const Eigen::MatrixXd& ref, double floor = 1e-12) {
-  return (x - ref).norm() / std::max(ref.norm(), floor);
-}
-
 // ==========================================================================================
 TEST(DynamicsIndependentModel, PlatformMatchesLibraryKinematics) {
   Rng rng(11);
@@ -236,7 +206,7 @@ TEST(DynamicsIndependentModel, KineticEnergyEqualsSumOverMassElements) {
   for (int s = 0; s < 300; ++s) {
     const Vector3d th = random_theta(rng);
     const Vector5 q = make_q(rng.uniform(-10, 10), rng.uniform(-10, 10), th);
-    const Vector5 qd = random_vec(rng, -2, 2);
+    const Vector5 qd = rng.uniformN<5>(-2, 2);
     const BasePose base{rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-kPi, kPi)};
     const double T_ref = elements(model(), base, q, qd).kinetic();
     const Matrix5& M = mpm::mass_matrix(model(), data, q);
@@ -251,8 +221,8 @@ TEST(DynamicsIndependentModel, KineticEnergyEqualsSumOverMassElements) {
     // The whole matrix, by polarisation of the independent kinetic energy.
     if (s % 5 == 0) {
       const Matrix5 M_ref = independent_mass_matrix(model(), base, q);
-      worst_M = std::max(worst_M, rel(mpm::mass_matrix(model(), data, q), M_ref));
-      EXPECT_LT(rel(mpm::mass_matrix(model(), data, q), M_ref), 1e-12);
+      worst_M = std::max(worst_M, rel_err(mpm::mass_matrix(model(), data, q), M_ref));
+      EXPECT_LT(rel_err(mpm::mass_matrix(model(), data, q), M_ref), 1e-12);
     }
   }
   std::printf("  kinetic energy: max relative error %.2e; M by polarisation: %.2e\n", worst, worst_M);
@@ -374,7 +344,7 @@ Vector5 newton_euler_tau(const mpm::Model& m, const BasePose& b0, const Vector5&
     for (std::size_t b = 0; b < nb; ++b) x.segment<3>(3 * (np + b)) = E.bodies[b].I * E.bodies[b].w;
     return x;
   };
-  const Eigen::VectorXd rates = diff5(stacked, h);
+  const Eigen::VectorXd rates = central_diff(stacked, h);
   Vector5 tau = Vector5::Zero();
   for (int j = 0; j < 5; ++j) {
     const Elements Pj = elements(m, b0, q0, Vector5::Unit(j));  // partial velocities
@@ -394,8 +364,8 @@ TEST(DynamicsBase, InverseDynamicsEqualsIndependentNewtonEuler) {
   double worst = 0;
   for (int s = 0; s < 200; ++s) {
     const Vector5 q = make_q(rng.uniform(-10, 10), rng.uniform(-10, 10), random_theta(rng));
-    const Vector5 qd = random_vec(rng, -1.5, 1.5);
-    const Vector5 qdd = random_vec(rng, -4, 4);
+    const Vector5 qd = rng.uniformN<5>(-1.5, 1.5);
+    const Vector5 qdd = rng.uniformN<5>(-4, 4);
     const BasePose b0{rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-kPi, kPi)};
     const Vector5 ref = newton_euler_tau(model(), b0, q, qd, qdd);
     const Vector5 tau = mpm::inverse_dynamics(model(), data, q, qd, qdd);
@@ -423,13 +393,13 @@ TEST(DynamicsBase, DeltaRowsObeyLagrangeEquations) {
   for (int s = 0; s < 40; ++s) {
     const Vector3d th = random_theta(rng);
     const Vector5 q = make_q(0, 0, th);
-    const Vector5 qd = random_vec(rng, -1.5, 1.5), qdd = random_vec(rng, -4, 4);
+    const Vector5 qd = rng.uniformN<5>(-1.5, 1.5), qdd = rng.uniformN<5>(-4, 4);
     const double h = 1e-4;
     Matrix5 dM[3];
     Vector5 dV = Vector5::Zero();
     for (int i = 0; i < 3; ++i) {
       auto Mi = [&](double t) { return independent_mass_matrix(model(), BasePose{}, q + t * Vector5::Unit(2 + i)); };
-      dM[i] = diff5(Mi, h);
+      dM[i] = central_diff(Mi, h);
       auto Vi = [&](double t) {
         return elements(model(), BasePose{}, q + t * Vector5::Unit(2 + i), Vector5::Zero()).potential(model().gravity);
       };

@@ -22,19 +22,16 @@ using mpm::Matrix4x5;
 using mpm::Vector3;
 using mpm::Vector4;
 using mpm::Vector5;
+using mpm_test::analyse;
 using mpm_test::central_diff;
 using mpm_test::Geo;
 using mpm_test::kPi;
+using mpm_test::make_q;
+using mpm_test::random_base;
 using mpm_test::rel_err;
 using mpm_test::Rng;
 
 const mpm::Model& model() { return mpm::default_model(); }
-
-Vector5 make_q(double l, double r, const Vector3& th) {
-  Vector5 q;
-  q << l, r, th;
-  return q;
-}
 
 // Platform position by FK (the test fails loudly if FK does not assemble).
 Vector3 fk(const Vector3& th) {
@@ -43,38 +40,10 @@ Vector3 fk(const Vector3& th) {
   return r.platform;
 }
 
-// Full analysis at (base, q): FK, J, derivatives, indices.
-bool analyse(const mpm::Model& m, Data& data, const BasePose& base, const Vector5& q) {
-  if (mpm::kinematic_analysis(m, data, base, q) != mpm::FkFailure::none) return false;
-  mpm::jacobian_derivatives(m, data, base, q);
-  return true;
-}
-
 // Random well-conditioned configuration within the joint limits: FK assembles, the normalised
 // |det A| and min |B_ii| (independent geometry) are not small, and FK assembles on a
 // neighbourhood large enough for the finite-difference stencils.
-Vector3 random_regular_theta(Rng& rng) {
-  const Geo g(model());
-  const Vector3 lo = model().limits.q_min.tail<3>(), hi = model().limits.q_max.tail<3>();
-  for (;;) {
-    Vector3 th;
-    for (int i = 0; i < 3; ++i) th[i] = rng.uniform(lo[i], hi[i]);
-    const mpm::DeltaFkResult r = mpm::delta_fk(model(), th);
-    if (!r.ok) continue;
-    const double detn = std::abs(g.A(r.platform, th).determinant()) / (g.a * g.a * g.a);
-    const double bn = g.B(r.platform, th).cwiseAbs().minCoeff() / (g.a * g.b);
-    if (detn < 2e-3 || bn < 0.05) continue;
-    bool ok = true;
-    for (int c = 0; c < 8 && ok; ++c) {
-      Vector3 d;
-      for (int i = 0; i < 3; ++i) d[i] = (c >> i & 1) ? 1e-2 : -1e-2;
-      ok = mpm::delta_fk(model(), th + d).ok;
-    }
-    if (ok) return th;
-  }
-}
-
-BasePose random_base(Rng& rng) { return {rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-kPi, kPi)}; }
+Vector3 random_regular_theta(Rng& rng) { return mpm_test::random_regular_theta_in_limits(model(), rng, 2e-3, 0.05); }
 
 // ==========================================================================================
 TEST(DeltaJacobian, AandBMatchIndependentGeometry) {

@@ -22,45 +22,16 @@ using mpm::Vector4;
 using mpm::Vector5;
 using mpm_test::central_diff_scalar;
 using mpm_test::Geo;
-using mpm_test::kPi;
+using mpm_test::make_q;
+using mpm_test::random_base;
 using mpm_test::Rng;
 
 const mpm::Model& model() { return mpm::default_model(); }
 
-Vector5 make_q(double l, double r, const Vector3& th) {
-  Vector5 q;
-  q << l, r, th;
-  return q;
-}
-
-bool analyse(Data& data, const BasePose& base, const Vector5& q) {
-  if (mpm::kinematic_analysis(model(), data, base, q) != mpm::FkFailure::none) return false;
-  mpm::jacobian_derivatives(model(), data, base, q);
-  return true;
-}
+bool analyse(Data& data, const BasePose& base, const Vector5& q) { return mpm_test::analyse(model(), data, base, q); }
 
 // Well-conditioned random configuration within the limits, with room for FD stencils.
-Vector3 random_regular_theta(Rng& rng) {
-  const Geo g(model());
-  const Vector3 lo = model().limits.q_min.tail<3>(), hi = model().limits.q_max.tail<3>();
-  for (;;) {
-    Vector3 th;
-    for (int i = 0; i < 3; ++i) th[i] = rng.uniform(lo[i], hi[i]);
-    const mpm::DeltaFkResult r = mpm::delta_fk(model(), th);
-    if (!r.ok) continue;
-    if (std::abs(g.A(r.platform, th).determinant()) / (g.a * g.a * g.a) < 2e-3) continue;
-    if (g.B(r.platform, th).cwiseAbs().minCoeff() / (g.a * g.b) < 0.05) continue;
-    bool ok = true;
-    for (int c = 0; c < 8 && ok; ++c) {
-      Vector3 d;
-      for (int i = 0; i < 3; ++i) d[i] = (c >> i & 1) ? 1e-2 : -1e-2;
-      ok = mpm::delta_fk(model(), th + d).ok;
-    }
-    if (ok) return th;
-  }
-}
-
-BasePose random_base(Rng& rng) { return {rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-kPi, kPi)}; }
+Vector3 random_regular_theta(Rng& rng) { return mpm_test::random_regular_theta_in_limits(model(), rng, 2e-3, 0.05); }
 
 // sqrt(det J J^T), computed here from J (Yoshikawa's measure).
 double manipulability_of(const Matrix4x5& J) { return std::sqrt((J * J.transpose()).determinant()); }

@@ -1,16 +1,20 @@
 #pragma once
 /// \file
-/// Shared helpers of the kinematics tests: a seeded random generator, central finite
-/// differences, and an *independent* implementation of the geometry of SPEC.md §2 (written from
-/// the thesis's definitions, not from the library's code), used as the reference.
+/// Shared helpers of the kinematics and dynamics tests: a seeded random generator, central finite
+/// differences, a sampler of regular Delta configurations, and an *independent* implementation of
+/// the geometry of SPEC.md §2 (written from the thesis's definitions, not from the library's
+/// code), used as the reference.
 #include <Eigen/Dense>
 #include <array>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <random>
+#include <string>
 #include <type_traits>
 
+#include "mpm/kinematics/kinematics.hpp"
 #include "mpm/model/model.hpp"
 
 namespace mpm_test {
@@ -24,6 +28,12 @@ class Rng {
   explicit Rng(std::uint64_t seed) : gen_(seed) {}
   double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(gen_); }
   Eigen::Vector3d uniform3(double lo, double hi) { return {uniform(lo, hi), uniform(lo, hi), uniform(lo, hi)}; }
+  // Component i uniform in [lo_i, hi_i], drawn in the order 0, 1, 2.
+  Eigen::Vector3d uniform3(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    Eigen::Vector3d v;
+    for (int i = 0; i < 3; ++i) v[i] = uniform(lo[i], hi[i]);
+    return v;
+  }
   template <int N>
   Eigen::Matrix<double, N, 1> uniformN(double lo, double hi) {
     Eigen::Matrix<double, N, 1> v;
@@ -55,6 +65,55 @@ double central_diff_scalar(F&& f, double h) {
 template <class A, class B>
 double rel_err(const A& x, const B& ref, double floor = 1e-12) {
   return (x - ref).norm() / std::max(ref.norm(), floor);
+}
+
+// v in scientific notation with `digits` digits after the point (for RecordProperty).
+inline std::string sci(double v, int digits) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.*e", digits, v);
+  return buf;
+}
+
+// ------------------------------------------------------------------------------------------
+// Configurations.
+inline mpm::Vector5 make_q(double l, double r, const Eigen::Vector3d& th) {
+  mpm::Vector5 q;
+  q << l, r, th;
+  return q;
+}
+
+inline mpm::BasePose random_base(Rng& rng) {
+  return {rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-kPi, kPi)};
+}
+
+// Full kinematic analysis at (base, q): FK, J, derivatives, indices; false if FK fails.
+inline bool analyse(const mpm::Model& m, mpm::Data& data, const mpm::BasePose& base, const mpm::Vector5& q) {
+  if (mpm::kinematic_analysis(m, data, base, q) != mpm::FkFailure::none) return false;
+  mpm::jacobian_derivatives(m, data, base, q);
+  return true;
+}
+
+// Random well-conditioned, reachable Delta configuration: repeats th = draw() until delta_fk
+// assembles at th, near_singular(th, platform) is false, and delta_fk also assembles at the 8
+// corners th + (+-margin, +-margin, +-margin) (room for finite-difference stencils). The test
+// brings its own draw and its own test of conditioning (the library's delta_jacobians or the
+// independent Geo below, with its own thresholds).
+template <class Draw, class NearSingular>
+Eigen::Vector3d random_regular_theta(const mpm::Model& m, Draw&& draw, NearSingular&& near_singular,
+                                     double margin = 1e-2) {
+  for (;;) {
+    const Eigen::Vector3d th = draw();
+    const mpm::DeltaFkResult fk = mpm::delta_fk(m, th);
+    if (!fk.ok) continue;
+    if (near_singular(th, fk.platform)) continue;
+    bool ok = true;
+    for (int c = 0; c < 8 && ok; ++c) {
+      Eigen::Vector3d d;
+      for (int i = 0; i < 3; ++i) d[i] = (c >> i & 1) ? margin : -margin;
+      ok = mpm::delta_fk(m, th + d).ok;
+    }
+    if (ok) return th;
+  }
 }
 
 // ------------------------------------------------------------------------------------------
@@ -101,6 +160,10 @@ struct Geo {
     for (int i = 0; i < 3; ++i) v[i] = link(i, p, th[i]).dot(dbi(i, th[i]));
     return v;
   }
+  // Near a singularity: normalised |det A| / a^3 < det_min or min |B_ii| / (a b) < b_min.
+  bool near_singular(const Eigen::Vector3d& p, const Eigen::Vector3d& th, double det_min, double b_min) const {
+    return std::abs(A(p, th).determinant()) / (a * a * a) < det_min || B(p, th).cwiseAbs().minCoeff() / (a * b) < b_min;
+  }
   // Circumcentre and circumradius of the three sphere centres.
   void circle(const Eigen::Vector3d& th, Eigen::Vector3d& cc, double& radius) const {
     const Eigen::Vector3d s0 = centre(0, th[0]), s1 = centre(1, th[1]), s2 = centre(2, th[2]);
@@ -127,6 +190,16 @@ struct Geo {
     return {xm - l_b * c + c * p.x() - s * p.y(), ym - l_b * s + s * p.x() + c * p.y(), h + p.z(), ph};
   }
 };
+
+// The sampler of the kinematics tests: th uniform in the joint box of m (drawn th[0], th[1], th[2]),
+// the conditioning judged by the independent geometry (Geo::near_singular with the given thresholds).
+inline Eigen::Vector3d random_regular_theta_in_limits(const mpm::Model& m, Rng& rng, double det_min, double b_min) {
+  const Geo g(m);
+  const Eigen::Vector3d lo = m.limits.q_min.tail<3>(), hi = m.limits.q_max.tail<3>();
+  return random_regular_theta(
+      m, [&] { return rng.uniform3(lo, hi); },
+      [&](const Eigen::Vector3d& th, const Eigen::Vector3d& p) { return g.near_singular(p, th, det_min, b_min); });
+}
 
 // ------------------------------------------------------------------------------------------
 // The unicycle ODE of the differential-drive base, written out from the no-slip conditions:
