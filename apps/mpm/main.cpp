@@ -45,15 +45,8 @@ void require_finite(const std::vector<double>& v, const std::string& name) {
 mpm::Vector5 joints_arg(const std::vector<double>& v, const mpm::Model& model, const std::string& name) {
   require_finite(v, name);
   mpm::Vector5 q;
-  static const char* names[5] = {"thL", "thR", "th1", "th2", "th3"};
-  for (int i = 0; i < 5; ++i) {
-    q[i] = v[i];
-    if (q[i] < model.limits.q_min[i] || q[i] > model.limits.q_max[i])
-      throw InputError(name + " " + names[i],
-                       "value " + std::to_string(q[i]) + " outside the joint limits [" +
-                           std::to_string(model.limits.q_min[i]) + ", " +
-                           std::to_string(model.limits.q_max[i]) + "]");
-  }
+  for (int i = 0; i < 5; ++i) q[i] = v[i];
+  mpm::check_joint_limits(model, q, name);
   return q;
 }
 

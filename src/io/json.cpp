@@ -46,7 +46,7 @@ nlohmann::json model_to_json(const Model& m) {
                    {"coulomb_velocity", m.friction.coulomb_velocity}};
   j["dynamics"] = to_string(m.dynamics);
   j["singularity_tolerance"] = m.singularity_tolerance;
-  j["joint_order"] = {"thL", "thR", "th1", "th2", "th3"};
+  j["joint_order"] = kJointNames;
   return j;
 }
 
@@ -95,8 +95,7 @@ nlohmann::json profile_to_json(const CycloidProfile& prof, const ProfileTorques&
   nlohmann::json j;
   j["duration"] = prof.duration;
   j["per_joint"] = json_vector(prof.per_joint);
-  static const char* names[5] = {"thL", "thR", "th1", "th2", "th3"};
-  j["binding"] = {{"joint", prof.binding_joint >= 0 ? names[prof.binding_joint] : "none"},
+  j["binding"] = {{"joint", prof.binding_joint >= 0 ? kJointNames[prof.binding_joint] : "none"},
                   {"limit", to_string(prof.binding_limit)}};
   j["torque_feasible"] = tq.feasible;
   j["max_abs_tau"] = json_vector(tq.max_abs_tau);

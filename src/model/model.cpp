@@ -1,5 +1,7 @@
 #include "mpm/model/model.hpp"
 
+#include <cmath>
+
 #include "mpm/io/robot_yaml.hpp"
 #include "mpm/model/data.hpp"
 
@@ -17,6 +19,19 @@ const Model& default_model() {
 }
 
 std::string default_model_yaml() { return std::string(detail::kEmbeddedThesisRobotYaml); }
+
+const char* const kJointNames[5] = {"thL", "thR", "th1", "th2", "th3"};
+
+void check_joint_limits(const Model& model, const Vector5& q, const std::string& name) {
+  for (int i = 0; i < 5; ++i) {
+    if (!std::isfinite(q[i])) throw InputError(name + " " + kJointNames[i], "value must be finite");
+    if (q[i] < model.limits.q_min[i] || q[i] > model.limits.q_max[i])
+      throw InputError(name + " " + kJointNames[i],
+                       "value " + std::to_string(q[i]) + " outside the joint limits [" +
+                           std::to_string(model.limits.q_min[i]) + ", " +
+                           std::to_string(model.limits.q_max[i]) + "]");
+  }
+}
 
 const char* to_string(DynamicsVariant v) {
   switch (v) {

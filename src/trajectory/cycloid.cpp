@@ -10,18 +10,6 @@ namespace mpm {
 
 namespace {
 constexpr double kTwoPi = 6.283185307179586;
-const char* kJointNames[5] = {"thL", "thR", "th1", "th2", "th3"};
-
-void check_joints(const Model& model, const Vector5& q, const std::string& name) {
-  for (int i = 0; i < 5; ++i) {
-    if (!std::isfinite(q[i])) throw InputError(name + " " + kJointNames[i], "value must be finite");
-    if (q[i] < model.limits.q_min[i] || q[i] > model.limits.q_max[i])
-      throw InputError(name + " " + kJointNames[i],
-                       "value " + std::to_string(q[i]) + " outside the joint limits [" +
-                           std::to_string(model.limits.q_min[i]) + ", " +
-                           std::to_string(model.limits.q_max[i]) + "]");
-  }
-}
 }  // namespace
 
 const char* to_string(ProfileLimit l) {
@@ -36,8 +24,8 @@ const char* to_string(ProfileLimit l) {
 
 CycloidProfile cycloid_min_time(const Model& model, const Vector5& q_from, const Vector5& q_to,
                                 const std::string& from_name, const std::string& to_name) {
-  check_joints(model, q_from, from_name);
-  check_joints(model, q_to, to_name);
+  check_joint_limits(model, q_from, from_name);
+  check_joint_limits(model, q_to, to_name);
   CycloidProfile p;
   p.q_start = q_from;
   p.q_goal = q_to;

@@ -92,4 +92,11 @@ std::string default_model_yaml();
 
 const char* to_string(DynamicsVariant v);
 
+/// Names of the joints in joint order: "thL", "thR", "th1", "th2", "th3".
+extern const char* const kJointNames[5];
+
+/// Throws mpm::InputError naming `name` and the joint when q is not finite or outside
+/// [q_min, q_max].
+void check_joint_limits(const Model& model, const Vector5& q, const std::string& name);
+
 }  // namespace mpm
