@@ -35,6 +35,15 @@ const char* to_string(FkFailure f) {
 }
 
 namespace {
+// cos and sin of three angles as one 4-wide array operation (Eigen vectorises it: ~4x faster
+// than six scalar calls, same results).
+void sincos3(const Vector3& theta, Vector3& c, Vector3& s) {
+  const Eigen::Array4d x(theta[0], theta[1], theta[2], 0.0);
+  const Eigen::Array4d cx = x.cos(), sx = x.sin();
+  c = cx.head<3>().matrix();
+  s = sx.head<3>().matrix();
+}
+
 constexpr double kPi = 3.14159265358979323846;
 double wrap_pi(double a) {
   while (a > kPi) a -= 2 * kPi;
@@ -90,11 +99,11 @@ DeltaIkResult delta_ik(const Model& model, const Vector3& platform) {
   // Each limb alone cannot tell the two assembly modes apart: require P above the plane of the
   // sphere centres, the mode delta_fk returns, so that delta_fk(delta_ik(p)) = p.
   const Geometry& g = model.geometry;
+  Vector3 c, sn;
+  sincos3(res.theta, c, sn);
+  const detail::SphereCentres<double> sc = detail::sphere_centres<double>(g, c, sn);
   Vector3 s[3];
-  for (int i = 0; i < 3; ++i) {
-    const double rad = g.e - g.u + g.b * std::cos(res.theta[i]);
-    s[i] = Vector3(rad * kDirX[i], rad * kDirY[i], g.b * std::sin(res.theta[i]));
-  }
+  for (int i = 0; i < 3; ++i) s[i] = Vector3(sc.x[i], sc.y[i], sc.z[i]);
   Vector3 n = (s[1] - s[0]).cross(s[2] - s[0]);
   if (n.z() < 0) n = -n;
   if (n.dot(platform - s[0]) < -1e-12 * n.norm() * g.a) {
@@ -107,14 +116,6 @@ DeltaIkResult delta_ik(const Model& model, const Vector3& platform) {
 }
 
 namespace {
-// cos and sin of three angles as one 4-wide array operation (Eigen vectorises it: ~4x faster
-// than six scalar calls, same results).
-void sincos3(const Vector3& theta, Vector3& c, Vector3& s) {
-  const Eigen::Array4d x(theta[0], theta[1], theta[2], 0.0);
-  const Eigen::Array4d cx = x.cos(), sx = x.sin();
-  c = cx.head<3>().matrix();
-  s = sx.head<3>().matrix();
-}
 
 DeltaFkResult fk_from_trig(const Geometry& g, const Vector3& c, const Vector3& sn) {
   DeltaFkResult res;

@@ -24,18 +24,33 @@ enum class FkCode { ok, no_assembly, degenerate };
 // The two functions below are written in scalar arithmetic on purpose: SSE code for 3-vectors
 // spends its time shuffling lanes, and the scalar form is ~25 % faster (bench_kinematics).
 
+/// Centres s_i = e_i + b_i - c_i of the three spheres of radius a on which P lies.
+template <class S>
+struct SphereCentres {
+  S x[3], y[3], z[3];
+};
+
+template <class S>
+SphereCentres<S> sphere_centres(const Geometry& g, const Vec3<S>& c, const Vec3<S>& sn) {
+  SphereCentres<S> s;
+  for (int i = 0; i < 3; ++i) {
+    const S rad = S(g.e - g.u) + S(g.b) * c[i];
+    s.x[i] = rad * kDirX[i];
+    s.y[i] = rad * kDirY[i];
+    s.z[i] = S(g.b) * sn[i];
+  }
+  return s;
+}
+
 /// Closed-form FK from cos/sin of the angles: P is at distance a from the sphere centres
 /// s_i = e_i + b_i - c_i, above the plane of the centres (the thesis's + root).
 template <class S>
 FkCode delta_fk(const Geometry& g, const Vec3<S>& c, const Vec3<S>& sn, Vec3<S>& p) {
   using std::sqrt;
-  S sx[3], sy[3], sz[3];
-  for (int i = 0; i < 3; ++i) {
-    const S rad = S(g.e - g.u) + S(g.b) * c[i];
-    sx[i] = rad * kDirX[i];
-    sy[i] = rad * kDirY[i];
-    sz[i] = S(g.b) * sn[i];
-  }
+  const SphereCentres<S> sc = sphere_centres<S>(g, c, sn);
+  const S* sx = sc.x;
+  const S* sy = sc.y;
+  const S* sz = sc.z;
   const S u1x = sx[1] - sx[0], u1y = sy[1] - sy[0], u1z = sz[1] - sz[0];
   const S u2x = sx[2] - sx[0], u2y = sy[2] - sy[0], u2z = sz[2] - sz[0];
   S nx = u1y * u2z - u1z * u2y, ny = u1z * u2x - u1x * u2z, nz = u1x * u2y - u1y * u2x;
