@@ -24,6 +24,10 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
+# Comparison solvers for the planner race (docs/planning.md); IPOPT comes through pkg-config.
+find_package(NLopt REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 
 # Warnings for every target of ours.
 add_library(mpm_warnings INTERFACE)
@@ -50,6 +54,17 @@ add_library(mpm
   src/trajectory/cycloid.cpp
   src/control/task_space.cpp
   src/control/simulation.cpp
+  src/optim/problem.cpp
+  src/optim/augmented_lagrangian.cpp
+  src/optim/shooting.cpp
+  src/optim/peers_ipopt.cpp
+  src/optim/peers_nlopt.cpp
+  src/planning/task.cpp
+  src/planning/transcription.cpp
+  src/planning/planner.cpp
+  src/planning/pareto.cpp
+  src/io/task_yaml.cpp
+  src/io/plan_json.cpp
   ${CMAKE_BINARY_DIR}/generated/embedded_robot.cpp)
 add_library(mpm::mpm ALIAS mpm)
 set_target_properties(mpm PROPERTIES EXPORT_NAME mpm OUTPUT_NAME mpmplan)
@@ -59,7 +74,9 @@ target_include_directories(mpm PUBLIC
 # errno from libm is never read: let the compiler fuse sin/cos and inline sqrt.
 target_compile_options(mpm PRIVATE -fno-math-errno)
 target_link_libraries(mpm PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE yaml-cpp
-  $<BUILD_INTERFACE:mpm_warnings>)
+  NLopt::nlopt $<BUILD_INTERFACE:PkgConfig::IPOPT> $<BUILD_INTERFACE:mpm_warnings>)
+# The static library's users link IPOPT through its flags (the pkg-config target is not exported).
+target_link_libraries(mpm INTERFACE $<INSTALL_INTERFACE:${IPOPT_LINK_LIBRARIES}>)
 
 add_executable(mpm_cli apps/mpm/main.cpp)
 set_target_properties(mpm_cli PROPERTIES OUTPUT_NAME mpm)

@@ -1,0 +1,64 @@
+#pragma once
+/// \file
+/// Our solver: the augmented Lagrangian method with PHR terms for equalities and inequalities
+/// (thesis eq. 7.2; Hestenes, Powell, Rockafellar) and the LANCELOT outer loop (Conn, Gould &
+/// Toint 1991; Nocedal & Wright alg. 17.4), with two inner solvers on the same AL function:
+///  - lbfgs:  bound-constrained L-BFGS-B (LBFGS++) over u with the gradient from the backward
+///            co-state (adjoint) sweep — the thesis's method;
+///  - newton: a Gauss–Newton step of the AL computed by a backward Riccati recursion over the
+///            stages (iLQR/DDP-like, as in ALTRO / aligator), forward rollout with feedback and
+///            an Armijo line search; cost linear in N. Bounds on u enter the AL as inequalities.
+#include <memory>
+
+#include "mpm/optim/solver.hpp"
+
+namespace mpm::optim {
+
+enum class InnerSolver { newton, lbfgs };
+const char* to_string(InnerSolver s);
+
+/// The outer loop's parameters (defaults follow Nocedal & Wright alg. 17.4).
+struct AlSettings : SolverSettings {
+  InnerSolver inner = InnerSolver::newton;
+  double penalty_initial = 10;    ///< rho_0
+  double penalty_factor = 10;     ///< rho <- factor * rho when feasibility did not improve enough
+  double penalty_max = 1e9;       ///< beyond this the problem is declared infeasible
+  double eta_initial_exponent = 0.1;   ///< eta_0 = 1/rho^0.1 (feasibility target)
+  double eta_exponent_success = 0.9;   ///< eta <- eta / rho^0.9 after a multiplier update
+  double omega_exponent_success = 1.0; ///< omega <- omega / rho after a multiplier update
+  int max_outer_iterations = 60;
+  int lbfgs_memory = 10;
+  double newton_regularization = 1e-8; ///< initial Levenberg–Marquardt term on Q_uu
+};
+
+/// Scratch and per-stage data, sized once by setup(); solve() allocates nothing after that.
+class AlSolver {
+ public:
+  AlSolver();
+  ~AlSolver();
+  AlSolver(AlSolver&&) noexcept;
+  AlSolver& operator=(AlSolver&&) noexcept;
+
+  void setup(const Problem& problem, const AlSettings& settings);
+  /// Solves from the initial controls us_init (N entries); writes into results().
+  const SolverResults& solve(const std::vector<VectorXd>& us_init);
+  const SolverResults& results() const;
+  /// Allocation-free re-solve from the current results (for the no-allocation test).
+  const SolverResults& resolve_in_place();
+
+  /// The AL merit of the current multipliers/penalty at us and its gradient by the adjoint sweep
+  /// (exposed for the finite-difference test of the transcription's gradient).
+  double al_value_and_gradient(const std::vector<VectorXd>& us, std::vector<VectorXd>* gradient);
+  /// Sets multipliers (per stage nc vectors + terminal) and penalty for al_value_and_gradient.
+  void set_multipliers(const std::vector<VectorXd>& multipliers, double penalty);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// One-shot convenience: setup + solve.
+SolverResults solve_augmented_lagrangian(const Problem& problem, const std::vector<VectorXd>& us_init,
+                                         const AlSettings& settings);
+
+}  // namespace mpm::optim

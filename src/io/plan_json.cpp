@@ -1,0 +1,2 @@
+// JSON and CSV forms of plan results (helper-owned).
+#include "mpm/planning/planner.hpp"

@@ -1,0 +1,2 @@
+// Single- and multiple-shooting views of an optim::Problem for the peer solvers (helper-owned).
+#include "mpm/optim/problem.hpp"
