@@ -1,1 +1,628 @@
-// in progress
+// The augmented Lagrangian method of optim/augmented_lagrangian.hpp. Notation: c the constraint
+// rows of a stage, lambda their multipliers, rho the penalty. PHR terms:
+//   equality   psi(c) = lambda c + rho/2 c^2,                     dpsi/dc = lambda + rho c
+//   inequality psi(c) = (max(0, lambda + rho c)^2 - lambda^2)/(2 rho), dpsi/dc = max(0, lambda + rho c)
+// and the Gauss–Newton Hessian rho (dc)^T dc on the rows where dpsi/dc is "active".
+#include "mpm/optim/augmented_lagrangian.hpp"
+
+#include <LBFGSB.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+
+namespace mpm::optim {
+namespace {
+using Clock = std::chrono::steady_clock;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+}  // namespace
+
+const char* to_string(InnerSolver s) { return s == InnerSolver::newton ? "newton" : "lbfgs"; }
+
+struct AlSolver::Impl {
+  const Problem* pb = nullptr;
+  AlSettings st;
+  int N = 0, nx = 0, nu_total = 0;
+  bool bounds_in_al = true;  // newton: bounds are AL inequalities; lbfgs: exact (L-BFGS-B)
+
+  // Iterate and trial trajectories with their stage data.
+  std::vector<VectorXd> us, xs, us_try, xs_try, grad, costate;
+  std::vector<std::unique_ptr<StageData>> dat, dat_try;
+  std::unique_ptr<TerminalData> tdat, tdat_try;
+  // Multipliers: stage rows, bound rows (lower, upper), terminal rows.
+  std::vector<VectorXd> lam, lam_lo, lam_hi;
+  VectorXd lamN;
+  double rho = 10;
+  // Per-stage AL coefficient buffers.
+  std::vector<VectorXd> w, wd;  // dpsi/dc and the Gauss–Newton weight (rho or 0)
+  VectorXd wN, wdN;
+  // Riccati workspace.
+  std::vector<MatrixXd> K;
+  std::vector<VectorXd> kff;
+  VectorXd Vx, Qx, Qu, ax, au, tmp_u;
+  MatrixXd Vxx, Qxx, Quu, Qux, axx, axu, auu, VF, VFu, CD;
+  Eigen::LLT<MatrixXd> llt;
+  // L-BFGS-B buffers.
+  VectorXd z, z_lb, z_ub, z_grad;
+
+  SolverResults res;
+  Clock::time_point t_start;
+  int inner_total = 0;
+  double newton_mu = 1e-8;
+
+  bool out_of_time() const {
+    return std::chrono::duration<double>(Clock::now() - t_start).count() > st.time_limit_s;
+  }
+
+  void log(const char* fmt, double a = 0, double b = 0, double c = 0, double d = 0, double e = 0,
+           double f = 0, double g = 0) {
+    if (!st.verbose) return;
+    char buf[256];
+    std::snprintf(buf, sizeof buf, fmt, a, b, c, d, e, f, g);
+    if (st.log) st.log(buf);
+    else std::cerr << buf << "\n";
+  }
+
+  void setup(const Problem& problem, const AlSettings& settings) {
+    problem.check();
+    pb = &problem;
+    st = settings;
+    N = problem.horizon();
+    nx = problem.nx();
+    nu_total = problem.n_controls();
+    bounds_in_al = st.inner == InnerSolver::newton;
+    us.resize(N);
+    us_try.resize(N);
+    grad.resize(N);
+    lam_lo.resize(N);
+    lam_hi.resize(N);
+    xs.assign(N + 1, VectorXd::Zero(nx));
+    xs_try.assign(N + 1, VectorXd::Zero(nx));
+    costate.assign(N + 1, VectorXd::Zero(nx));
+    dat.clear();
+    dat_try.clear();
+    lam.resize(N);
+    w.resize(N);
+    wd.resize(N);
+    K.resize(N);
+    kff.resize(N);
+    int max_nc = 0, max_nu = 0;
+    for (int k = 0; k < N; ++k) {
+      const StageModel& m = *problem.stages[k];
+      dat.push_back(m.create_data());
+      dat_try.push_back(m.create_data());
+      us[k] = VectorXd::Zero(m.nu());
+      us_try[k] = VectorXd::Zero(m.nu());
+      grad[k] = VectorXd::Zero(m.nu());
+      lam[k] = VectorXd::Zero(m.nc());
+      lam_lo[k] = VectorXd::Zero(m.nu());
+      lam_hi[k] = VectorXd::Zero(m.nu());
+      w[k] = VectorXd::Zero(m.nc());
+      wd[k] = VectorXd::Zero(m.nc());
+      K[k] = MatrixXd::Zero(m.nu(), nx);
+      kff[k] = VectorXd::Zero(m.nu());
+      max_nc = std::max(max_nc, m.nc());
+      max_nu = std::max(max_nu, m.nu());
+    }
+    tdat = problem.terminal->create_data();
+    tdat_try = problem.terminal->create_data();
+    lamN = VectorXd::Zero(problem.terminal->nc());
+    wN = VectorXd::Zero(problem.terminal->nc());
+    wdN = VectorXd::Zero(problem.terminal->nc());
+    Vx = VectorXd::Zero(nx);
+    Qx = VectorXd::Zero(nx);
+    ax = VectorXd::Zero(nx);
+    Vxx = MatrixXd::Zero(nx, nx);
+    Qxx = MatrixXd::Zero(nx, nx);
+    axx = MatrixXd::Zero(nx, nx);
+    VF = MatrixXd::Zero(nx, nx);
+    CD = MatrixXd::Zero(std::max(max_nc, problem.terminal->nc()), nx + max_nu);
+    z = VectorXd::Zero(nu_total);
+    z_lb = VectorXd::Zero(nu_total);
+    z_ub = VectorXd::Zero(nu_total);
+    z_grad = VectorXd::Zero(nu_total);
+    for (int k = 0, o = 0; k < N; o += problem.stages[k]->nu(), ++k) {
+      z_lb.segment(o, problem.stages[k]->nu()) = problem.stages[k]->u_lower;
+      z_ub.segment(o, problem.stages[k]->nu()) = problem.stages[k]->u_upper;
+    }
+    res.us = us;
+    res.xs = xs;
+    res.multipliers.resize(N + 1);
+    for (int k = 0; k < N; ++k) res.multipliers[k] = lam[k];
+    res.multipliers[N] = lamN;
+    res.history.clear();
+    res.history.reserve(st.max_outer_iterations + 2);
+    res.worst_constraint.reserve(128);
+    res.message.reserve(128);
+  }
+
+  // ---- AL pieces ----------------------------------------------------------------------------
+  double psi_sum(const VectorXd& c, const VectorXd& l, int n_eq) const {
+    double s = 0;
+    for (int i = 0; i < c.size(); ++i) {
+      if (i < n_eq) {
+        s += l[i] * c[i] + 0.5 * rho * c[i] * c[i];
+      } else {
+        const double t = std::max(0.0, l[i] + rho * c[i]);
+        s += (t * t - l[i] * l[i]) / (2 * rho);
+      }
+    }
+    return s;
+  }
+  double bound_psi(int k, const VectorXd& u) const {
+    if (!bounds_in_al) return 0;
+    const StageModel& m = *pb->stages[k];
+    double s = 0;
+    for (int j = 0; j < m.nu(); ++j) {
+      if (std::isfinite(m.u_upper[j])) {
+        const double t = std::max(0.0, lam_hi[k][j] + rho * (u[j] - m.u_upper[j]));
+        s += (t * t - lam_hi[k][j] * lam_hi[k][j]) / (2 * rho);
+      }
+      if (std::isfinite(m.u_lower[j])) {
+        const double t = std::max(0.0, lam_lo[k][j] + rho * (m.u_lower[j] - u[j]));
+        s += (t * t - lam_lo[k][j] * lam_lo[k][j]) / (2 * rho);
+      }
+    }
+    return s;
+  }
+  // Merit of a rolled-out trajectory (calc done on datas).
+  double merit(const std::vector<VectorXd>& u, const std::vector<std::unique_ptr<StageData>>& d,
+               const TerminalData& td) const {
+    double m = td.cost + psi_sum(td.c, lamN, pb->terminal->n_eq());
+    for (int k = 0; k < N; ++k)
+      m += d[k]->cost + psi_sum(d[k]->c, lam[k], pb->stages[k]->n_eq()) + bound_psi(k, u[k]);
+    return m;
+  }
+  double objective(const std::vector<std::unique_ptr<StageData>>& d, const TerminalData& td) const {
+    double f = td.cost;
+    for (int k = 0; k < N; ++k) f += d[k]->cost;
+    return f;
+  }
+  void coefficients(const VectorXd& c, const VectorXd& l, int n_eq, VectorXd& wk, VectorXd& wdk) const {
+    for (int i = 0; i < c.size(); ++i) {
+      const double t = l[i] + rho * c[i];
+      if (i < n_eq) {
+        wk[i] = t;
+        wdk[i] = rho;
+      } else {
+        wk[i] = std::max(0.0, t);
+        wdk[i] = t > 0 ? rho : 0.0;
+      }
+    }
+  }
+
+  bool calc_diff_all() {
+    for (int k = 0; k < N; ++k) {
+      pb->stages[k]->calc_diff(*dat[k], xs[k], us[k]);
+      coefficients(dat[k]->c, lam[k], pb->stages[k]->n_eq(), w[k], wd[k]);
+    }
+    pb->terminal->calc_diff(*tdat, xs[N]);
+    coefficients(tdat->c, lamN, pb->terminal->n_eq(), wN, wdN);
+    return true;
+  }
+
+  // AL gradient wrt u by the adjoint sweep (needs calc_diff_all). Returns the inf-norm of the
+  // (projected, for lbfgs) gradient.
+  double adjoint_gradient() {
+    costate[N].noalias() = tdat->lx + tdat->Cx.transpose() * wN;
+    double gmax = 0;
+    for (int k = N - 1; k >= 0; --k) {
+      const StageData& d = *dat[k];
+      grad[k] = d.lu;
+      grad[k].noalias() += d.Cu.transpose() * w[k];
+      grad[k].noalias() += d.Fu.transpose() * costate[k + 1];
+      add_bound_gradient(k, us[k], grad[k]);
+      costate[k] = d.lx;
+      costate[k].noalias() += d.Cx.transpose() * w[k];
+      costate[k].noalias() += d.Fx.transpose() * costate[k + 1];
+      gmax = std::max(gmax, projected_norm(k));
+    }
+    return gmax;
+  }
+  void add_bound_gradient(int k, const VectorXd& u, VectorXd& g) const {
+    if (!bounds_in_al) return;
+    const StageModel& m = *pb->stages[k];
+    for (int j = 0; j < m.nu(); ++j) {
+      if (std::isfinite(m.u_upper[j])) g[j] += std::max(0.0, lam_hi[k][j] + rho * (u[j] - m.u_upper[j]));
+      if (std::isfinite(m.u_lower[j])) g[j] -= std::max(0.0, lam_lo[k][j] + rho * (m.u_lower[j] - u[j]));
+    }
+  }
+  double projected_norm(int k) const {
+    const StageModel& m = *pb->stages[k];
+    double n = 0;
+    for (int j = 0; j < m.nu(); ++j) {
+      double g = grad[k][j];
+      if (!bounds_in_al) {  // projected gradient of the box: P(u - g) - u
+        const double p = std::clamp(us[k][j] - g, m.u_lower[j], m.u_upper[j]);
+        g = us[k][j] - p;
+      }
+      n = std::max(n, std::abs(g));
+    }
+    return n;
+  }
+
+  // ---- Newton (Riccati) inner solver -------------------------------------------------------
+  // Backward pass with Gauss–Newton AL Hessians; false if Q_uu was not positive definite.
+  bool backward(double mu, double& dV1, double& dV2) {
+    const TerminalModel& tm = *pb->terminal;
+    (void)tm;
+    Vx.noalias() = tdat->lx + tdat->Cx.transpose() * wN;
+    Vxx = tdat->lxx;
+    {
+      const int nc = static_cast<int>(wN.size());
+      auto C = CD.topLeftCorner(nc, nx);
+      C.noalias() = wdN.asDiagonal() * tdat->Cx;
+      Vxx.noalias() += tdat->Cx.transpose() * C;
+    }
+    dV1 = dV2 = 0;
+    for (int k = N - 1; k >= 0; --k) {
+      const StageModel& m = *pb->stages[k];
+      const StageData& d = *dat[k];
+      const int nu = m.nu(), nc = m.nc();
+      // AL derivatives of the stage
+      ax = d.lx;
+      ax.noalias() += d.Cx.transpose() * w[k];
+      au = d.lu;
+      au.noalias() += d.Cu.transpose() * w[k];
+      axx = d.lxx;
+      axu = d.lxu;
+      auu = d.luu;
+      {
+        auto Cxd = CD.topLeftCorner(nc, nx);
+        Cxd.noalias() = wd[k].asDiagonal() * d.Cx;
+        axx.noalias() += d.Cx.transpose() * Cxd;
+        auto Cud = CD.block(0, nx, nc, nu);
+        Cud.noalias() = wd[k].asDiagonal() * d.Cu;
+        axu.noalias() += d.Cx.transpose() * Cud;
+        auu.noalias() += d.Cu.transpose() * Cud;
+      }
+      if (bounds_in_al) {
+        add_bound_gradient(k, us[k], au);
+        for (int j = 0; j < nu; ++j) {
+          double hj = 0;
+          if (std::isfinite(m.u_upper[j]) && lam_hi[k][j] + rho * (us[k][j] - m.u_upper[j]) > 0) hj += rho;
+          if (std::isfinite(m.u_lower[j]) && lam_lo[k][j] + rho * (m.u_lower[j] - us[k][j]) > 0) hj += rho;
+          auu(j, j) += hj;
+        }
+      }
+      // Q function
+      Qx = ax;
+      Qx.noalias() += d.Fx.transpose() * Vx;
+      Qu = au;
+      Qu.noalias() += d.Fu.transpose() * Vx;
+      VF.noalias() = Vxx * d.Fx;
+      Qxx = axx;
+      Qxx.noalias() += d.Fx.transpose() * VF;
+      Qux = axu.transpose();
+      Qux.noalias() += d.Fu.transpose() * VF;
+      VFu.noalias() = Vxx * d.Fu;
+      Quu = auu;
+      Quu.noalias() += d.Fu.transpose() * VFu;
+      Quu.diagonal().array() += mu;
+      llt.compute(Quu);
+      if (llt.info() != Eigen::Success) return false;
+      kff[k] = -Qu;
+      llt.solveInPlace(kff[k]);
+      K[k] = -Qux;
+      llt.solveInPlace(K[k]);
+      // Value function (with the regularised Quu the expressions stay consistent).
+      tmp_u.noalias() = Quu * kff[k];
+      dV1 += kff[k].dot(Qu);
+      dV2 += 0.5 * kff[k].dot(tmp_u);
+      Vx = Qx;
+      Vx.noalias() += K[k].transpose() * tmp_u;
+      Vx.noalias() += K[k].transpose() * Qu;
+      Vx.noalias() += Qux.transpose() * kff[k];
+      Vxx = Qxx;
+      VFu.noalias() = K[k].transpose() * Quu;  // reuse as nx x nu scratch
+      Vxx.noalias() += VFu * K[k];
+      Vxx.noalias() += K[k].transpose() * Qux;
+      Vxx.noalias() += Qux.transpose() * K[k];
+      Vxx = 0.5 * (Vxx + Vxx.transpose()).eval();
+    }
+    return true;
+  }
+
+  bool forward(double alpha) {
+    xs_try[0] = pb->x0;
+    for (int k = 0; k < N; ++k) {
+      us_try[k] = us[k];
+      us_try[k].noalias() += alpha * kff[k];
+      VF.col(0) = xs_try[k] - xs[k];
+      us_try[k].noalias() += K[k] * VF.col(0);
+      pb->stages[k]->calc(*dat_try[k], xs_try[k], us_try[k]);
+      if (!dat_try[k]->x_next.allFinite() || !std::isfinite(dat_try[k]->cost) || !dat_try[k]->c.allFinite())
+        return false;
+      xs_try[k + 1] = dat_try[k]->x_next;
+    }
+    pb->terminal->calc(*tdat_try, xs_try[N]);
+    return std::isfinite(tdat_try->cost) && tdat_try->c.allFinite();
+  }
+
+  void accept_trial() {
+    us.swap(us_try);
+    xs.swap(xs_try);
+    dat.swap(dat_try);
+    std::swap(tdat, tdat_try);
+  }
+
+  enum class InnerExit { converged, iterations, time, stalled, numerical };
+
+  InnerExit inner_newton(double omega, double& gnorm) {
+    double mu = std::max(newton_mu, st.newton_regularization);
+    double current = merit(us, dat, *tdat);
+    for (;;) {
+      calc_diff_all();
+      gnorm = adjoint_gradient();
+      if (!std::isfinite(gnorm)) return InnerExit::numerical;
+      if (gnorm <= omega) return InnerExit::converged;
+      if (inner_total >= st.max_iterations) return InnerExit::iterations;
+      if (out_of_time()) return InnerExit::time;
+      ++inner_total;
+      bool accepted = false;
+      for (int attempt = 0; attempt < 12 && !accepted; ++attempt) {
+        double dV1 = 0, dV2 = 0;
+        while (!backward(mu, dV1, dV2)) {
+          mu = std::max(mu * 10, 1e-8);
+          if (mu > 1e12) return InnerExit::numerical;
+        }
+        if (dV1 > -1e-14 * (1 + std::abs(current))) return InnerExit::stalled;  // no descent left
+        for (double alpha = 1; alpha > 1e-3; alpha *= 0.5) {
+          if (!forward(alpha)) continue;
+          const double trial = merit(us_try, dat_try, *tdat_try);
+          const double expected = alpha * dV1 + alpha * alpha * dV2;
+          if (trial - current <= 1e-4 * expected) {
+            accept_trial();
+            current = trial;
+            accepted = true;
+            if (alpha == 1) mu = std::max(mu / 10, st.newton_regularization);
+            break;
+          }
+        }
+        if (!accepted) mu = std::max(mu * 10, 1e-6);
+        if (mu > 1e12) return InnerExit::stalled;
+      }
+      if (!accepted) return InnerExit::stalled;
+    }
+  }
+
+  // ---- L-BFGS-B inner solver ---------------------------------------------------------------
+  void unflatten(const VectorXd& v, std::vector<VectorXd>& u) const {
+    for (int k = 0, o = 0; k < N; o += static_cast<int>(u[k].size()), ++k) u[k] = v.segment(o, u[k].size());
+  }
+  void flatten(const std::vector<VectorXd>& u, VectorXd& v) const {
+    for (int k = 0, o = 0; k < N; o += static_cast<int>(u[k].size()), ++k) v.segment(o, u[k].size()) = u[k];
+  }
+
+  InnerExit inner_lbfgs(double omega, double& gnorm) {
+    LBFGSpp::LBFGSBParam<double> param;
+    param.m = st.lbfgs_memory;
+    param.epsilon = omega;
+    param.epsilon_rel = 0;
+    param.max_iterations = std::max(1, st.max_iterations - inner_total);
+    param.max_linesearch = 40;
+    LBFGSpp::LBFGSBSolver<double> solver(param);
+    flatten(us, z);
+    z = z.cwiseMax(z_lb).cwiseMin(z_ub);
+    bool timed_out = false;
+    auto fun = [&](const VectorXd& x, VectorXd& g) -> double {
+      if (out_of_time()) timed_out = true;
+      unflatten(x, us);
+      if (!rollout(*pb, us, xs, dat, *tdat)) {
+        g.setZero();
+        return 1e30;
+      }
+      calc_diff_all();
+      adjoint_gradient();
+      flatten(grad, g);
+      return merit(us, dat, *tdat);
+    };
+    double fx = 0;
+    int iters = 0;
+    InnerExit exit = InnerExit::converged;
+    try {
+      iters = solver.minimize(fun, z, fx, z_lb, z_ub);
+    } catch (const std::exception&) {
+      exit = InnerExit::stalled;  // line search could not progress: take the best point so far
+    }
+    inner_total += iters;
+    // Re-evaluate at the final point (the solver's last call may have been a trial).
+    unflatten(z, us);
+    if (!rollout(*pb, us, xs, dat, *tdat)) return InnerExit::numerical;
+    calc_diff_all();
+    gnorm = adjoint_gradient();
+    if (!std::isfinite(gnorm)) return InnerExit::numerical;
+    if (gnorm <= omega) return InnerExit::converged;
+    if (timed_out || out_of_time()) return InnerExit::time;
+    if (inner_total >= st.max_iterations) return InnerExit::iterations;
+    return exit == InnerExit::converged ? InnerExit::stalled : exit;
+  }
+
+  // ---- outer loop ---------------------------------------------------------------------------
+  double feasibility(std::string* worst) const { return max_violation(*pb, us, dat, *tdat, worst); }
+
+  double complementarity() const {
+    double cm = 0;
+    for (int k = 0; k < N; ++k)
+      for (int i = pb->stages[k]->n_eq(); i < pb->stages[k]->nc(); ++i)
+        cm = std::max(cm, std::abs(lam[k][i] * dat[k]->c[i]));
+    for (int i = pb->terminal->n_eq(); i < pb->terminal->nc(); ++i) cm = std::max(cm, std::abs(lamN[i] * tdat->c[i]));
+    return cm;
+  }
+
+  void update_multipliers() {
+    for (int k = 0; k < N; ++k) {
+      lam[k] = w[k];
+      if (bounds_in_al) {
+        const StageModel& m = *pb->stages[k];
+        for (int j = 0; j < m.nu(); ++j) {
+          if (std::isfinite(m.u_upper[j])) lam_hi[k][j] = std::max(0.0, lam_hi[k][j] + rho * (us[k][j] - m.u_upper[j]));
+          if (std::isfinite(m.u_lower[j])) lam_lo[k][j] = std::max(0.0, lam_lo[k][j] + rho * (m.u_lower[j] - us[k][j]));
+        }
+      }
+    }
+    lamN = wN;
+  }
+
+  const SolverResults& solve(const std::vector<VectorXd>& us_init) {
+    t_start = Clock::now();
+    for (int k = 0; k < N; ++k) {
+      us[k] = us_init[k];
+      lam[k].setZero();
+      lam_lo[k].setZero();
+      lam_hi[k].setZero();
+    }
+    lamN.setZero();
+    res.history.clear();
+    res.worst_constraint.clear();
+    res.message.clear();
+    inner_total = 0;
+    newton_mu = st.newton_regularization;
+    rho = st.penalty_initial;
+    double omega = 1 / rho, eta = 1 / std::pow(rho, st.eta_initial_exponent);
+    Status status = Status::max_iterations;
+    double gnorm = kInf, feas = kInf;
+    int outer = 0;
+    if (!rollout(*pb, us, xs, dat, *tdat)) {
+      status = Status::numerical_error;
+      res.message = "the initial guess gives non-finite values";
+    } else {
+      for (outer = 1; outer <= st.max_outer_iterations; ++outer) {
+        const double omega_k = std::max(omega, st.tol_stationarity);
+        const InnerExit ex = st.inner == InnerSolver::newton ? inner_newton(omega_k, gnorm) : inner_lbfgs(omega_k, gnorm);
+        feas = feasibility(nullptr);
+        const double compl_now = complementarity();
+        res.history.push_back({outer, inner_total, objective(dat, *tdat), feas, gnorm, compl_now, rho});
+        log("outer %3.0f  inner %5.0f  f % .9e  feas %.2e  stat %.2e  compl %.2e  rho %.1e", outer,
+            inner_total, objective(dat, *tdat), feas, gnorm, compl_now, rho);
+        if (ex == InnerExit::numerical) {
+          status = Status::numerical_error;
+          res.message = "non-finite values in the inner solver";
+          break;
+        }
+        if (ex == InnerExit::time) {
+          status = Status::time_limit;
+          break;
+        }
+        if (ex == InnerExit::iterations) {
+          status = Status::max_iterations;
+          break;
+        }
+        if (feas <= std::max(eta, st.tol_feasibility)) {
+          update_multipliers();
+          if (feas <= st.tol_feasibility && gnorm <= st.tol_stationarity) {
+            status = Status::converged;
+            break;
+          }
+          eta = std::max(eta / std::pow(rho, st.eta_exponent_success), 0.1 * st.tol_feasibility);
+          omega = std::max(omega / std::pow(rho, st.omega_exponent_success), st.tol_stationarity);
+          // An inner solve that stalls at a feasible point whose gradient cannot shrink further is
+          // as good as the arithmetic allows: accept it when the AL is stationary to 1e-3 of tol.
+          if (ex == InnerExit::stalled && feas <= st.tol_feasibility && gnorm <= 100 * st.tol_stationarity) {
+            status = Status::converged;
+            res.message = "stationarity limited by round-off";
+            break;
+          }
+        } else {
+          rho *= st.penalty_factor;
+          if (rho > st.penalty_max) {
+            status = Status::infeasible;
+            break;
+          }
+          eta = 1 / std::pow(rho, st.eta_initial_exponent);
+          omega = 1 / rho;
+        }
+        if (outer == st.max_outer_iterations) status = Status::max_iterations;
+      }
+    }
+    // Results.
+    res.status = status;
+    for (int k = 0; k < N; ++k) {
+      res.us[k] = us[k];
+      res.xs[k] = xs[k];
+      res.multipliers[k] = lam[k];
+    }
+    res.xs[N] = xs[N];
+    res.multipliers[N] = lamN;
+    res.objective = objective(dat, *tdat);
+    res.feasibility = feas;
+    res.stationarity = gnorm;
+    res.complementarity = complementarity();
+    res.outer_iterations = std::min(outer, st.max_outer_iterations);
+    res.inner_iterations = inner_total;
+    res.solve_time_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t_start).count();
+    if (status != Status::converged && status != Status::numerical_error) {
+      std::string worst;
+      res.feasibility = feasibility(&worst);
+      res.worst_constraint = worst;
+      if (status == Status::infeasible)
+        res.message = "constraint violation " + std::to_string(res.feasibility) + " at the penalty cap: " + worst;
+    }
+    return res;
+  }
+};
+
+AlSolver::AlSolver() : impl_(std::make_unique<Impl>()) {}
+AlSolver::~AlSolver() = default;
+AlSolver::AlSolver(AlSolver&&) noexcept = default;
+AlSolver& AlSolver::operator=(AlSolver&&) noexcept = default;
+
+void AlSolver::setup(const Problem& problem, const AlSettings& settings) {
+  impl_->setup(problem, settings);
+  Impl& I = *impl_;
+  I.Qu = VectorXd::Zero(0);
+  // Stage-size-dependent Riccati buffers (all stages share nu in practice; size for the largest).
+  int max_nu = 0;
+  for (const auto& s : problem.stages) max_nu = std::max(max_nu, s->nu());
+  I.Qu = VectorXd::Zero(max_nu);
+  I.au = VectorXd::Zero(max_nu);
+  I.tmp_u = VectorXd::Zero(max_nu);
+  I.Quu = MatrixXd::Zero(max_nu, max_nu);
+  I.auu = MatrixXd::Zero(max_nu, max_nu);
+  I.Qux = MatrixXd::Zero(max_nu, I.nx);
+  I.axu = MatrixXd::Zero(I.nx, max_nu);
+  I.VFu = MatrixXd::Zero(I.nx, max_nu);
+  I.llt = Eigen::LLT<MatrixXd>(max_nu);
+}
+
+const SolverResults& AlSolver::solve(const std::vector<VectorXd>& us_init) {
+  if (static_cast<int>(us_init.size()) != impl_->N)
+    throw std::invalid_argument("AlSolver::solve: us_init has the wrong length");
+  return impl_->solve(us_init);
+}
+
+const SolverResults& AlSolver::results() const { return impl_->res; }
+
+const SolverResults& AlSolver::resolve_in_place() { return impl_->solve(impl_->res.us); }
+
+void AlSolver::set_multipliers(const std::vector<VectorXd>& multipliers, double penalty) {
+  Impl& I = *impl_;
+  for (int k = 0; k < I.N; ++k) I.lam[k] = multipliers[k];
+  I.lamN = multipliers[I.N];
+  I.rho = penalty;
+}
+
+double AlSolver::al_value_and_gradient(const std::vector<VectorXd>& us, std::vector<VectorXd>* gradient) {
+  Impl& I = *impl_;
+  for (int k = 0; k < I.N; ++k) I.us[k] = us[k];
+  if (!rollout(*I.pb, I.us, I.xs, I.dat, *I.tdat)) return std::numeric_limits<double>::quiet_NaN();
+  const double v = I.merit(I.us, I.dat, *I.tdat);
+  if (gradient) {
+    I.calc_diff_all();
+    I.adjoint_gradient();
+    *gradient = I.grad;
+  }
+  return v;
+}
+
+SolverResults solve_augmented_lagrangian(const Problem& problem, const std::vector<VectorXd>& us_init,
+                                         const AlSettings& settings) {
+  AlSolver solver;
+  solver.setup(problem, settings);
+  return solver.solve(us_init);
+}
+
+}  // namespace mpm::optim

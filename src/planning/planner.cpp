@@ -1,1 +1,258 @@
-// in progress
+#include "mpm/planning/planner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+
+#include "mpm/dynamics/dynamics.hpp"
+#include "mpm/io/error.hpp"
+#include "mpm/kinematics/kinematics.hpp"
+#include "mpm/optim/augmented_lagrangian.hpp"
+#include "mpm/optim/peers.hpp"
+#include "mpm/planning/transcription.hpp"
+
+namespace mpm::planning {
+namespace {
+
+Discretisation discretisation_from(const std::string& s) {
+  for (auto d : {Discretisation::piecewise_linear, Discretisation::piecewise_constant, Discretisation::adams_bashforth})
+    if (s == to_string(d)) return d;
+  throw InputError("discretisation", "unknown '" + s + "'");
+}
+
+/// Largest violation of the limits along the plan, at the knots and on a dense grid between
+/// them, in physical units; also the goal and via-point residuals.
+struct Violation {
+  double value = 0;
+  std::string name;
+  void consider(double v, const std::string& what) {
+    if (v > value) {
+      value = v;
+      name = what;
+    }
+  }
+};
+
+void check_state(Violation& viol, const Model& m, const Vector5& q, const Vector5& qd, const Vector5& qdd,
+                 const Vector5* qddd, const Vector5& tau, const std::string& where) {
+  const Limits& L = m.limits;
+  for (int j = 0; j < 5; ++j) {
+    const std::string jn = kJointNames[j];
+    viol.consider(q[j] - L.q_max[j], "q_max " + jn + where);
+    viol.consider(L.q_min[j] - q[j], "q_min " + jn + where);
+    viol.consider(std::abs(qd[j]) - L.qd_max[j], "qd_max " + jn + where);
+    viol.consider(std::abs(qdd[j]) - L.qdd_max[j], "qdd_max " + jn + where);
+    if (qddd) viol.consider(std::abs((*qddd)[j]) - L.qddd_max[j], "qddd_max " + jn + where);
+    viol.consider(tau[j] - L.tau_max[j], "tau_max " + jn + where);
+    viol.consider(L.tau_min[j] - tau[j], "tau_min " + jn + where);
+  }
+}
+
+void measure(const Transcription& tr, PlanResult& r, int dense) {
+  const Model& m = tr.model;
+  const Task& task = tr.task;
+  const Discretisation disc = task.discretisation;
+  const int N = task.N;
+  DynamicsData dyn(m);
+  Violation knots_v, all_v;
+  for (int k = 0; k <= N; ++k) {
+    const Knot& kn = r.knots[k];
+    const std::string where = " at knot " + std::to_string(k);
+    Vector5 jerk;
+    const Vector5* jp = nullptr;
+    if (k < N && disc == Discretisation::piecewise_linear) {
+      jerk = (r.knots[k + 1].qdd - kn.qdd) / kn.h;
+      jp = &jerk;
+    }
+    check_state(knots_v, m, kn.q, kn.qd, kn.qdd, jp, kn.tau, where);
+    if (k < N) {
+      knots_v.consider(m.limits.h_min - kn.h, "h_min" + where);
+      knots_v.consider(kn.h - m.limits.h_max, "h_max" + where);
+    }
+  }
+  all_v = knots_v;
+  for (int k = 0; k < N; ++k) {
+    for (int i = 1; i <= dense; ++i) {
+      const double s = double(i) / (dense + 1);
+      const IntervalState st = interval_state(disc, r.knots[k], r.knots[k + 1], s);
+      Vector5 tau;
+      try {
+        tau = inverse_dynamics(m, dyn, st.q, st.qd, st.qdd);
+      } catch (const InputError&) {
+        all_v.consider(1e9, "the Delta cannot be assembled between knots " + std::to_string(k) + " and " +
+                                std::to_string(k + 1));
+        continue;
+      }
+      check_state(all_v, m, st.q, st.qd, st.qdd, nullptr, tau,
+                  " between knots " + std::to_string(k) + " and " + std::to_string(k + 1));
+    }
+  }
+  // Goal and via-points (their residuals count in both measures).
+  Violation goal_v;
+  const Knot& last = r.knots[N];
+  if (task.goal.kind == Goal::Kind::joints) {
+    for (int j = 0; j < 5; ++j) goal_v.consider(std::abs(last.q[j] - task.goal.q[j]), std::string("goal q ") + kJointNames[j]);
+  } else {
+    static const char* axes[] = {"x", "y", "z", "phi"};
+    for (int i = 0; i < 4; ++i) goal_v.consider(std::abs(last.pose[i] - task.goal.pose[i]), std::string("goal pose ") + axes[i]);
+  }
+  for (int j = 0; j < 5; ++j) goal_v.consider(std::abs(last.qd[j]), std::string("final rate ") + kJointNames[j]);
+  if (disc == Discretisation::piecewise_linear)
+    for (int j = 0; j < 5; ++j)
+      goal_v.consider(std::abs(last.qdd[j] - task.goal.qdd[j]), std::string("final acceleration ") + kJointNames[j]);
+  for (size_t i = 0; i < task.via_points.size(); ++i) {
+    const ViaPoint& vp = task.via_points[i];
+    const Knot& kn = r.knots[tr.via_knots[i]];
+    const std::string name = "via_points[" + std::to_string(i) + "]";
+    if (vp.kind == ViaPoint::Kind::joints)
+      goal_v.consider((kn.q - vp.q).cwiseAbs().maxCoeff(), name);
+    else
+      goal_v.consider((kn.pose - vp.pose).head(vp.kind == ViaPoint::Kind::pose ? 4 : 3).cwiseAbs().maxCoeff(), name);
+    if (vp.timed()) goal_v.consider(std::abs(kn.t - vp.time), name + ".time");
+  }
+  knots_v.consider(goal_v.value, goal_v.name);
+  all_v.consider(goal_v.value, goal_v.name);
+  r.max_violation = all_v.value;
+  r.worst_violation = all_v.name;
+  r.max_violation_knots = knots_v.value;
+}
+
+void find_binding(const Transcription& tr, PlanResult& r) {
+  const Limits& L = tr.model.limits;
+  const int N = tr.task.N;
+  std::map<std::string, int> count;
+  auto near = [](double v, double bound) { return std::abs(v - bound) <= 1e-4 * std::max(1.0, std::abs(bound)); };
+  bool all_at_max = true;
+  for (int k = 0; k < N; ++k) {
+    const Knot& a = r.knots[k];
+    if (near(a.h, L.h_min)) ++count["h_min"];
+    if (near(a.h, L.h_max)) ++count["h_max"];
+    else all_at_max = false;
+    for (int j = 0; j < 5; ++j) {
+      const std::string jn = kJointNames[j];
+      if (near(a.tau[j], L.tau_max[j])) ++count["tau_max " + jn];
+      if (near(a.tau[j], L.tau_min[j])) ++count["tau_min " + jn];
+      if (near(std::abs(a.qd[j]), L.qd_max[j])) ++count["qd_max " + jn];
+      if (near(std::abs(a.qdd[j]), L.qdd_max[j])) ++count["qdd_max " + jn];
+      if (tr.task.discretisation == Discretisation::piecewise_linear &&
+          near(std::abs(r.knots[k + 1].qdd[j] - a.qdd[j]) / a.h, L.qddd_max[j]))
+        ++count["qddd_max " + jn];
+      if (near(a.q[j], L.q_max[j])) ++count["q_max " + jn];
+      if (near(a.q[j], L.q_min[j])) ++count["q_min " + jn];
+    }
+  }
+  r.duration_at_max = all_at_max;
+  r.binding.clear();
+  for (const auto& [name, n] : count) r.binding.push_back({name, n});
+  std::sort(r.binding.begin(), r.binding.end(), [](const BindingLimit& a, const BindingLimit& b) {
+    return a.knots != b.knots ? a.knots > b.knots : a.name < b.name;
+  });
+}
+
+}  // namespace
+
+PlanResult plan(const Model& model, const Task& task, const PlanOptions& options) {
+  const Transcription tr = transcribe(model, task);
+  std::vector<Eigen::VectorXd> us0 =
+      options.warm_start ? controls_from_knots(tr, options.warm_start->knots) : tr.warm_start;
+  const std::string& name = task.solver.solver;
+  optim::SolverSettings base;
+  base.tol_feasibility = task.solver.tolerance;
+  base.tol_stationarity = task.solver.tolerance;
+  base.max_iterations = task.solver.max_iterations;
+  base.time_limit_s = task.solver.time_limit;
+  base.verbose = task.solver.verbose;
+  optim::SolverResults res;
+  PlanResult r;
+  if (name == "default" || name == "newton" || name == "lbfgs") {
+    optim::AlSettings s;
+    static_cast<optim::SolverSettings&>(s) = base;
+    s.inner = name == "lbfgs" ? optim::InnerSolver::lbfgs : optim::InnerSolver::newton;
+    res = optim::solve_augmented_lagrangian(tr.problem, us0, s);
+    r.solver = std::string("al-") + optim::to_string(s.inner);
+  } else if (name == "ipopt" || name == "ipopt-sparse" || name == "ipopt-dense") {
+    const auto form = name == "ipopt-dense" ? optim::IpoptForm::dense : optim::IpoptForm::sparse;
+    res = optim::solve_ipopt(tr.problem, us0, base, form);
+    r.solver = name == "ipopt" ? "ipopt-sparse" : name;
+  } else if (name == "nlopt-auglag" || name == "nlopt-slsqp") {
+    res = optim::solve_nlopt(tr.problem, us0, base,
+                             name == "nlopt-slsqp" ? optim::NloptAlgorithm::slsqp : optim::NloptAlgorithm::auglag_lbfgs);
+    r.solver = name;
+  } else {
+    throw InputError("solver", "unknown solver '" + name +
+                                   "' (default, newton, lbfgs, ipopt, ipopt-dense, ipopt-sparse, nlopt-auglag, nlopt-slsqp)");
+  }
+  r.status = optim::to_string(res.status);
+  r.message = res.message;
+  if (r.message.empty() && !res.worst_constraint.empty()) r.message = "worst constraint: " + res.worst_constraint;
+  r.discretisation = to_string(task.discretisation);
+  r.outer_iterations = res.outer_iterations;
+  r.inner_iterations = res.inner_iterations;
+  r.solve_time_ms = res.solve_time_ms;
+  r.history = res.history;
+  if (static_cast<int>(res.xs.size()) != task.N + 1 || static_cast<int>(res.us.size()) != task.N) {
+    r.status = "numerical_error";
+    if (r.message.empty()) r.message = "the solver returned no trajectory";
+    return r;
+  }
+  r.knots = knots_from_solution(tr, res.xs, res.us);
+  r.duration = r.knots.back().t;
+  // Objective split (eq. 6.5); the singularity term is what remains of the solver's total.
+  const Weights& w = task.weights;
+  for (int k = 0; k < task.N; ++k) {
+    const Knot& kn = r.knots[k];
+    r.objective.time += w.w_t * kn.h;
+    r.objective.energy += kn.tau.dot(w.U.cwiseProduct(kn.tau)) * kn.h;
+    r.objective.kinetic += kn.qd.dot(w.Q.cwiseProduct(kn.qd)) * kn.h;
+  }
+  r.objective.total = res.objective;
+  r.objective.singularity = w.delta > 0 ? res.objective - r.objective.time - r.objective.energy - r.objective.kinetic : 0.0;
+  measure(tr, r, std::max(1, options.dense_samples));
+  find_binding(tr, r);
+  if (res.status == optim::Status::infeasible && r.message.find(res.worst_constraint) == std::string::npos)
+    r.message += "; worst constraint: " + res.worst_constraint;
+  return r;
+}
+
+std::vector<Knot> sample_plan(const Model& model, const PlanResult& result, double rate) {
+  if (!(rate > 0) || !std::isfinite(rate)) throw InputError("rate", "must be a positive number of samples per second");
+  if (result.knots.size() < 2) throw InputError("result", "has fewer than two knots");
+  const Discretisation disc = discretisation_from(result.discretisation);
+  const double T = result.knots.back().t;
+  const long n = static_cast<long>(std::floor(T * rate + 1e-9)) + 1;
+  if (n > 50'000'000) throw InputError("rate", "gives more than 5e7 samples");
+  std::vector<Knot> out;
+  out.reserve(n + 1);
+  DynamicsData dyn(model);
+  Data kin(model);
+  size_t k = 0;
+  for (long i = 0; i < n; ++i) {
+    const double t = i / rate;
+    while (k + 2 < result.knots.size() && t >= result.knots[k + 1].t) ++k;
+    const Knot& a = result.knots[k];
+    const Knot& b = result.knots[k + 1];
+    const double s = a.h > 0 ? std::clamp((t - a.t) / a.h, 0.0, 1.0) : 0.0;
+    const IntervalState st = interval_state(disc, a, b, s);
+    Knot smp;
+    smp.t = t;
+    smp.h = 1 / rate;
+    smp.q = st.q;
+    smp.qd = st.qd;
+    smp.qdd = st.qdd;
+    // Base: wheel rates qd(tau) = qd_a + qdd_a tau + qddd tau^2/2 from the knot.
+    const IntervalState s0 = interval_state(disc, a, b, 0.0);
+    smp.base = integrate_base_polynomial(model, a.base, s0.qd.head<2>(), s0.qdd.head<2>(), s0.qddd.head<2>(), s * a.h);
+    try {
+      smp.tau = inverse_dynamics(model, dyn, smp.q, smp.qd, smp.qdd);
+    } catch (const InputError&) {
+      smp.tau.setConstant(std::numeric_limits<double>::quiet_NaN());
+    }
+    if (forward_kinematics(model, kin, smp.base, smp.q) == FkFailure::none) smp.pose = kin.pose;
+    else smp.pose.setConstant(std::numeric_limits<double>::quiet_NaN());
+    out.push_back(smp);
+  }
+  return out;
+}
+
+}  // namespace mpm::planning

@@ -28,4 +28,15 @@ BasePose integrate_base(const Model& model, const BasePose& pose, double qd_left
 BasePose integrate_base(const Model& model, const BasePose& pose, double qd0_left,
                         double qd0_right, double qdd_left, double qdd_right, double dt);
 
+/// Base pose after `dt` with wheel rates quadratic in time, qd(t) = qd0 + qdd0 t + qddd t^2/2
+/// (constant jerk; the planner's piecewise-linear accelerations). phi(t) is cubic and exact;
+/// x, y use 8-point Gauss–Legendre on [0, dt], whose error is at round-off for the planner's
+/// intervals (heading change per interval well below 0.5 rad; docs/kinematics.md).
+/// If `jacobian` is given it receives d(x, y, phi)/d(phi0, qdL, qdR, qddL, qddR, qdddL, qdddR, dt)
+/// (x0 and y0 enter with identity).
+BasePose integrate_base_polynomial(const Model& model, const BasePose& pose,
+                                   const Eigen::Vector2d& qd0, const Eigen::Vector2d& qdd0,
+                                   const Eigen::Vector2d& qddd, double dt,
+                                   Eigen::Matrix<double, 3, 8>* jacobian = nullptr);
+
 }  // namespace mpm

@@ -1,0 +1,55 @@
+#pragma once
+/// \file
+/// The transcription of a planning task (SPEC §5) into an optim::Problem: one stage per interval
+/// with decision variables u_k = (h_k / h_scale, v_k / v_scale), v_k the jerk (piecewise-linear
+/// accelerations) or the acceleration (piecewise-constant, Adams–Bashforth). The state carries
+/// the elapsed time, the base pose and the joint state, so via-points at given times and world
+/// goals are stage-local constraints. docs/planning.md describes every row.
+#include <vector>
+
+#include "mpm/optim/problem.hpp"
+#include "mpm/planning/planner.hpp"
+
+namespace mpm::planning {
+
+/// Where each part of the state lives (-1: not in this discretisation's state).
+struct StateLayout {
+  int nx = 0;
+  int t = 0;          ///< elapsed time
+  int base = 1;       ///< x_m, y_m, phi_m
+  int q = 4;          ///< 5 joint angles
+  int qd = 9;         ///< 5 joint rates
+  int qdd = -1;       ///< 5 accelerations (piecewise_linear)
+  int qd_prev = -1;   ///< previous knot's rates (adams_bashforth)
+  int v_prev = -1;    ///< previous interval's acceleration (adams_bashforth)
+};
+
+struct Transcription {
+  Model model;                  ///< with the task's limit overrides applied
+  Task task;
+  StateLayout layout;
+  double h_scale = 1;           ///< h = h_scale * u[0]
+  Vector5 v_scale = Vector5::Ones();  ///< v = v_scale .* u[1..5]
+  optim::Problem problem;
+  std::vector<Eigen::VectorXd> warm_start;  ///< controls of the cycloidal warm start
+  double warm_start_duration = 0;
+  std::vector<int> via_knots;   ///< knot index of each via-point
+};
+
+/// Builds the problem (validate_task first; throws InputError for an invalid task).
+Transcription transcribe(const Model& model, const Task& task);
+
+/// Controls reproducing a previous plan's knots (same N and discretisation).
+std::vector<Eigen::VectorXd> controls_from_knots(const Transcription& tr, const std::vector<Knot>& knots);
+
+/// The knots of a solution (t, h, q, qd, qdd, tau, base, world pose).
+std::vector<Knot> knots_from_solution(const Transcription& tr, const std::vector<Eigen::VectorXd>& xs,
+                                      const std::vector<Eigen::VectorXd>& us);
+
+/// Interpolated state at fraction s in [0, 1] of interval k (exact for the discretisation).
+struct IntervalState {
+  Vector5 q, qd, qdd, qddd;
+};
+IntervalState interval_state(Discretisation d, const Knot& a, const Knot& b, double s);
+
+}  // namespace mpm::planning
