@@ -4,14 +4,19 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
 
 #include "mpm/io/json.hpp"
+#include "mpm/io/plan_json.hpp"
 #include "mpm/io/robot_yaml.hpp"
+#include "mpm/io/task_yaml.hpp"
 #include "mpm/kinematics/kinematics.hpp"
 #include "mpm/kinematics/workspace.hpp"
+#include "mpm/planning/planner.hpp"
 #include "mpm/control/simulation.hpp"
 #include "mpm/dynamics/dynamics.hpp"
 #include "mpm/trajectory/cycloid.hpp"
@@ -69,6 +74,135 @@ std::string fmt_vec(const nlohmann::json& a) {
     s += a[i].is_null() ? "null" : std::to_string(a[i].get<double>());
   }
   return s + "]";
+}
+
+// ---- planning helpers ---------------------------------------------------------------------
+
+// Options shared by `plan` and `pareto`.
+struct PlanArgs {
+  std::string task;    // empty: the thesis's case 3
+  std::string solver;  // empty: the task's
+  std::string N;       // empty: the task's (a string, so that "nan" or "2.5" get our message)
+  std::string out;     // empty: no files
+};
+
+constexpr const char* kSolverNames[] = {"default",      "newton",       "lbfgs",      "ipopt",
+                                        "ipopt-dense",  "ipopt-sparse", "nlopt-auglag", "nlopt-slsqp"};
+
+std::string solver_list() {
+  std::string s;
+  for (const char* n : kSolverNames) s += (s.empty() ? "" : ", ") + std::string(n);
+  return s;
+}
+
+int parse_knots(const std::string& text) {
+  size_t used = 0;
+  long long n = 0;
+  try {
+    n = std::stoll(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size())
+    throw InputError("--N", "expected an integer number of intervals, got '" + text + "'");
+  if (n < 2 || n > 100000) throw InputError("--N", "must lie in [2, 100000], got " + text);
+  return static_cast<int>(n);
+}
+
+// --out DIR must be an existing folder or creatable: checked before any solve, so that a bad
+// path costs nothing and leaves nothing behind.
+void check_out_dir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::path p = fs::absolute(dir, ec);
+  if (ec) throw InputError("--out " + dir, ec.message());
+  if (fs::exists(p, ec)) {
+    if (!fs::is_directory(p, ec)) throw InputError("--out " + dir, "exists and is not a folder");
+    return;
+  }
+  for (fs::path a = p.parent_path(); !a.empty(); a = a.parent_path()) {
+    if (fs::exists(a, ec)) {
+      if (!fs::is_directory(a, ec))
+        throw InputError("--out " + dir, "cannot create the folder: " + a.string() + " is not a folder");
+      return;
+    }
+    if (a == a.parent_path()) break;
+  }
+}
+
+// Creates DIR and writes the files; nothing is left behind if any step fails.
+void write_outputs(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const bool existed = fs::is_directory(dir, ec);
+  if (!existed && !fs::create_directories(dir, ec) && !fs::is_directory(dir))
+    throw InputError("--out " + dir, "cannot create the folder: " + ec.message());
+  std::vector<std::pair<std::string, std::string>> paths;
+  for (const auto& [name, text] : files) paths.emplace_back((fs::path(dir) / name).string(), text);
+  try {
+    mpm::write_files_atomic(paths);
+  } catch (...) {
+    if (!existed) fs::remove(dir, ec);  // only if empty
+    throw;
+  }
+}
+
+// Task, robot and overrides resolved as SPEC §7 says: --robot over the task's robot over the
+// embedded default; then the task's limit overrides, validate_task.
+struct Resolved {
+  mpm::planning::Task task;
+  mpm::Model model;
+};
+
+Resolved resolve_task(const PlanArgs& a, const Common& c) {
+  Resolved r;
+  if (a.task.empty()) {
+    r.task = mpm::planning::thesis_case(mpm::planning::ThesisCase::time_energy,
+                                        a.N.empty() ? 50 : parse_knots(a.N));
+  } else {
+    const int n = a.N.empty() ? 0 : parse_knots(a.N);  // bad --N reported before the file is read
+    r.task = mpm::load_task(a.task);
+    if (n) r.task.N = n;
+  }
+  if (!a.solver.empty()) {
+    if (std::find_if(std::begin(kSolverNames), std::end(kSolverNames),
+                     [&](const char* n) { return a.solver == n; }) == std::end(kSolverNames))
+      throw InputError("--solver", "unknown solver '" + a.solver + "' (one of: " + solver_list() + ")");
+    r.task.solver.solver = a.solver;
+  }
+  const std::string robot = !c.robot.empty() ? c.robot : r.task.robot;
+  const mpm::Model base = robot.empty() ? mpm::default_model() : mpm::load_model(robot);
+  r.model = mpm::planning::apply_limit_overrides(base, r.task);
+  mpm::planning::validate_task(r.model, r.task);
+  return r;
+}
+
+void add_plan_args(CLI::App* sub, PlanArgs& a) {
+  sub->add_option("TASK", a.task, "task YAML file (default: the thesis's case 3, time and energy)");
+  sub->add_option("--solver", a.solver, "solver: " + solver_list() + " (default: the task's)");
+  sub->add_option("--N", a.N, "number of intervals (default: the task's; >= 2)");
+  sub->add_option("--out", a.out, "folder for the result files (created if needed)");
+}
+
+void print_plan_summary(const mpm::planning::PlanResult& r) {
+  std::cout << "status:        " << r.status << (r.message.empty() ? "" : " (" + r.message + ")") << "\n"
+            << "solver:        " << r.solver << ", " << r.discretisation << ", N = "
+            << (r.knots.empty() ? 0 : r.knots.size() - 1) << "\n"
+            << "duration:      " << r.duration << " s" << (r.duration_at_max ? " (capped: every h at h_max)" : "")
+            << "\n"
+            << "objective:     " << r.objective.total << " (time " << r.objective.time << ", energy "
+            << r.objective.energy << ", kinetic " << r.objective.kinetic << ", singularity "
+            << r.objective.singularity << ")\n"
+            << "max violation: " << r.max_violation
+            << (r.worst_violation.empty() ? "" : " (" + r.worst_violation + ")") << "; at the knots "
+            << r.max_violation_knots << "\n"
+            << "solve time:    " << r.solve_time_ms << " ms, " << r.outer_iterations << " outer / "
+            << r.inner_iterations << " inner iterations\n"
+            << "binding:       ";
+  if (r.binding.empty()) std::cout << "none";
+  for (size_t i = 0; i < r.binding.size(); ++i)
+    std::cout << (i ? ", " : "") << r.binding[i].name << " (" << r.binding[i].knots << ")";
+  std::cout << "\n";
 }
 
 }  // namespace
@@ -158,6 +292,33 @@ int main(int argc, char** argv) {
   si_cmd->add_option("--joint-limit-gain", si.joint_limit_gain,
                      "gain of the joint-limit-avoidance secondary task (default 200)");
   si_cmd->add_option("--sample-every", si.sample_every, "record every k-th step (default 10)");
+
+  // --- plan ----------------------------------------------------------------------------------
+  Common pl_opt;
+  PlanArgs pl_args;
+  double pl_rate = 1000;
+  bool pl_verbose = false;
+  CLI::App* pl_cmd = app.add_subcommand(
+      "plan",
+      "optimal trajectory of a task (thesis Ch. 6-7): limits, torques, the time-energy cost.\n"
+      "Exit code: 0 when the solve converged, 1 when it did not (max_iterations, infeasible, ...;\n"
+      "the result is still printed and written), 2 for bad input.");
+  add_common(pl_cmd, pl_opt);
+  add_plan_args(pl_cmd, pl_args);
+  pl_cmd->add_option("--rate", pl_rate, "sampling rate of DIR/samples.csv in Hz (default 1000)");
+  pl_cmd->add_flag("--verbose", pl_verbose, "print the solver's per-iteration log on stderr");
+
+  // --- pareto --------------------------------------------------------------------------------
+  Common pa_opt;
+  PlanArgs pa_args;
+  int pa_points = 0;
+  CLI::App* pa_cmd = app.add_subcommand(
+      "pareto",
+      "time-energy Pareto front of a task: K plans weighting T/T* and E/E* by alpha and 1 - alpha.\n"
+      "Exit code: 0 when every point converged, 1 otherwise, 2 for bad input.");
+  add_common(pa_cmd, pa_opt);
+  add_plan_args(pa_cmd, pa_args);
+  pa_cmd->add_option("--points", pa_points, "number of points K >= 2, from alpha = 1 to 0")->required();
 
   try {
     app.parse(argc, argv);
@@ -305,11 +466,51 @@ int main(int argc, char** argv) {
                           : "JOINT LIMITS VIOLATED by up to " + std::to_string(r.max_joint_limit_violation) + " rad")
                   << "\n";
       });
+    } else if (*pl_cmd) {
+      if (!std::isfinite(pl_rate) || !(pl_rate > 0) || pl_rate > 1e6)
+        throw InputError("--rate", "must be a sampling rate in (0, 1e6] Hz, got " + std::to_string(pl_rate));
+      if (!pl_args.out.empty()) check_out_dir(pl_args.out);
+      Resolved rs = resolve_task(pl_args, pl_opt);
+      if (pl_verbose) rs.task.solver.verbose = true;
+      const mpm::planning::PlanResult r = mpm::planning::plan(rs.model, rs.task);
+      const nlohmann::json j = mpm::plan_result_to_json(r);
+      if (!pl_args.out.empty()) {
+        // Everything computed first; then the folder and the three files, all or nothing.
+        const std::string traj = j.dump(2) + "\n";
+        const std::string knots = mpm::knots_csv(r);
+        const std::string samples = mpm::samples_csv(mpm::planning::sample_plan(rs.model, r, pl_rate));
+        write_outputs(pl_args.out, {{"trajectory.json", traj}, {"knots.csv", knots}, {"samples.csv", samples}});
+      }
+      print(j, pl_opt.json, [&] { print_plan_summary(r); });
+      return r.status == "converged" ? 0 : 1;
+    } else if (*pa_cmd) {
+      if (pa_points < 2) throw InputError("--points", "need at least 2 points, got " + std::to_string(pa_points));
+      if (!pa_args.out.empty()) check_out_dir(pa_args.out);
+      const Resolved rs = resolve_task(pa_args, pa_opt);
+      const std::vector<mpm::planning::ParetoPoint> front =
+          mpm::planning::pareto_front(rs.model, rs.task, pa_points);
+      const nlohmann::json j = mpm::pareto_to_json(front);
+      if (!pa_args.out.empty())
+        write_outputs(pa_args.out, {{"pareto.json", j.dump(2) + "\n"}, {"pareto.csv", mpm::pareto_csv(front)}});
+      bool all_converged = true;
+      for (const auto& p : front) all_converged = all_converged && p.status == "converged";
+      print(j, pa_opt.json, [&] {
+        std::cout << "min time T* = " << j["min_time"] << " s, min energy E* = " << j["min_energy"] << "\n"
+                  << "  alpha   duration [s]   energy      status\n";
+        for (const auto& p : front) {
+          char line[160];
+          std::snprintf(line, sizeof line, "  %5.3f   %12.6g   %10.6g  %s\n", p.weight_time, p.duration,
+                        p.energy, p.status.c_str());
+          std::cout << line;
+        }
+      });
+      return all_converged ? 0 : 1;
     }
   } catch (const InputError& e) {
     // Library options are named without dashes; say them as the user typed them.
     static const char* kOptionInputs[] = {"duration", "dt", "kp", "kd", "self-motion",
-                                          "joint-limit-gain", "sample_every", "samples", "resolution"};
+                                          "joint-limit-gain", "sample_every", "samples", "resolution",
+                                          "points"};
     for (const char* name : kOptionInputs)
       if (e.input() == name) {
         std::string flag = name;
