@@ -86,12 +86,9 @@ struct PlanArgs {
   std::string out;     // empty: no files
 };
 
-constexpr const char* kSolverNames[] = {"default",      "newton",       "lbfgs",      "ipopt",
-                                        "ipopt-dense",  "ipopt-sparse", "nlopt-auglag", "nlopt-slsqp"};
-
 std::string solver_list() {
   std::string s;
-  for (const char* n : kSolverNames) s += (s.empty() ? "" : ", ") + std::string(n);
+  for (const char* n : mpm::planning::kSolverNames) s += (s.empty() ? "" : ", ") + std::string(n);
   return s;
 }
 
@@ -165,8 +162,7 @@ Resolved resolve_task(const PlanArgs& a, const Common& c) {
     if (n) r.task.N = n;
   }
   if (!a.solver.empty()) {
-    if (std::find_if(std::begin(kSolverNames), std::end(kSolverNames),
-                     [&](const char* n) { return a.solver == n; }) == std::end(kSolverNames))
+    if (!mpm::planning::is_solver_name(a.solver))
       throw InputError("--solver", "unknown solver '" + a.solver + "' (one of: " + solver_list() + ")");
     r.task.solver.solver = a.solver;
   }
