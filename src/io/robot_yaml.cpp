@@ -8,72 +8,12 @@
 #include <set>
 #include <sstream>
 
+#include "yaml_reader.hpp"
+
 namespace mpm {
 namespace {
 
-// Reads YAML maps with strict key checking; every message names source + key path.
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-
-  [[noreturn]] void fail(const std::string& key, const std::string& reason) const {
-    throw InputError(source_ + (key.empty() ? "" : ": " + key), reason);
-  }
-
-  void check_keys(const YAML::Node& map, const std::string& path,
-                  const std::set<std::string>& allowed) const {
-    if (!map.IsMap()) fail(path, "expected a mapping of keys");
-    std::set<std::string> seen;
-    for (const auto& kv : map) {
-      // A non-scalar key (`? [1, 2]`) would make as<std::string>() throw a YAML exception.
-      if (!kv.first.IsScalar()) fail(path, "keys must be plain names, got a non-scalar key");
-      const std::string k = kv.first.Scalar();
-      // yaml-cpp keeps the first of duplicate keys silently: a second value would be ignored.
-      if (!seen.insert(k).second) fail(join(path, k), "duplicate key");
-      if (!allowed.count(k)) {
-        std::string list;
-        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        fail(join(path, k), "unknown key (allowed: " + list + ")");
-      }
-    }
-  }
-
-  static std::string join(const std::string& path, const std::string& key) {
-    return path.empty() ? key : path + "." + key;
-  }
-
-  YAML::Node require(const YAML::Node& map, const std::string& path, const std::string& key) const {
-    YAML::Node n = map[key];
-    if (!n) fail(join(path, key), "missing required key");
-    return n;
-  }
-
-  double number(const YAML::Node& n, const std::string& key) const {
-    if (!n.IsScalar()) fail(key, "expected a number");
-    double v = 0;
-    const std::string s = n.Scalar();
-    // yaml-cpp accepts .nan/.inf: catch them explicitly to name the reason.
-    try {
-      v = n.as<double>();
-    } catch (const YAML::Exception&) {
-      fail(key, "expected a number, got '" + s + "'");
-    }
-    if (!std::isfinite(v)) fail(key, "value must be finite, got '" + s + "'");
-    return v;
-  }
-
-  Vector5 vector5(const YAML::Node& n, const std::string& key) const {
-    if (!n.IsSequence()) fail(key, "expected a list of 5 numbers [thL, thR, th1, th2, th3]");
-    if (n.size() != 5)
-      fail(key, "expected 5 numbers [thL, thR, th1, th2, th3], got " + std::to_string(n.size()));
-    Vector5 v;
-    for (int i = 0; i < 5; ++i) v[i] = number(n[i], key + "[" + std::to_string(i) + "]");
-    return v;
-  }
-
- private:
-  std::string source_;
-};
+using io_detail::Reader;
 
 void check_positive(const Reader& rd, double v, const std::string& key) {
   if (!(v > 0)) rd.fail(key, "must be positive, got " + std::to_string(v));

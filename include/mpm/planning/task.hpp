@@ -2,7 +2,7 @@
 /// \file
 /// A planning task (SPEC §5): start, goal, via-points, cost weights, discretisation, limit
 /// overrides and solver options. Read from YAML by mpm::load_task (io/task_yaml.hpp); the
-/// format is documented in docs/planning.md.
+/// format is documented in docs/task-file.md.
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -20,6 +20,8 @@ enum class Discretisation {
   adams_bashforth,     ///< thesis eq. 7.8: two-step Adams–Bashforth on (q, qd), constant qdd
 };
 const char* to_string(Discretisation d);
+/// The inverse of to_string (the task-file names); nullopt for anything else.
+std::optional<Discretisation> discretisation_from_string(const std::string& name);
 
 /// Cost (thesis eq. 6.5): sum_k [tau_k^T U tau_k + w_t + qd_k^T Q qd_k + delta * omega(s_k)] h_k.
 struct Weights {
@@ -55,6 +57,12 @@ struct LimitOverrides {
   std::optional<Vector5> q_min, q_max, qd_max, qdd_max, qddd_max, tau_min, tau_max;
   std::optional<double> h_min, h_max;
 };
+
+/// The names SolverOptions::solver accepts.
+inline constexpr const char* kSolverNames[] = {"default",      "newton",       "lbfgs",
+                                               "ipopt",        "ipopt-dense",  "ipopt-sparse",
+                                               "nlopt-auglag", "nlopt-slsqp"};
+bool is_solver_name(const std::string& name);
 
 struct SolverOptions {
   std::string solver = "default";   ///< default | newton | lbfgs | ipopt | ipopt-dense |

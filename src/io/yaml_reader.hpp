@@ -1,0 +1,126 @@
+#pragma once
+// Internal (not installed): strict reading of YAML maps for the robot and task loaders. Every
+// message names `source: key.path` and the reason; yaml-cpp stays a private dependency.
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <limits>
+#include <set>
+#include <string>
+
+#include "mpm/io/error.hpp"
+#include "mpm/model/model.hpp"
+
+namespace mpm::io_detail {
+
+// Reads YAML maps with strict key checking; every message names source + key path.
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  const std::string& source() const { return source_; }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& reason) const {
+    throw InputError(source_ + (key.empty() ? "" : ": " + key), reason);
+  }
+
+  void check_keys(const YAML::Node& map, const std::string& path,
+                  const std::set<std::string>& allowed) const {
+    if (!map.IsMap()) fail(path, "expected a mapping of keys");
+    std::set<std::string> seen;
+    for (const auto& kv : map) {
+      // A non-scalar key (`? [1, 2]`) would make as<std::string>() throw a YAML exception.
+      if (!kv.first.IsScalar()) fail(path, "keys must be plain names, got a non-scalar key");
+      const std::string k = kv.first.Scalar();
+      // yaml-cpp keeps the first of duplicate keys silently: a second value would be ignored.
+      if (!seen.insert(k).second) fail(join(path, k), "duplicate key");
+      if (!allowed.count(k)) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        fail(join(path, k), "unknown key (allowed: " + list + ")");
+      }
+    }
+  }
+
+  static std::string join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
+
+  YAML::Node require(const YAML::Node& map, const std::string& path, const std::string& key) const {
+    YAML::Node n = map[key];
+    if (!n) fail(join(path, key), "missing required key");
+    return n;
+  }
+
+  double number(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsScalar()) fail(key, "expected a number");
+    double v = 0;
+    const std::string s = n.Scalar();
+    // yaml-cpp accepts .nan/.inf: catch them explicitly to name the reason.
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(key, "expected a number, got '" + s + "'");
+    }
+    if (!std::isfinite(v)) fail(key, "value must be finite, got '" + s + "'");
+    return v;
+  }
+
+  // A whole number in [lo, hi], written as an integer or as a float with no fraction (1e3).
+  int integer(const YAML::Node& n, const std::string& key, int lo, int hi) const {
+    if (!n.IsScalar()) fail(key, "expected an integer");
+    const double v = number(n, key);
+    if (v != std::floor(v)) fail(key, "expected an integer, got '" + n.Scalar() + "'");
+    if (v < lo) fail(key, "must be at least " + std::to_string(lo) + ", got '" + n.Scalar() + "'");
+    if (v > hi) fail(key, "must be at most " + std::to_string(hi) + ", got '" + n.Scalar() + "'");
+    return static_cast<int>(v);
+  }
+
+  bool boolean(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsScalar()) fail(key, "expected true or false");
+    try {
+      return n.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(key, "expected true or false, got '" + n.Scalar() + "'");
+    }
+  }
+
+  std::string string(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsScalar()) fail(key, "expected a string");
+    return n.Scalar();
+  }
+
+  // A list of exactly N numbers; `names` describes the entries in messages, e.g. "[x, y, z]".
+  template <int N>
+  Eigen::Matrix<double, N, 1> vector(const YAML::Node& n, const std::string& key,
+                                     const std::string& names) const {
+    const std::string what = std::to_string(N) + " numbers " + names;
+    if (!n.IsSequence()) fail(key, "expected a list of " + what);
+    if (n.size() != static_cast<std::size_t>(N)) fail(key, "expected " + what + ", got " + std::to_string(n.size()));
+    Eigen::Matrix<double, N, 1> v;
+    for (int i = 0; i < N; ++i) v[i] = number(n[i], key + "[" + std::to_string(i) + "]");
+    return v;
+  }
+
+  Vector5 vector5(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsSequence()) fail(key, "expected a list of 5 numbers [thL, thR, th1, th2, th3]");
+    if (n.size() != 5)
+      fail(key, "expected 5 numbers [thL, thR, th1, th2, th3], got " + std::to_string(n.size()));
+    Vector5 v;
+    for (int i = 0; i < 5; ++i) v[i] = number(n[i], key + "[" + std::to_string(i) + "]");
+    return v;
+  }
+
+  // A number (the same for all five joints) or a list of 5 numbers.
+  Vector5 scalar_or_vector5(const YAML::Node& n, const std::string& key) const {
+    if (n.IsScalar()) return Vector5::Constant(number(n, key));
+    if (!n.IsSequence())
+      fail(key, "expected a number or a list of 5 numbers [thL, thR, th1, th2, th3]");
+    return vector5(n, key);
+  }
+
+ private:
+  std::string source_;
+};
+
+}  // namespace mpm::io_detail
