@@ -3,3 +3,7 @@ foreach(name kinematics dynamics)
   add_executable(bench_${name} timings-${name}.cpp)
   target_link_libraries(bench_${name} PRIVATE mpm benchmark::benchmark mpm_warnings)
 endforeach()
+
+# Solver race of the planner (not Google Benchmark: whole solves of seconds, one JSON report).
+add_executable(mpm-bench-planner planner.cpp)
+target_link_libraries(mpm-bench-planner PRIVATE mpm nlohmann_json::nlohmann_json CLI11::CLI11 mpm_warnings)
