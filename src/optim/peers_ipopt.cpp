@@ -290,9 +290,16 @@ SolverResults solve_ipopt(const Problem& problem, const std::vector<VectorXd>& u
   opts->SetNumericValue("constr_viol_tol", settings.tol_feasibility);
   opts->SetStringValue("mu_strategy", "adaptive");
   opts->SetIntegerValue("max_iter", settings.max_iterations);
-  opts->SetNumericValue("max_cpu_time", settings.time_limit_s);
+  // IPOPT 3.11 has a CPU-time limit only; the wall clock is checked in intermediate_callback.
+  opts->SetNumericValue("max_cpu_time", std::isfinite(settings.time_limit_s)
+                                            ? std::max(settings.time_limit_s, 1e-6) : 1e20);
   opts->SetStringValue("linear_solver", "mumps");
   opts->SetStringValue("nlp_scaling_method", "gradient-based");
+  // IPOPT relaxes every bound (variables and inequality rows) by bound_relax_factor (1e-8,
+  // relative) and projects the result back on the variable bounds, which moves the rollout by
+  // that much: keep the relaxation a tenth of the feasibility tolerance (the default for
+  // tol_feasibility >= 1e-7).
+  opts->SetNumericValue("bound_relax_factor", std::min(1e-8, 0.1 * settings.tol_feasibility));
   opts->SetNumericValue("nlp_lower_bound_inf", -kNlpInfinity);
   opts->SetNumericValue("nlp_upper_bound_inf", kNlpInfinity);
 
@@ -330,7 +337,7 @@ SolverResults solve_ipopt(const Problem& problem, const std::vector<VectorXd>& u
   const bool finite = finish_peer_results(problem, us, multipliers.empty() ? nullptr : &multipliers, r);
   if (!multipliers.empty()) r.multipliers = multipliers;
 
-  r.outer_iterations = 1;
+  r.outer_iterations = 0;  // no outer loop visible
   r.inner_iterations = nlp->iterations();
   r.function_evaluations = static_cast<int>(dense ? dense->value_evaluations() : sparse->value_evaluations());
   r.history = std::move(nlp->history());

@@ -101,7 +101,8 @@ SolverResults solve_nlopt(const Problem& problem, const std::vector<VectorXd>& u
   opt.set_ftol_rel(1e-10);
   opt.set_xtol_rel(1e-10);
   opt.set_maxeval(std::max(1, settings.max_iterations));  // NLopt counts evaluations, not iterations
-  opt.set_maxtime(settings.time_limit_s);
+  // NLopt reads maxtime <= 0 as "no limit".
+  opt.set_maxtime(std::isfinite(settings.time_limit_s) ? std::max(settings.time_limit_s, 1e-6) : 0.0);
   if (auglag) {
     nlopt::opt local(nlopt::LD_LBFGS, n);
     local.set_ftol_rel(1e-10);
@@ -131,15 +132,21 @@ SolverResults solve_nlopt(const Problem& problem, const std::vector<VectorXd>& u
     ending = Ending::nonfinite;
   } catch (const std::bad_alloc&) {
     outcome = "OUT_OF_MEMORY";
-  } catch (const std::exception& e) {  // FAILURE, INVALID_ARGS
-    outcome = std::string("FAILURE: ") + e.what();
+  } catch (const std::invalid_argument& e) {  // INVALID_ARGS
+    outcome = std::string("INVALID_ARGS: ") + e.what();
+  } catch (const std::runtime_error& e) {
+    // NLOPT_FAILURE. With AUGLAG this is mostly the inner L-BFGS ending in a failed line search
+    // (Luksan's iterm -10) once the subproblem is solved as far as rounding allows: judged like
+    // ROUNDOFF_LIMITED, by the feasibility of the point NLopt returns.
+    outcome = std::string("FAILURE (") + e.what() + ")";
+    ending = Ending::roundoff;
   }
 
   std::vector<VectorXd> us = us_init;
   view.unpack(z.data(), us);
   const bool finite = finish_peer_results(problem, us, nullptr, r);
   const bool feasible = finite && r.feasibility <= settings.tol_feasibility;
-  r.outer_iterations = 1;
+  r.outer_iterations = 0;  // AUGLAG's outer loop is not visible
   r.inner_iterations = static_cast<int>(ctx.objective_evals);
   r.function_evaluations = static_cast<int>(view.value_evaluations());
   r.message = std::string(name) + ": " + outcome;
@@ -154,6 +161,7 @@ SolverResults solve_nlopt(const Problem& problem, const std::vector<VectorXd>& u
       break;
     case Ending::roundoff:
       r.status = feasible ? Status::converged : Status::numerical_error;
+      if (feasible) r.message += "; the returned point is feasible within tol_feasibility";
       break;
     case Ending::maxeval: r.status = Status::max_iterations; break;
     case Ending::maxtime: r.status = Status::time_limit; break;
