@@ -414,6 +414,53 @@ TEST(CliPlan, SolverOptionSelectsTheSolver) {
   EXPECT_EQ(static_cast<int>(j["knots"].size()), 11);
 }
 
+// ---- task files: exit code 1 on a failed solve, robot resolution, --N override ------------------
+
+fs::path write_task(const std::string& stem, const std::string& extra) {
+  const fs::path p = fresh_path(stem).string() + ".yaml";
+  std::ofstream(p) << "name: " << stem << "\n"
+                   << "start:\n  q: [0, 0, 1.3, 0.8, 1.4]\n"
+                   << "goal:\n  q: [1, 0.8, 1.1, 1.2, 1.1]\n"
+                   << "weights:\n  U: 0.1\n  w_t: 1\n"
+                   << "N: 10\n"
+                   << extra;
+  return p;
+}
+
+TEST(CliPlanTask, UnconvergedSolveExitsOneAndStillReports) {
+  const fs::path task = write_task("capped", "solver:\n  max_iterations: 2\n");
+  const fs::path dir = fresh_dir("capped-out");
+  const std::vector<std::string> a{"plan", task.string(), "--json", "--out", dir.string()};
+  const CliRun r = run_mpm(a);
+  EXPECT_EQ(r.exit_code, 1) << describe(a, r);
+  json j;
+  ASSERT_NO_THROW(j = json::parse(r.out)) << describe(a, r);
+  EXPECT_NE(j["status"], "converged");
+  EXPECT_FALSE(j.value("message", "").empty()) << "says why";
+  EXPECT_EQ(static_cast<int>(j["knots"].size()), 11);
+  json file;
+  ASSERT_NO_THROW(file = json::parse(slurp(dir / "trajectory.json")));
+  EXPECT_EQ(file, j);
+  EXPECT_TRUE(fs::exists(dir / "knots.csv") && fs::exists(dir / "samples.csv"));
+}
+
+TEST(CliPlanTask, RobotOptionOverridesTheTasksRobotAndNOverridesN) {
+  const fs::path missing_robot = scratch_dir() / "no-such-robot.yaml";
+  const fs::path task = write_task("robot-named", "robot: " + missing_robot.string() + "\n");
+  // The task's robot is used ...
+  expect_failure({"plan", task.string(), "--json"}, {missing_robot.string()});
+  // ... unless --robot overrides it; --N overrides the task's N.
+  const std::string shipped = std::string(MPM_SOURCE_DIR) + "/examples/robots/thesis.yaml";
+  const std::vector<std::string> a{"plan", task.string(), "--robot", shipped, "--N", "12", "--json"};
+  const CliRun r = run_mpm(a);
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << describe(a, r);
+  const json j = json::parse(r.out);
+  EXPECT_EQ(static_cast<int>(j["knots"].size()), 13);
+  // A task file with an unknown key is bad input naming the file and the key.
+  const fs::path bad = write_task("bad-key", "colour: blue\n");
+  expect_failure({"plan", bad.string(), "--json"}, {bad.string(), "colour"});
+}
+
 // ---- bad input: exit 2, the input named, nothing on stdout, no files ------------------------------
 
 namespace {
