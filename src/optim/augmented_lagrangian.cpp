@@ -43,10 +43,11 @@ struct AlSolver::Impl {
   std::vector<MatrixXd> K;
   std::vector<VectorXd> kff;
   VectorXd Vx, Qx, Qu, ax, au, tmp_u;
-  MatrixXd Vxx, Qxx, Quu, Qux, axx, axu, auu, VF, VFu, CD;
+  MatrixXd Vxx, Qxx, Quu, Qux, axx, axu, auu, VF, VFu, CD, Hzz;
   Eigen::LLT<MatrixXd> llt;
   // L-BFGS-B buffers.
-  VectorXd z, z_lb, z_ub, z_grad;
+  VectorXd z, z_lb, z_ub, z_grad, z_best;
+  double best_value = kInf;
 
   SolverResults res;
   Clock::time_point t_start;
@@ -124,6 +125,7 @@ struct AlSolver::Impl {
     z_lb = VectorXd::Zero(nu_total);
     z_ub = VectorXd::Zero(nu_total);
     z_grad = VectorXd::Zero(nu_total);
+    z_best = VectorXd::Zero(nu_total);
     for (int k = 0, o = 0; k < N; o += problem.stages[k]->nu(), ++k) {
       z_lb.segment(o, problem.stages[k]->nu()) = problem.stages[k]->u_lower;
       z_ub.segment(o, problem.stages[k]->nu()) = problem.stages[k]->u_upper;
@@ -301,6 +303,13 @@ struct AlSolver::Impl {
       VFu.noalias() = Vxx * d.Fu;
       Quu = auu;
       Quu.noalias() += d.Fu.transpose() * VFu;
+      if (st.second_order_dynamics) {  // DDP: the co-state-weighted curvature of the transition
+        Hzz.setZero();
+        m.add_transition_hessian(*dat[k], xs[k], us[k], Vx, Hzz);
+        Qxx += Hzz.topLeftCorner(nx, nx);
+        Qux += Hzz.bottomLeftCorner(nu, nx);
+        Quu += Hzz.bottomRightCorner(nu, nu);
+      }
       Quu.diagonal().array() += mu;
       llt.compute(Quu);
       if (llt.info() != Eigen::Success) return false;
@@ -418,10 +427,16 @@ struct AlSolver::Impl {
       calc_diff_all();
       adjoint_gradient();
       flatten(grad, g);
-      return merit(us, dat, *tdat);
+      const double v = merit(us, dat, *tdat);
+      if (v < best_value) {  // LBFGS++ may leave x at a failed trial point when it throws
+        best_value = v;
+        z_best = x;
+      }
+      return v;
     };
     double fx = 0;
     int iters = 0;
+    best_value = kInf;
     InnerExit exit = InnerExit::converged;
     try {
       iters = solver.minimize(fun, z, fx, z_lb, z_ub);
@@ -429,7 +444,8 @@ struct AlSolver::Impl {
       exit = InnerExit::stalled;  // line search could not progress: take the best point so far
     }
     inner_total += iters;
-    // Re-evaluate at the final point (the solver's last call may have been a trial).
+    // Re-evaluate at the best point seen (the solver's last call may have been a trial).
+    if (best_value < kInf) z = z_best;
     unflatten(z, us);
     if (!rollout(*pb, us, xs, dat, *tdat)) return InnerExit::numerical;
     calc_diff_all();
@@ -586,6 +602,7 @@ void AlSolver::setup(const Problem& problem, const AlSettings& settings) {
   I.axu = MatrixXd::Zero(I.nx, max_nu);
   I.VFu = MatrixXd::Zero(I.nx, max_nu);
   I.llt = Eigen::LLT<MatrixXd>(max_nu);
+  I.Hzz = MatrixXd::Zero(I.nx + max_nu, I.nx + max_nu);
 }
 
 const SolverResults& AlSolver::solve(const std::vector<VectorXd>& us_init) {

@@ -32,6 +32,9 @@ std::unique_ptr<StageData> StageModel::create_data() const {
   return std::make_unique<StageData>(nx_, nu_, nc());
 }
 
+void StageModel::add_transition_hessian(StageData&, const VecRef&, const VecRef&, const VecRef&,
+                                        MatrixXd&) const {}
+
 std::string StageModel::constraint_name(int row) const {
   return (row < n_eq_ ? "equality " : "inequality ") + std::to_string(row);
 }

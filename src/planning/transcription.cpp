@@ -141,6 +141,47 @@ class MpmStage final : public optim::StageModel {
     evaluate(d, x, u, true);
   }
 
+  // The joint transition is polynomial in h and linear in everything else, so its second
+  // derivatives are the h-rows: d^2 f / dh dz and d^2 f / dh^2. The base pose's second
+  // derivatives are left out (Gauss–Newton there; its co-state is zero without world goals).
+  void add_transition_hessian(optim::StageData& base_data, const VecRef& x, const VecRef& u,
+                              const VecRef& lambda, MatrixXd& H) const override {
+    auto& d = static_cast<MpmStageData&>(base_data);
+    const int nx = this->nx(), iu = nx, iq = L_.q, iqd = L_.qd;
+    const double h = d.h;
+    const bool pl = disc_ == Discretisation::piecewise_linear;
+    const bool ab = disc_ == Discretisation::adams_bashforth && k_ > 0;
+    const Vector5 lq = lambda.segment<5>(iq), lqd = lambda.segment<5>(iqd);
+    const Vector5 acc0 = pl ? d.a : (ab ? Vector5(1.5 * d.v - 0.5 * x.segment<5>(L_.v_prev)) : d.v);
+    const Vector5 j = pl ? d.v : Vector5::Zero();
+    // row = d/dz of lambda . (d f / d h), per unit of h; then scaled by hs.
+    auto row = d.Jr.row(0);  // scratch (Jr is not needed after calc_diff)
+    row.setZero();
+    if (disc_ == Discretisation::adams_bashforth) {
+      // q+ = q + h (1.5 qd - 0.5 qd_prev) (Euler on the first step), qd+ = qd + h acc0
+      if (ab) {
+        row.segment(iqd, 5) += 1.5 * lq.transpose();
+        row.segment(L_.qd_prev, 5) -= 0.5 * lq.transpose();
+      } else {
+        row.segment(iqd, 5) += lq.transpose();
+      }
+      row.noalias() += lqd.transpose() * d.Dacc;
+      H(iu, iu) += 0.0;
+    } else {
+      // q+ = q + h qd + h^2/2 acc0 + h^3/6 j,  qd+ = qd + h acc0 + h^2/2 j,  a+ = a + h j
+      row.segment(iqd, 5) += lq.transpose();
+      row.noalias() += lq.transpose() * (h * d.Dacc + 0.5 * h * h * d.Dj);
+      row.noalias() += lqd.transpose() * (d.Dacc + h * d.Dj);
+      if (pl) row.noalias() += lambda.segment<5>(L_.qdd).transpose() * d.Dj;
+      H(iu, iu) += hs_ * hs_ * (lq.dot(acc0 + h * j) + lqd.dot(j));
+    }
+    row *= hs_;
+    row[iu] = 0;  // the h-h term is added above
+    H.row(iu) += row;
+    H.col(iu) += row.transpose();
+    (void)u;
+  }
+
   std::string constraint_name(int row) const override {
     const std::string at = " at knot " + std::to_string(k_);
     if (row < n_eq()) {

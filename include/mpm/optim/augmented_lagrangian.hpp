@@ -29,6 +29,9 @@ struct AlSettings : SolverSettings {
   int max_outer_iterations = 60;
   int lbfgs_memory = 10;
   double newton_regularization = 1e-8; ///< initial Levenberg–Marquardt term on Q_uu
+  /// newton: add the transition's second derivatives weighted by the value gradient (DDP) where
+  /// the stage provides them; false gives the Gauss–Newton (iLQR) step.
+  bool second_order_dynamics = true;
 };
 
 /// Scratch and per-stage data, sized once by setup(); solve() allocates nothing after that.

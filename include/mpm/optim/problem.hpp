@@ -52,6 +52,11 @@ class StageModel {
   /// Requires calc() at the same (x, u). Fills Fx, Fu, lx, lu, lxx, lxu, luu, Cx, Cu.
   virtual void calc_diff(StageData& d, const VecRef& x, const VecRef& u) const = 0;
   virtual std::unique_ptr<StageData> create_data() const;
+  /// Optional second-order term of the transition for DDP-type solvers: adds
+  /// sum_i lambda_i d^2 f_i / dz^2 (z = (x, u), nz x nz) to Hzz. Requires calc_diff at (x, u).
+  /// The default adds nothing (the Gauss–Newton / iLQR approximation).
+  virtual void add_transition_hessian(StageData& d, const VecRef& x, const VecRef& u,
+                                      const VecRef& lambda, MatrixXd& Hzz) const;
   /// Human-readable name of constraint row `row` (e.g. "torque th2 <= tau_max at knot 7").
   virtual std::string constraint_name(int row) const;
 

@@ -68,8 +68,8 @@ struct SolverOptions {
   std::string solver = "default";   ///< default | newton | lbfgs | ipopt | ipopt-dense |
                                     ///< ipopt-sparse | nlopt-auglag | nlopt-slsqp
   double tolerance = 1e-6;          ///< feasibility and stationarity tolerance (scaled rows)
-  int max_iterations = 3000;
-  double time_limit = 30;           ///< seconds
+  int max_iterations = 20000;       ///< inner iterations (AL) or NLP iterations (peers)
+  double time_limit = 60;           ///< seconds
   bool verbose = false;
 };
 
