@@ -173,11 +173,12 @@ Resolved resolve_task(const PlanArgs& a, const Common& c) {
   return r;
 }
 
-void add_plan_args(CLI::App* sub, PlanArgs& a) {
+void add_plan_args(CLI::App* sub, PlanArgs& a, const std::string& out_files) {
   sub->add_option("TASK", a.task, "task YAML file (default: the thesis's case 3, time and energy)");
   sub->add_option("--solver", a.solver, "solver: " + solver_list() + " (default: the task's)");
   sub->add_option("--N", a.N, "number of intervals (default: the task's; >= 2)");
-  sub->add_option("--out", a.out, "folder for the result files (created if needed)");
+  sub->add_option("--out", a.out, "folder (created if needed) for " + out_files +
+                                      "; written only after a solve, all or none");
 }
 
 void print_plan_summary(const mpm::planning::PlanResult& r) {
@@ -300,7 +301,7 @@ int main(int argc, char** argv) {
       "Exit code: 0 when the solve converged, 1 when it did not (max_iterations, infeasible, ...;\n"
       "the result is still printed and written), 2 for bad input.");
   add_common(pl_cmd, pl_opt);
-  add_plan_args(pl_cmd, pl_args);
+  add_plan_args(pl_cmd, pl_args, "trajectory.json (the --json object), knots.csv, samples.csv");
   pl_cmd->add_option("--rate", pl_rate, "sampling rate of DIR/samples.csv in Hz (default 1000)");
   pl_cmd->add_flag("--verbose", pl_verbose, "print the solver's per-iteration log on stderr");
 
@@ -313,7 +314,7 @@ int main(int argc, char** argv) {
       "time-energy Pareto front of a task: K plans weighting T/T* and E/E* by alpha and 1 - alpha.\n"
       "Exit code: 0 when every point converged, 1 otherwise, 2 for bad input.");
   add_common(pa_cmd, pa_opt);
-  add_plan_args(pa_cmd, pa_args);
+  add_plan_args(pa_cmd, pa_args, "pareto.json (the --json object), pareto.csv");
   pa_cmd->add_option("--points", pa_points, "number of points K >= 2, from alpha = 1 to 0")->required();
 
   try {
@@ -474,7 +475,10 @@ int main(int argc, char** argv) {
         // Everything computed first; then the folder and the three files, all or nothing.
         const std::string traj = j.dump(2) + "\n";
         const std::string knots = mpm::knots_csv(r);
-        const std::string samples = mpm::samples_csv(mpm::planning::sample_plan(rs.model, r, pl_rate));
+        // A failed solve may return no trajectory: then the sample file holds the header only.
+        const std::string samples = r.knots.size() >= 2
+                                        ? mpm::samples_csv(mpm::planning::sample_plan(rs.model, r, pl_rate))
+                                        : mpm::plan_csv_header();
         write_outputs(pl_args.out, {{"trajectory.json", traj}, {"knots.csv", knots}, {"samples.csv", samples}});
       }
       print(j, pl_opt.json, [&] { print_plan_summary(r); });
