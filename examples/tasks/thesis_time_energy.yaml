@@ -11,11 +11,12 @@ goal:
 # The thesis does not say how the two terms are scaled; mpmplan divides each by its
 # single-objective optimum, cost = T/T* + E/E*: w_t = 1/T* with T* the minimum duration of
 # case 1, U = 1/E* with E* the minimum energy of case 2 (both at N = 50 on the embedded robot).
-# PROVISIONAL: T* = 1.2 s and E* = 10.0 until the planner's measured optima replace them; they
-# must equal mpm::planning::thesis_case(ThesisCase::time_energy) (tests/test_task_yaml.cpp).
+# Measured: T* = 1.0 s (also the analytic jerk-limited time of thL) and E* = 5.0413 N^2 m^2 s;
+# they must equal mpm::planning::thesis_case(ThesisCase::time_energy) (tests/test_task_yaml.cpp)
+# and the planner's optima (tests/test_planner.cpp).
 weights:
-  U: 0.1                       # 1/E* = 1/10.0
-  w_t: 0.8333333333333334      # 1/T* = 1/1.2
+  U: 0.19836153373137883       # 1/E* = 1/5.0413
+  w_t: 1.0                     # 1/T* = 1/1.0
   Q: 0
   delta: 0
 N: 50

@@ -18,9 +18,10 @@ namespace mpm::planning {
 // The measured optima of the single-objective thesis cases at N = 50 on the embedded robot
 // (default discretisation and solver): case 1's minimum duration T* (s) and case 2's minimum
 // energy E* = sum tau^T tau h (N^2 m^2 s). Case 3 divides time and energy by them.
-// Provisional values until the planner measures them; a test keeps them honest.
-constexpr double kThesisMinTimeDuration = 1.2;
-constexpr double kThesisMinEnergyEnergy = 10.0;
+// T* = 1.0 s is also the analytic jerk-limited time of thL (tests/test_planner.cpp); both are
+// re-measured by that test, which fails if they drift by more than 1 %.
+constexpr double kThesisMinTimeDuration = 1.0;
+constexpr double kThesisMinEnergyEnergy = 5.0413;
 
 const char* to_string(Discretisation d) {
   switch (d) {

@@ -26,7 +26,7 @@ struct AlSettings : SolverSettings {
   double eta_initial_exponent = 0.1;   ///< eta_0 = 1/rho^0.1 (feasibility target)
   double eta_exponent_success = 0.9;   ///< eta <- eta / rho^0.9 after a multiplier update
   double omega_exponent_success = 1.0; ///< omega <- omega / rho after a multiplier update
-  int max_outer_iterations = 60;
+  int max_outer_iterations = 200;
   int lbfgs_memory = 10;
   double newton_regularization = 1e-8; ///< initial Levenberg–Marquardt term on Q_uu
   /// newton: add the transition's second derivatives weighted by the value gradient (DDP) where

@@ -1,0 +1,149 @@
+// Our augmented Lagrangian solver on robot-free problems with paper solutions
+// (tests/toy_problems.hpp): both inner solvers, KKT points and multipliers, honest statuses,
+// the adjoint gradient against finite differences, and no allocation inside a solve.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "mpm/optim/augmented_lagrangian.hpp"
+#include "toy_problems.hpp"
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+// GCC 12 sees free() of a pointer from the replaced operator new as mismatched; it is not.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t n) {
+  if (g_counting.load()) ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+using namespace mpm::optim;
+using namespace mpm_test::toy;
+
+AlSettings settings(InnerSolver inner) {
+  AlSettings s;
+  s.inner = inner;
+  s.tol_feasibility = 1e-7;
+  s.tol_stationarity = 1e-7;
+  s.max_iterations = 20000;
+  return s;
+}
+
+class BothInner : public ::testing::TestWithParam<InnerSolver> {};
+
+// Newton only: L-BFGS-B stalls on this problem once the penalty grows (docs/planning.md).
+TEST(AugmentedLagrangian, MinimumTimeDoubleIntegratorMatchesTheBangBangTime) {
+  for (double v_max : {kInf, 0.8}) {
+    MinTimeOptions o;
+    o.v_max = v_max;
+    const Problem p = min_time_problem(o);
+    const double T_star = min_time_analytic(o);
+    const SolverResults r = solve_augmented_lagrangian(p, min_time_warm_start(o, 1.5 * T_star), settings(InnerSolver::newton));
+    ASSERT_EQ(r.status, Status::converged) << "v_max " << v_max << ": " << r.message;
+    EXPECT_NEAR(r.objective, T_star, 1e-6 * T_star) << "v_max " << v_max;
+    EXPECT_LE(r.feasibility, 1e-7);
+    // The terminal state is the target (re-checked from the returned states, not the solver's word).
+    EXPECT_LE((r.xs.back() - o.target).cwiseAbs().maxCoeff(), 1e-7);
+  }
+}
+
+TEST_P(BothInner, BoxLqrReachesTheKktPointWithItsMultipliers) {
+  const BoxLqrSolution sol = box_lqr_solution();
+  for (bool rows : {false, true}) {
+    const Problem p = box_lqr_problem(rows);
+    const SolverResults r = solve_augmented_lagrangian(p, box_lqr_warm_start(), settings(GetParam()));
+    ASSERT_EQ(r.status, Status::converged) << r.message;
+    for (int k = 0; k < 4; ++k) EXPECT_NEAR(r.us[k][0], sol.u[k], 1e-6) << "stage " << k;
+    EXPECT_NEAR(r.objective, sol.objective, 1e-6);  // feasibility 1e-7 times |nu| = 0.8
+    // Multipliers: the terminal equality's and, with the box as rows, the active rows'.
+    EXPECT_NEAR(r.multipliers.back()[0], sol.terminal_multiplier, 1e-4);
+    if (rows) {
+      for (int k = 0; k < 4; ++k) {
+        EXPECT_NEAR(r.multipliers[k][0], sol.row_multipliers[k].first, 1e-4) << k;
+        EXPECT_NEAR(r.multipliers[k][1], sol.row_multipliers[k].second, 1e-4) << k;
+      }
+    }
+  }
+}
+
+TEST_P(BothInner, UnreachableTargetIsNeverConverged) {
+  const MinTimeOptions o = unreachable_min_time();
+  const Problem p = min_time_problem(o);
+  AlSettings s = settings(GetParam());
+  s.time_limit_s = 20;
+  const SolverResults r = solve_augmented_lagrangian(p, min_time_warm_start(o, 1.0), s);
+  EXPECT_NE(r.status, Status::converged);
+  EXPECT_GT(r.feasibility, 1e-3);
+  if (r.status == Status::infeasible) {
+    EXPECT_FALSE(r.worst_constraint.empty());
+  }
+}
+
+TEST_P(BothInner, IterationCapIsReportedAsSuch) {
+  MinTimeOptions o;
+  const Problem p = min_time_problem(o);
+  AlSettings s = settings(GetParam());
+  s.max_iterations = 2;
+  const SolverResults r = solve_augmented_lagrangian(p, min_time_warm_start(o, 3.0), s);
+  EXPECT_EQ(r.status, Status::max_iterations);
+  EXPECT_LE(r.inner_iterations, 2 + 40);  // L-BFGS-B counts in whole calls
+}
+
+INSTANTIATE_TEST_SUITE_P(Inner, BothInner, ::testing::Values(InnerSolver::newton, InnerSolver::lbfgs),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
+
+TEST(AugmentedLagrangian, AdjointGradientMatchesFiniteDifferences) {
+  MinTimeOptions o;
+  o.v_max = 0.8;
+  o.energy_weight = 0.3;
+  const Problem p = min_time_problem(o);
+  AlSolver solver;
+  solver.setup(p, settings(InnerSolver::lbfgs));  // bounds exact: the AL has no bound terms
+  std::vector<VectorXd> mult;
+  std::srand(7);
+  for (const auto& s : p.stages) mult.push_back(VectorXd::Random(s->nc()).cwiseAbs());
+  mult.push_back(VectorXd::Random(p.terminal->nc()));
+  solver.set_multipliers(mult, 3.0);
+  std::vector<VectorXd> us = min_time_warm_start(o, 2.5), g;
+  for (auto& u : us) u += 0.05 * VectorXd::Random(u.size());
+  solver.al_value_and_gradient(us, &g);
+  double worst = 0;
+  for (size_t k = 0; k < us.size(); ++k)
+    for (int j = 0; j < us[k].size(); ++j) {
+      const double e = 1e-6;
+      auto up = us, um = us;
+      up[k][j] += e;
+      um[k][j] -= e;
+      const double fd = (solver.al_value_and_gradient(up, nullptr) - solver.al_value_and_gradient(um, nullptr)) / (2 * e);
+      worst = std::max(worst, std::abs(fd - g[k][j]) / std::max(1.0, std::abs(fd)));
+    }
+  EXPECT_LT(worst, 1e-6);
+}
+
+TEST(AugmentedLagrangian, NewtonSolveAllocatesNothingAfterSetup) {
+  MinTimeOptions o;
+  o.v_max = 0.8;
+  const Problem p = min_time_problem(o);
+  AlSolver solver;
+  solver.setup(p, settings(InnerSolver::newton));
+  const std::vector<VectorXd> us0 = min_time_warm_start(o, 1.5 * min_time_analytic(o));
+  ASSERT_EQ(solver.solve(us0).status, Status::converged);
+  g_allocations = 0;
+  g_counting = true;
+  const SolverResults& r = solver.solve(us0);
+  g_counting = false;
+  EXPECT_EQ(r.status, Status::converged);
+  EXPECT_EQ(g_allocations.load(), 0);
+}
+
+}  // namespace

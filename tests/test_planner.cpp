@@ -1,0 +1,401 @@
+// The planner (planning/): the transcription's derivatives against finite differences, the AL
+// gradient of the whole transcription, the minimum-time case against the analytic jerk-limited
+// time, KKT conditions at a returned solution, every limit re-checked from the knots, infeasible
+// tasks, the other discretisations, determinism and random start/goal pairs.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "mpm/dynamics/dynamics.hpp"
+#include "mpm/io/error.hpp"
+#include "mpm/kinematics/base.hpp"
+#include "mpm/optim/augmented_lagrangian.hpp"
+#include "mpm/planning/planner.hpp"
+#include "mpm/planning/transcription.hpp"
+
+namespace {
+
+using namespace mpm;
+using namespace mpm::planning;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+const Model& robot() { return default_model(); }
+
+Task fd_task(Discretisation d, bool world) {
+  Task t = thesis_case(ThesisCase::time_energy, 8);
+  t.discretisation = d;
+  t.weights.delta = 0.1;
+  t.weights.Q.setConstant(0.3);
+  if (world) {
+    t.goal.kind = Goal::Kind::pose;
+    t.goal.pose << 0.6, 0.3, 0.5, 0.4;
+    ViaPoint vp;
+    vp.kind = ViaPoint::Kind::pose;
+    vp.pose << 0.3, 0.1, 0.52, 0.1;
+    vp.time = 0.5;
+    t.via_points.push_back(vp);
+    t.manipulability_min = 1e-3;
+  }
+  return t;
+}
+
+// Central differences of x_next, cost and constraints of every stage and the terminal.
+TEST(Transcription, StageDerivativesMatchFiniteDifferences) {
+  for (auto disc : {Discretisation::piecewise_linear, Discretisation::piecewise_constant,
+                    Discretisation::adams_bashforth})
+    for (bool world : {false, true}) {
+      const Transcription tr = transcribe(robot(), fd_task(disc, world));
+      const optim::Problem& pb = tr.problem;
+      std::mt19937 rng(11);
+      std::uniform_real_distribution<double> U(-1, 1);
+      std::vector<VectorXd> us = tr.warm_start;
+      for (auto& u : us) {
+        for (int j = 1; j < 6; ++j) u[j] += 0.02 * U(rng);
+        u[0] *= 1.1;
+      }
+      VectorXd x = pb.x0;
+      double worst = 0;
+      for (int k = 0; k < pb.horizon(); ++k) {
+        const optim::StageModel& st = *pb.stages[k];
+        auto d = st.create_data(), d2 = st.create_data();
+        VectorXd xk = x;
+        if (k > 0)
+          for (int i = 1; i < xk.size(); ++i) xk[i] += 0.01 * U(rng);
+        st.calc(*d, xk, us[k]);
+        st.calc_diff(*d, xk, us[k]);
+        const int nx = st.nx(), nu = st.nu();
+        VectorXd z(nx + nu);
+        z << xk, us[k];
+        for (int i = 0; i < nx + nu; ++i) {
+          const double e = 1e-6 * std::max(1.0, std::abs(z[i]));
+          VectorXd zp = z, zm = z;
+          zp[i] += e;
+          zm[i] -= e;
+          st.calc(*d2, zp.head(nx), zp.tail(nu));
+          const VectorXd fp = d2->x_next, cp = d2->c;
+          const double lp = d2->cost;
+          st.calc(*d2, zm.head(nx), zm.tail(nu));
+          const VectorXd dF = (fp - d2->x_next) / (2 * e), dC = (cp - d2->c) / (2 * e);
+          const double dl = (lp - d2->cost) / (2 * e);
+          const VectorXd aF = i < nx ? VectorXd(d->Fx.col(i)) : VectorXd(d->Fu.col(i - nx));
+          const VectorXd aC = i < nx ? VectorXd(d->Cx.col(i)) : VectorXd(d->Cu.col(i - nx));
+          const double al = i < nx ? d->lx[i] : d->lu[i - nx];
+          worst = std::max({worst, (aF - dF).cwiseAbs().maxCoeff(), (aC - dC).cwiseAbs().maxCoeff(), std::abs(al - dl)});
+        }
+        st.calc(*d, x, us[k]);
+        x = d->x_next;
+      }
+      const optim::TerminalModel& tm = *pb.terminal;
+      auto td = tm.create_data(), td2 = tm.create_data();
+      tm.calc(*td, x);
+      tm.calc_diff(*td, x);
+      for (int i = 0; i < x.size(); ++i) {
+        VectorXd xp = x, xm = x;
+        xp[i] += 1e-6;
+        xm[i] -= 1e-6;
+        tm.calc(*td2, xp);
+        const VectorXd cp = td2->c;
+        tm.calc(*td2, xm);
+        worst = std::max(worst, (td->Cx.col(i) - (cp - td2->c) / 2e-6).cwiseAbs().maxCoeff());
+      }
+      EXPECT_LT(worst, 5e-6) << to_string(disc) << (world ? " with a world goal and via-point" : "");
+    }
+}
+
+// The AL merit of the whole transcription (rollout + PHR terms) against finite differences of
+// its adjoint gradient, at random multipliers.
+TEST(Transcription, AugmentedLagrangianGradientMatchesFiniteDifferences) {
+  for (bool world : {false, true}) {
+    const Transcription tr = transcribe(robot(), fd_task(Discretisation::piecewise_linear, world));
+    optim::AlSolver solver;
+    optim::AlSettings s;
+    s.inner = optim::InnerSolver::lbfgs;  // bounds exact: the merit has no bound terms
+    solver.setup(tr.problem, s);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> U(0, 1);
+    std::vector<VectorXd> mult;
+    for (const auto& st : tr.problem.stages) {
+      VectorXd m(st->nc());
+      for (int i = 0; i < m.size(); ++i) m[i] = U(rng);
+      mult.push_back(m);
+    }
+    VectorXd mN(tr.problem.terminal->nc());
+    for (int i = 0; i < mN.size(); ++i) mN[i] = U(rng) - 0.5;
+    mult.push_back(mN);
+    solver.set_multipliers(mult, 50.0);
+    std::vector<VectorXd> us = tr.warm_start, g;
+    for (auto& u : us) u[0] *= 0.9;  // infeasible enough that many rows are active
+    solver.al_value_and_gradient(us, &g);
+    double worst = 0;
+    for (size_t k = 0; k < us.size(); ++k)
+      for (int j = 0; j < 6; ++j) {
+        const double e = 1e-6;
+        auto up = us, um = us;
+        up[k][j] += e;
+        um[k][j] -= e;
+        const double fd = (solver.al_value_and_gradient(up, nullptr) - solver.al_value_and_gradient(um, nullptr)) / (2 * e);
+        worst = std::max(worst, std::abs(fd - g[k][j]) / std::max(1.0, std::abs(fd)));
+      }
+    EXPECT_LT(worst, 1e-5) << (world ? "world goal" : "joint goal");
+  }
+}
+
+TEST(BaseIntegration, PolynomialRatesAgreeWithTheLinearRateIntegratorAndFiniteDifferences) {
+  const Model& m = robot();
+  const BasePose p0{0.3, -0.2, 0.7};
+  const Eigen::Vector2d qd(1.5, -0.4), qdd(2.0, 3.0), zero(0, 0), jerk(-20, 35);
+  const double h = 0.21;
+  const BasePose a = integrate_base_polynomial(m, p0, qd, qdd, zero, h);
+  const BasePose b = integrate_base(m, p0, qd[0], qd[1], qdd[0], qdd[1], h);
+  EXPECT_NEAR(a.x, b.x, 1e-13);
+  EXPECT_NEAR(a.y, b.y, 1e-13);
+  EXPECT_NEAR(a.phi, b.phi, 1e-14);
+  // Against a fine RK4 of the same ODE with quadratic rates.
+  double x = p0.x, y = p0.y, ph = p0.phi;
+  const int n = 20000;
+  const double dt = h / n, r = m.geometry.r, d = m.geometry.d;
+  auto rates = [&](double t, double phi, double out[3]) {
+    const Eigen::Vector2d w = qd + qdd * t + jerk * (t * t / 2);
+    const double v = r / 2 * (w[0] + w[1]), om = r / d * (w[1] - w[0]);
+    out[0] = v * std::cos(phi);
+    out[1] = v * std::sin(phi);
+    out[2] = om;
+  };
+  for (int i = 0; i < n; ++i) {
+    const double t = i * dt;
+    double k1[3], k2[3], k3[3], k4[3];
+    rates(t, ph, k1);
+    rates(t + dt / 2, ph + dt / 2 * k1[2], k2);
+    rates(t + dt / 2, ph + dt / 2 * k2[2], k3);
+    rates(t + dt, ph + dt * k3[2], k4);
+    x += dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]);
+    y += dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]);
+    ph += dt / 6 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2]);
+  }
+  Eigen::Matrix<double, 3, 8> J;
+  const BasePose c = integrate_base_polynomial(m, p0, qd, qdd, jerk, h, &J);
+  EXPECT_NEAR(c.x, x, 1e-12);
+  EXPECT_NEAR(c.y, y, 1e-12);
+  EXPECT_NEAR(c.phi, ph, 1e-12);
+  Eigen::Matrix<double, 8, 1> in;
+  in << p0.phi, qd, qdd, jerk, h;
+  auto eval = [&](const Eigen::Matrix<double, 8, 1>& v) {
+    const BasePose q = integrate_base_polynomial(m, {p0.x, p0.y, v[0]}, v.segment<2>(1), v.segment<2>(3),
+                                                 v.segment<2>(5), v[7]);
+    return Eigen::Vector3d(q.x, q.y, q.phi);
+  };
+  for (int i = 0; i < 8; ++i) {
+    auto ip = in, im = in;
+    ip[i] += 1e-6;
+    im[i] -= 1e-6;
+    EXPECT_LT((J.col(i) - (eval(ip) - eval(im)) / 2e-6).cwiseAbs().maxCoeff(), 1e-8) << "input " << i;
+  }
+}
+
+// Every limit of the robot re-checked from the returned knots (independently of plan()'s own
+// measure): positions, rates, accelerations, jerks, torques recomputed by inverse dynamics, h.
+double knot_violation(const Model& m, const PlanResult& r, Discretisation d) {
+  const Limits& L = m.limits;
+  DynamicsData dyn(m);
+  double v = 0;
+  for (size_t k = 0; k < r.knots.size(); ++k) {
+    const Knot& kn = r.knots[k];
+    const Vector5 tau = inverse_dynamics(m, dyn, kn.q, kn.qd, kn.qdd);
+    v = std::max(v, (tau - kn.tau).cwiseAbs().maxCoeff());  // the reported torques are the model's
+    v = std::max({v, (kn.q - L.q_max).maxCoeff(), (L.q_min - kn.q).maxCoeff(),
+                  (kn.qd.cwiseAbs() - L.qd_max).maxCoeff(), (kn.qdd.cwiseAbs() - L.qdd_max).maxCoeff(),
+                  (tau - L.tau_max).maxCoeff(), (L.tau_min - tau).maxCoeff()});
+    if (k + 1 < r.knots.size()) {
+      v = std::max({v, L.h_min - kn.h, kn.h - L.h_max});
+      if (d == Discretisation::piecewise_linear)
+        v = std::max(v, ((r.knots[k + 1].qdd - kn.qdd).cwiseAbs() / kn.h - L.qddd_max).maxCoeff());
+    }
+  }
+  return v;
+}
+
+// Rest-to-rest minimum time of one joint with |qd| <= v, |qdd| <= a, |qddd| <= j (the classic
+// jerk-limited S-curve; here the profile that reaches a and v exactly at the same time).
+double s_curve_time(double dq, double v, double a, double j) {
+  // With a reached (a^2/j <= v): accelerating to the peak speed vp takes vp/a + a/j; the distance
+  // at the symmetric profile without cruise is vp (vp/a + a/j).
+  const double vp_nocruise = (-a * a / j + std::sqrt(a * a * a * a / (j * j) + 4 * a * dq)) / 2;
+  if (vp_nocruise <= v) return 2 * (vp_nocruise / a + a / j);
+  return dq / v + v / a + a / j;  // cruise at v
+}
+
+TEST(Planner, MinimumTimeEqualsTheAnalyticJerkLimitedTimeAndLimitsBindEverywhere) {
+  const Model& m = robot();
+  const Task t = thesis_case(ThesisCase::min_time, 50);
+  const PlanResult r = plan(m, t);
+  ASSERT_EQ(r.status, "converged") << r.message;
+  // The slowest joint is thL (dq = 1); its S-curve time is the lower bound of any plan, and the
+  // other joints can follow in that time, so it is the optimum.
+  double T_star = 0;
+  const Vector5 dq = (t.goal.q - t.start_q).cwiseAbs();
+  for (int i = 0; i < 5; ++i)
+    T_star = std::max(T_star, s_curve_time(dq[i], m.limits.qd_max[i], m.limits.qdd_max[i], m.limits.qddd_max[i]));
+  EXPECT_NEAR(r.duration, T_star, 1e-4 * T_star);
+  EXPECT_LE(knot_violation(m, r, t.discretisation), 1e-6);
+  // Some limit is active on (almost) every interval: h at a bound, a jerk, acceleration, rate or
+  // torque at its limit.
+  int active = 0;
+  const Limits& L = m.limits;
+  auto at = [](double v, double lim) { return std::abs(std::abs(v) - lim) <= 1e-4 * lim; };
+  for (int k = 0; k < t.N; ++k) {
+    const Knot& a = r.knots[k];
+    const Knot& b = r.knots[k + 1];
+    bool any = at(a.h, L.h_min) || at(a.h, L.h_max);
+    for (int i = 0; i < 5 && !any; ++i)
+      any = at((b.qdd[i] - a.qdd[i]) / a.h, L.qddd_max[i]) || at(a.qdd[i], L.qdd_max[i]) ||
+            at(a.qd[i], L.qd_max[i]) || at(a.tau[i], a.tau[i] > 0 ? L.tau_max[i] : -L.tau_min[i]);
+    active += any;
+  }
+  EXPECT_GE(active, t.N - 2) << "intervals with an active limit";
+}
+
+// KKT at the returned solution of the thesis case 3: with the returned multipliers, the gradient
+// of the Lagrangian wrt the controls vanishes off the bounds and points outwards at them;
+// multipliers of inequalities are >= 0 and complementary.
+TEST(Planner, KktConditionsHoldAtTheReturnedSolution) {
+  Task t = thesis_case(ThesisCase::time_energy, 20);
+  const Transcription tr = transcribe(robot(), t);
+  optim::AlSettings s;
+  s.max_iterations = 20000;
+  const optim::SolverResults r = optim::solve_augmented_lagrangian(tr.problem, tr.warm_start, s);
+  ASSERT_EQ(r.status, optim::Status::converged) << r.message;
+  optim::AlSolver lag;
+  optim::AlSettings sl;
+  sl.inner = optim::InnerSolver::lbfgs;  // no bound terms in the merit: bounds judged by sign
+  lag.setup(tr.problem, sl);
+  lag.set_multipliers(r.multipliers, 1e-12);  // rho -> 0: the AL gradient is the Lagrangian's
+  std::vector<VectorXd> g;
+  lag.al_value_and_gradient(r.us, &g);
+  double stat = 0;
+  for (int k = 0; k < t.N; ++k) {
+    const optim::StageModel& st = *tr.problem.stages[k];
+    for (int j = 0; j < 6; ++j) {
+      const double u = r.us[k][j];
+      const double scale = std::max(1.0, std::abs(u));
+      if (u <= st.u_lower[j] + 1e-6 * scale) stat = std::max(stat, -g[k][j]);      // at the lower bound
+      else if (u >= st.u_upper[j] - 1e-6 * scale) stat = std::max(stat, g[k][j]);  // at the upper bound
+      else stat = std::max(stat, std::abs(g[k][j]));
+    }
+  }
+  EXPECT_LT(stat, 1e-4);
+  for (int k = 0; k < t.N; ++k) {
+    const optim::StageModel& st = *tr.problem.stages[k];
+    for (int i = st.n_eq(); i < st.nc(); ++i) EXPECT_GE(r.multipliers[k][i], 0.0);
+  }
+  EXPECT_LE(r.complementarity, 1e-5);
+  EXPECT_LE(r.feasibility, 1e-6);
+}
+
+TEST(Planner, TimeEnergyCaseRespectsEveryLimitAndTheWeightsMatchTheSingleObjectiveOptima) {
+  const Model& m = robot();
+  const PlanResult r3 = plan(m, thesis_case(ThesisCase::time_energy, 50));
+  ASSERT_EQ(r3.status, "converged") << r3.message;
+  EXPECT_LE(knot_violation(m, r3, Discretisation::piecewise_linear), 1e-5);
+  EXPECT_LE(r3.max_violation, 1e-3) << r3.worst_violation;  // dense, between knots
+  const PlanResult r1 = plan(m, thesis_case(ThesisCase::min_time, 50));
+  const PlanResult r2 = plan(m, thesis_case(ThesisCase::min_energy, 50));
+  ASSERT_EQ(r1.status, "converged");
+  ASSERT_EQ(r2.status, "converged") << r2.message;
+  // Case 3 is scaled by 1/T* and 1/E* (docs/planning.md): the constants in the code must be the
+  // optima the planner finds today (within 1 %), or the scaling would silently drift.
+  const Task c3 = thesis_case(ThesisCase::time_energy, 50);
+  EXPECT_NEAR(1 / c3.weights.w_t, r1.duration, 0.01 * r1.duration);
+  EXPECT_NEAR(1 / c3.weights.U[0], r2.objective.energy, 0.01 * r2.objective.energy);
+  // The compromise lies between the two optima.
+  EXPECT_GE(r3.duration, r1.duration - 1e-6);
+  EXPECT_LE(r3.duration, r2.duration + 1e-6);
+  EXPECT_GE(r3.objective.energy / c3.weights.U[0], r2.objective.energy - 1e-6);
+}
+
+TEST(Planner, OtherDiscretisationsConvergeWithinTheirLimits) {
+  const Model& m = robot();
+  for (auto d : {Discretisation::piecewise_constant, Discretisation::adams_bashforth}) {
+    Task t = thesis_case(ThesisCase::time_energy, 30);
+    t.discretisation = d;
+    const PlanResult r = plan(m, t);
+    EXPECT_EQ(r.status, "converged") << to_string(d) << ": " << r.message;
+    EXPECT_LE(knot_violation(m, r, d), 1e-5) << to_string(d);
+    EXPECT_LE((r.knots.back().q - t.goal.q).cwiseAbs().maxCoeff(), 1e-6) << to_string(d);
+  }
+}
+
+TEST(Planner, InfeasibleTasksAreNeverConvergedAndNameTheConstraint) {
+  const Model& m = robot();
+  {  // the th2 torque limit below its gravity torque at the start (2.46 N m)
+    Task t = thesis_case(ThesisCase::time_energy, 20);
+    Vector5 tau_max = m.limits.tau_max;
+    tau_max[3] = 1.0;
+    t.limits.tau_max = tau_max;
+    t.solver.time_limit = 30;
+    const PlanResult r = plan(m, t);
+    EXPECT_EQ(r.status, "infeasible") << r.message;
+    EXPECT_NE(r.message.find("tau"), std::string::npos) << r.message;
+    EXPECT_GT(r.max_violation, 0.1);
+  }
+  {  // N h_max = 0.4 s, shorter than the 1 s the limits allow
+    Task t = thesis_case(ThesisCase::time_energy, 20);
+    t.limits.h_max = 0.02;
+    t.solver.time_limit = 30;
+    const PlanResult r = plan(m, t);
+    EXPECT_EQ(r.status, "infeasible") << r.message;
+    EXPECT_FALSE(r.message.empty());
+    EXPECT_GT(r.max_violation, 1e-3);
+  }
+}
+
+TEST(Planner, SameTaskGivesBitIdenticalResults) {
+  const Task t = thesis_case(ThesisCase::time_energy, 20);
+  const PlanResult a = plan(robot(), t), b = plan(robot(), t);
+  ASSERT_EQ(a.knots.size(), b.knots.size());
+  for (size_t k = 0; k < a.knots.size(); ++k) {
+    EXPECT_EQ(a.knots[k].t, b.knots[k].t);
+    for (int i = 0; i < 5; ++i) {
+      EXPECT_EQ(a.knots[k].q[i], b.knots[k].q[i]);
+      EXPECT_EQ(a.knots[k].tau[i], b.knots[k].tau[i]);
+    }
+  }
+  EXPECT_EQ(a.objective.total, b.objective.total);
+  EXPECT_EQ(a.inner_iterations, b.inner_iterations);
+}
+
+// Random start/goal pairs inside the limits (seeded): a solve reported converged satisfies every
+// limit at the knots; at most one in eight fails to converge.
+TEST(Planner, RandomStartGoalPairs) {
+  const Model& m = robot();
+  std::mt19937 rng(2026);
+  int converged = 0, total = 0;
+  while (total < 8) {
+    Task t = thesis_case(ThesisCase::time_energy, 20);
+    Vector5 a, b;
+    for (int i = 0; i < 5; ++i) {
+      const double lo = i < 2 ? -2.0 : m.limits.q_min[i] + 0.05, hi = i < 2 ? 2.0 : m.limits.q_max[i] - 0.05;
+      a[i] = std::uniform_real_distribution<double>(lo, hi)(rng);
+      b[i] = std::uniform_real_distribution<double>(lo, hi)(rng);
+    }
+    t.start_q = a;
+    t.goal.q = b;
+    t.solver.time_limit = 30;
+    PlanResult r;
+    try {
+      r = plan(m, t);
+    } catch (const mpm::InputError&) {
+      continue;  // a start or goal the Delta cannot assemble: not a pair within the workspace
+    }
+    ++total;
+    if (r.status == "converged") {
+      ++converged;
+      EXPECT_LE(knot_violation(m, r, t.discretisation), 1e-5) << "pair " << total;
+      EXPECT_LE((r.knots.back().q - b).cwiseAbs().maxCoeff(), 1e-5) << "pair " << total;
+    }
+  }
+  EXPECT_GE(converged, 7) << converged << " of " << total;
+}
+
+}  // namespace
