@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <functional>
 #include <limits>
+#include <ostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -72,7 +73,7 @@ VectorXd random_controls(int N, std::mt19937& gen) {
   return z;
 }
 
-TEST(SingleShooting, LayoutFollowsTheStages) {
+TEST(peersSingleShooting, LayoutFollowsTheStages) {
   const auto o = rich_min_time();
   const auto problem = toy::min_time_problem(o);
   SingleShooting ss(problem);
@@ -94,7 +95,7 @@ TEST(SingleShooting, LayoutFollowsTheStages) {
   EXPECT_EQ(ss.jacobian_nnz(), nnz);
 }
 
-TEST(SingleShooting, ObjectiveAndConstraintsAreTheRollout) {
+TEST(peersSingleShooting, ObjectiveAndConstraintsAreTheRollout) {
   // Hand rollout of the double integrator, independent of the model code.
   const auto o = rich_min_time();
   const auto problem = toy::min_time_problem(o);
@@ -122,7 +123,7 @@ TEST(SingleShooting, ObjectiveAndConstraintsAreTheRollout) {
   EXPECT_NEAR(ss.constraints()[t + 3], v[1], 1e-14);
 }
 
-TEST(SingleShooting, GradientMatchesFiniteDifferences) {
+TEST(peersSingleShooting, GradientMatchesFiniteDifferences) {
   const auto o = rich_min_time();
   const auto problem = toy::min_time_problem(o);
   SingleShooting ss(problem), probe(problem);
@@ -139,7 +140,7 @@ TEST(SingleShooting, GradientMatchesFiniteDifferences) {
   }
 }
 
-TEST(SingleShooting, JacobianMatchesFiniteDifferencesAndIsBlockLowerTriangular) {
+TEST(peersSingleShooting, JacobianMatchesFiniteDifferencesAndIsBlockLowerTriangular) {
   const auto o = rich_min_time();
   const auto problem = toy::min_time_problem(o);
   SingleShooting ss(problem), probe(problem);
@@ -170,7 +171,7 @@ TEST(SingleShooting, JacobianMatchesFiniteDifferencesAndIsBlockLowerTriangular) 
   }
 }
 
-TEST(MultipleShooting, LayoutAndDefectsAtTheRollout) {
+TEST(peersMultipleShooting, LayoutAndDefectsAtTheRollout) {
   const auto o = rich_min_time();
   const auto problem = toy::min_time_problem(o);
   MultipleShooting ms(problem);
@@ -201,7 +202,7 @@ TEST(MultipleShooting, LayoutAndDefectsAtTheRollout) {
   EXPECT_LT((ms.constraints().tail(4) - ss.constraints().tail(4)).cwiseAbs().maxCoeff(), 1e-14);
 }
 
-TEST(MultipleShooting, GradientAndJacobianMatchFiniteDifferences) {
+TEST(peersMultipleShooting, GradientAndJacobianMatchFiniteDifferences) {
   const auto o = rich_min_time();
   const auto problem = toy::min_time_problem(o);
   MultipleShooting ms(problem), probe(problem);
@@ -248,7 +249,7 @@ TEST(MultipleShooting, GradientAndJacobianMatchFiniteDifferences) {
 }
 
 #ifdef MPM_COUNTS_ALLOCATIONS
-TEST(Shooting, EvaluationsAllocateNothing) {
+TEST(peersShooting, EvaluationsAllocateNothing) {
   const auto o = rich_min_time();
   const auto problem = toy::min_time_problem(o);
   SingleShooting ss(problem);
@@ -296,6 +297,8 @@ std::string peer_name(Peer p) {
   }
   return "?";
 }
+
+void PrintTo(Peer p, std::ostream* os) { *os << peer_name(p); }
 
 SolverResults run_peer(Peer p, const mpm::optim::Problem& problem, const std::vector<VectorXd>& us0,
                        const SolverSettings& s) {
@@ -483,16 +486,16 @@ TEST_P(PeerTest, NonFiniteValuesGiveNumericalError) {
   EXPECT_EQ(r.status, Status::numerical_error) << r.message;
 }
 
-INSTANTIATE_TEST_SUITE_P(Peers, PeerTest,
+INSTANTIATE_TEST_SUITE_P(peers, PeerTest,
                          ::testing::Values(Peer::ipopt_dense, Peer::ipopt_sparse, Peer::nlopt_auglag, Peer::nlopt_slsqp),
                          [](const ::testing::TestParamInfo<Peer>& info) { return peer_name(info.param); });
 
-TEST(Peers, AreAvailable) {
+TEST(peers, AreAvailable) {
   EXPECT_TRUE(mpm::optim::have_ipopt());
   EXPECT_TRUE(mpm::optim::have_nlopt());
 }
 
-TEST(Peers, RejectAWrongNumberOfInitialControls) {
+TEST(peers, RejectAWrongNumberOfInitialControls) {
   const auto problem = toy::box_lqr_problem();
   const std::vector<VectorXd> three(3, VectorXd::Zero(1));
   EXPECT_THROW(mpm::optim::solve_ipopt(problem, three, tight(), mpm::optim::IpoptForm::dense), std::invalid_argument);
