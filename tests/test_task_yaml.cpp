@@ -186,6 +186,34 @@ TEST(TaskExamples, CartesianExampleHasTheIntendedGeometry) {
   EXPECT_GT(t.weights.U.minCoeff(), 0);
 }
 
+TEST(TaskExamples, TheDocumentsExamplesParseAndValidate) {
+  // Every ```yaml block of docs/task-file.md is a task the loader and validate_task accept
+  // (with the embedded robot: the blocks' relative robot paths point nowhere from here).
+  std::ifstream in(std::string(MPM_SOURCE_DIR) + "/docs/task-file.md");
+  ASSERT_TRUE(in) << "docs/task-file.md";
+  std::vector<std::string> blocks;
+  std::string line, block;
+  bool inside = false;
+  while (std::getline(in, line)) {
+    if (!inside && line == "```yaml") {
+      inside = true;
+      block.clear();
+    } else if (inside && line == "```") {
+      inside = false;
+      blocks.push_back(block);
+    } else if (inside) {
+      block += line + "\n";
+    }
+  }
+  ASSERT_GE(blocks.size(), 2u);
+  for (const std::string& b : blocks) {
+    SCOPED_TRACE(b);
+    Task t;
+    ASSERT_NO_THROW(t = parse(b));
+    EXPECT_NO_THROW(mpm::planning::validate_task(mpm::default_model(), t));
+  }
+}
+
 // ---- reading every field -----------------------------------------------------------------------
 
 TEST(TaskYaml, MinimalFileGetsTheDefaults) {
