@@ -495,6 +495,29 @@ TEST(peers, AreAvailable) {
   EXPECT_TRUE(mpm::optim::have_nlopt());
 }
 
+TEST(peers, VerboseOutputGoesToTheLogNotToStdout) {
+  const auto problem = toy::box_lqr_problem(true);
+  for (Peer p : {Peer::ipopt_dense, Peer::ipopt_sparse, Peer::nlopt_slsqp}) {
+    SCOPED_TRACE(peer_name(p));
+    std::vector<std::string> lines;
+    SolverSettings s = tight();
+    s.verbose = true;
+    s.log = [&](const std::string& line) { lines.push_back(line); };
+    ::testing::internal::CaptureStdout();
+    const SolverResults r = run_peer(p, problem, toy::box_lqr_warm_start(), s);
+    const std::string out = ::testing::internal::GetCapturedStdout();
+    EXPECT_EQ(r.status, Status::converged) << r.message;
+    EXPECT_EQ(out, "");
+    ASSERT_FALSE(lines.empty());
+    EXPECT_EQ(lines.back().rfind(r.message, 0), 0u) << lines.back();  // the summary line comes last
+    if (p != Peer::nlopt_slsqp) {  // IPOPT's own summary came through the log
+      EXPECT_NE(std::find_if(lines.begin(), lines.end(),
+                             [](const std::string& l) { return l.find("EXIT: Optimal Solution Found") != std::string::npos; }),
+                lines.end());
+    }
+  }
+}
+
 TEST(peers, RejectAWrongNumberOfInitialControls) {
   const auto problem = toy::box_lqr_problem();
   const std::vector<VectorXd> three(3, VectorXd::Zero(1));

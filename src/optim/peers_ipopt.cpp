@@ -1,11 +1,13 @@
 // IPOPT on an optim::Problem: the single-shooting ("dense") and multiple-shooting ("sparse")
 // forms of shooting.hpp as Ipopt::TNLPs. docs/peers.md lists what IPOPT is given.
 #include <coin/IpIpoptApplication.hpp>
+#include <coin/IpJournalist.hpp>
 #include <coin/IpTNLP.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -242,6 +244,47 @@ void say(const SolverSettings& settings, const std::string& line) {
     std::cerr << line << '\n';
 }
 
+/// IPOPT's own output at print level 5, line by line, to settings.log (or stderr) — never to
+/// stdout, which belongs to the caller (mpm --json prints exactly one JSON object there).
+class LogJournal final : public Ipopt::Journal {
+ public:
+  explicit LogJournal(const SolverSettings& settings) : Journal("mpm-log", Ipopt::J_ITERSUMMARY), settings_(settings) {}
+  ~LogJournal() override { flush_lines(true); }
+
+ protected:
+  void PrintImpl(Ipopt::EJournalCategory, Ipopt::EJournalLevel, const char* str) override {
+    buffer_ += str;
+    flush_lines(false);
+  }
+  void PrintfImpl(Ipopt::EJournalCategory, Ipopt::EJournalLevel, const char* format, va_list ap) override {
+    va_list copy;
+    va_copy(copy, ap);
+    const int n = std::vsnprintf(nullptr, 0, format, copy);
+    va_end(copy);
+    if (n > 0) {
+      std::string text(static_cast<size_t>(n) + 1, '\0');
+      std::vsnprintf(text.data(), text.size(), format, ap);
+      text.resize(static_cast<size_t>(n));
+      buffer_ += text;
+    }
+    flush_lines(false);
+  }
+  void FlushBufferImpl() override { flush_lines(false); }
+
+ private:
+  void flush_lines(bool all) {
+    size_t p;
+    while ((p = buffer_.find('\n')) != std::string::npos) {
+      say(settings_, buffer_.substr(0, p));
+      buffer_.erase(0, p + 1);
+    }
+    if (all && !buffer_.empty()) say(settings_, buffer_);
+    if (all) buffer_.clear();
+  }
+  const SolverSettings& settings_;
+  std::string buffer_;
+};
+
 }  // namespace
 
 SolverResults solve_ipopt(const Problem& problem, const std::vector<VectorXd>& us_init,
@@ -283,7 +326,10 @@ SolverResults solve_ipopt(const Problem& problem, const std::vector<VectorXd>& u
 
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   auto opts = app->Options();
-  opts->SetIntegerValue("print_level", settings.verbose ? 5 : 0);
+  // The console journal (stdout) stays silent; with verbose IPOPT's print level 5 output goes
+  // through LogJournal to settings.log or stderr.
+  opts->SetIntegerValue("print_level", 0);
+  if (settings.verbose) app->Jnlst()->AddJournal(new LogJournal(settings));
   opts->SetStringValue("sb", "yes");  // no banner
   opts->SetStringValue("hessian_approximation", "limited-memory");
   opts->SetNumericValue("tol", settings.tol_stationarity);
