@@ -19,6 +19,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -216,10 +217,14 @@ int main(int argc, char** argv) {
   }
 
   std::map<std::pair<int, int>, double> ref;
+  std::set<std::pair<int, int>> ref_converged;
   for (const Row& r : rows)
-    if (r.solver == reference) ref[{r.case_id, r.N}] = r.median_ms;
+    if (r.solver == reference) {
+      ref[{r.case_id, r.N}] = r.median_ms;
+      if (r.status == "converged") ref_converged.insert({r.case_id, r.N});
+    }
   const json m = machine();
-  std::printf("%s, %d threads; median of %d timed runs (after one warm-up); ratio = median / %s's\n",
+  std::printf("%s, %d threads; median of %d timed runs (after one warm-up); ratio = median / %s's (both converged)\n",
               m["cpu"].get<std::string>().c_str(), m["nproc"].get<int>(), runs, reference.c_str());
   std::printf("%-4s %5s  %-13s %12s %12s %7s  %-15s %12s %10s %6s %4s\n", "case", "N", "solver", "median ms",
               "min ms", "ratio", "status", "objective", "max viol", "iters", "runs");
@@ -227,8 +232,12 @@ int main(int argc, char** argv) {
     const auto it = ref.find({r.case_id, r.N});
     const double ratio = it != ref.end() && it->second > 0 ? r.median_ms / it->second
                                                             : std::numeric_limits<double>::quiet_NaN();
-    std::printf("%-4d %5d  %-13s %12.2f %12.2f %7.2f  %-15s %12.6g %10.2e %6d %4d\n", r.case_id, r.N,
-                r.solver.c_str(), r.median_ms, r.min_ms, ratio, r.status.substr(0, 15).c_str(), r.objective,
+    // A ratio compares like with like only when both solves converged.
+    char ratio_s[16] = "      -";
+    if (r.status == "converged" && ref_converged.count({r.case_id, r.N}) && std::isfinite(ratio))
+      std::snprintf(ratio_s, sizeof ratio_s, "%7.2f", ratio);
+    std::printf("%-4d %5d  %-13s %12.2f %12.2f %s  %-15s %12.6g %10.2e %6d %4d\n", r.case_id, r.N,
+                r.solver.c_str(), r.median_ms, r.min_ms, ratio_s, r.status.substr(0, 15).c_str(), r.objective,
                 r.max_violation, r.iterations, r.runs_done);
   }
   return 0;
