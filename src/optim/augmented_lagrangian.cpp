@@ -253,12 +253,8 @@ struct AlSolver::Impl {
     (void)tm;
     Vx.noalias() = tdat->lx + tdat->Cx.transpose() * wN;
     Vxx = tdat->lxx;
-    {
-      const int nc = static_cast<int>(wN.size());
-      auto C = CD.topLeftCorner(nc, nx);
-      C.noalias() = wdN.asDiagonal() * tdat->Cx;
-      Vxx.noalias() += tdat->Cx.transpose() * C;
-    }
+    for (int i = 0; i < wN.size(); ++i)
+      if (wdN[i] > 0) Vxx.noalias() += wdN[i] * tdat->Cx.row(i).transpose() * tdat->Cx.row(i);
     dV1 = dV2 = 0;
     for (int k = N - 1; k >= 0; --k) {
       const StageModel& m = *pb->stages[k];
@@ -273,13 +269,23 @@ struct AlSolver::Impl {
       axu = d.lxu;
       auu = d.luu;
       {
-        auto Cxd = CD.topLeftCorner(nc, nx);
-        Cxd.noalias() = wd[k].asDiagonal() * d.Cx;
-        axx.noalias() += d.Cx.transpose() * Cxd;
-        auto Cud = CD.block(0, nx, nc, nu);
-        Cud.noalias() = wd[k].asDiagonal() * d.Cu;
-        axu.noalias() += d.Cx.transpose() * Cud;
-        auu.noalias() += d.Cu.transpose() * Cud;
+        // Gauss–Newton penalty curvature rho C^T C over the active rows only (usually few of
+        // the stage's rows): gather them, scaled by sqrt(rho), into CD = [Cx Cu].
+        int na = 0;
+        for (int i = 0; i < nc; ++i) {
+          if (wd[k][i] <= 0) continue;
+          const double sr = std::sqrt(wd[k][i]);
+          CD.block(na, 0, 1, nx) = sr * d.Cx.row(i);
+          CD.block(na, nx, 1, nu) = sr * d.Cu.row(i);
+          ++na;
+        }
+        if (na > 0) {
+          const auto A = CD.topLeftCorner(na, nx);
+          const auto B = CD.block(0, nx, na, nu);
+          axx.noalias() += A.transpose() * A;
+          axu.noalias() += A.transpose() * B;
+          auu.noalias() += B.transpose() * B;
+        }
       }
       if (bounds_in_al) {
         add_bound_gradient(k, us[k], au);
