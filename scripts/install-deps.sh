@@ -5,6 +5,7 @@ PACKAGES=(
   build-essential cmake pkg-config
   libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  liblbfgspp-dev coinor-libipopt-dev libnlopt-cxx-dev
   python3 python3-numpy python3-matplotlib
 )
 missing=()

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Sets everything up (apt packages, build) and runs the main job on the embedded thesis robot:
 # the kinematic analysis of the thesis's start and target configurations (Sec. 7.5), the
-# minimum-time cycloidal trajectory between them with its torques (the planner's warm start),
-# the thesis's controller scenarios (Sec. 5.3.2), and the figures. Output: out/ (or $OUT).
+# minimum-time cycloidal trajectory between them (the planner's warm start), the thesis's three
+# planning cases (7.5) with the offline planner, the time-energy Pareto front, the thesis's
+# controller scenarios (Sec. 5.3.2), and the figures. Output: out/ (or $OUT).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -18,10 +19,18 @@ run() {  # run FILE ARGS...: mpm ARGS --json > FILE atomically
   "$MPM" "$@" --json > "$file.tmp"
   mv "$file.tmp" "$file"
 }
+run model.json model
 run kinematics_start.json fk --joints $START
 run kinematics_target.json fk --joints $TARGET
 run workspace.json workspace --resolution 21 --summary
 run profile.json profile --from $START --to $TARGET --samples 201
+# The offline planner: each case writes DIR/trajectory.json, knots.csv and samples.csv (1 kHz).
+for c in min_time min_energy time_energy; do
+  "$MPM" plan examples/tasks/thesis_$c.yaml --out "$OUT/plan_$c" --json > "$OUT/plan_$c.json.tmp"
+  mv "$OUT/plan_$c.json.tmp" "$OUT/plan_$c.json"
+done
+"$MPM" pareto examples/tasks/thesis_time_energy.yaml --points 5 --out "$OUT/pareto" --json > "$OUT/pareto.json.tmp"
+mv "$OUT/pareto.json.tmp" "$OUT/pareto.json"
 run simulate_line.json simulate --scenario line
 run simulate_parabola.json simulate --scenario parabola
 run condition_0.001.json simulate --scenario hold --self-motion 0.001 --joint-limit-gain 0
@@ -33,6 +42,8 @@ echo "== target configuration q = [$TARGET]"
 $MPM fk --joints $TARGET
 echo "== minimum-time cycloidal trajectory (warm start of the planner)"
 $MPM profile --from $START --to $TARGET
+echo "== offline planner, thesis Sec. 7.5 (case 3: time and energy 1:1)"
+$MPM plan examples/tasks/thesis_time_energy.yaml
 echo "== task-space controller, thesis Sec. 5.3.2"
 $MPM simulate --scenario line
 $MPM simulate --scenario parabola

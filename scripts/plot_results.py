@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
-"""Figures of the main job: the cycloidal profile with its torques, and the thesis's
-controller scenarios (loci, tracking errors, condition number). Reads the JSON that
-`mpm profile --json` and `mpm simulate --json` wrote into OUT and writes PNGs next to them."""
+"""Figures of the main job: the cycloidal profile with its torques, the planned trajectories of
+the thesis's three cases (joints, torques with limits, sampling periods, paths) and the Pareto
+front, and the thesis's controller scenarios (loci, tracking errors, condition number). Reads
+the JSON that `mpm profile/plan/pareto/simulate --json` wrote into OUT and writes PNGs next to
+them."""
 import json
 import os
 import sys
@@ -43,6 +45,69 @@ def plot_profile(out):
     fig.suptitle(f"Minimum-time cycloid: T = {prof['duration']:.6f} s "
                  f"(binding: {b['joint']} {b['limit']})")
     save(fig, os.path.join(out, "profile.png"))
+
+
+def plot_plan(out, case, limits):
+    path = os.path.join(out, f"plan_{case}.json")
+    if not os.path.exists(path):
+        return
+    plan = load(path)
+    knots = plan["knots"]
+    t = [k["t"] for k in knots]
+    fig, axes = plt.subplots(2, 3, figsize=(15, 7.5))
+    for key, ax, unit in [("q", axes[0][0], "rad"), ("qd", axes[0][1], "rad/s"),
+                          ("tau", axes[0][2], "N·m")]:
+        for j in range(5):
+            line, = ax.plot(t, [k[key][j] for k in knots], ".-", ms=3, label=NAMES[j])
+            if key == "tau":
+                for lim in ("tau_min", "tau_max"):
+                    ax.axhline(limits[lim][j], color=line.get_color(), ls=":", lw=0.8)
+        ax.set_ylabel(f"{key} [{unit}]")
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(ncol=5, fontsize=8)
+    ax = axes[1][0]
+    ax.step(t[:-1], [k["h"] for k in knots[:-1]], where="post")
+    ax.set_ylabel("h_k [s]")
+    ax.set_xlabel("t [s]")
+    ax.grid(alpha=0.3)
+    ax = axes[1][1]
+    ax.plot([k["base"][0] for k in knots], [k["base"][1] for k in knots], ".-", label="base M")
+    ax.plot([k["pose"][0] for k in knots], [k["pose"][1] for k in knots], ".-", label="end-effector P")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.axis("equal")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("top view")
+    ax = axes[1][2]
+    for i, name in enumerate(["x", "y", "z"]):
+        ax.plot(t, [k["pose"][i] for k in knots], label=name)
+    ax.set_ylabel("end-effector [m]")
+    ax.set_xlabel("t [s]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    o = plan["objective"]
+    fig.suptitle(f"Plan {case}: {plan['status']}, T = {plan['duration']:.4f} s, "
+                 f"energy term {o['energy']:.4f}, max violation {plan['max_violation']:.2e}, "
+                 f"{plan['solve_time_ms']:.0f} ms")
+    save(fig, os.path.join(out, f"plan_{case}.png"))
+
+
+def plot_pareto(out):
+    path = os.path.join(out, "pareto.json")
+    if not os.path.exists(path):
+        return
+    pts = load(path)["points"]
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ax.plot([p["duration"] for p in pts], [p["energy"] for p in pts], "o-")
+    for p in pts:
+        ax.annotate(f"α={p['weight_time']:.2f}", (p["duration"], p["energy"]), fontsize=7)
+    ax.set_xlabel("duration T [s]")
+    ax.set_ylabel("energy Σ τᵀτ h [N²m²s]")
+    ax.grid(alpha=0.3)
+    ax.set_title("Time–energy Pareto front")
+    save(fig, os.path.join(out, "pareto.png"))
 
 
 def plot_simulation(out, name):
@@ -94,6 +159,12 @@ def plot_condition(out):
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else "out"
     plot_profile(out)
+    model_path = os.path.join(out, "model.json")
+    if os.path.exists(model_path):
+        limits = load(model_path)["limits"]
+        for case in ["min_time", "min_energy", "time_energy"]:
+            plot_plan(out, case, limits)
+    plot_pareto(out)
     for name in ["line", "parabola"]:
         plot_simulation(out, name)
     plot_condition(out)
