@@ -290,10 +290,11 @@ void check_out_files(const fs::path& dir, const json& printed, const json& limit
     for (int j = 0; j < 5; ++j) {
       EXPECT_GE(row[2 + j], qmin[j] - 1e-6) << "sample " << i;
       EXPECT_LE(row[2 + j], qmax[j] + 1e-6) << "sample " << i;
-      // Between knots the plan is checked densely to within max_violation.
-      const double tol = 1e-6 + printed["max_violation"].get<double>();
-      EXPECT_GE(row[17 + j], tmin[j] - tol) << "sample " << i;
-      EXPECT_LE(row[17 + j], tmax[j] + tol) << "sample " << i;
+      // Between knots the torque limits hold only as densely as the planner checks them (its
+      // max_violation, on a coarser grid than 1 kHz): allow 1e-4 of the bound on top.
+      const double tol = printed["max_violation"].get<double>();
+      EXPECT_GE(row[17 + j], tmin[j] - tol - 1e-4 * std::abs(tmin[j])) << "sample " << i;
+      EXPECT_LE(row[17 + j], tmax[j] + tol + 1e-4 * std::abs(tmax[j])) << "sample " << i;
     }
     // A sample that falls on a knot time reproduces the knot.
     while (knot + 1 < K.size() && K[knot]["t"].get<double>() < row[0] - 1e-12) ++knot;
