@@ -4,9 +4,12 @@
 //
 // Reachability is judged here independently of validate_task's search: by a brute-force scan of
 // delta_ik over a fine grid of platform positions at one height.
+//
+// The test suites are named task_* so that `ctest -R task` selects them.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -108,7 +111,7 @@ mpm::Vector4 start_pose(const mpm::Model& m, const Task& t) {
 
 // ---- the shipped examples --------------------------------------------------------------------
 
-TEST(TaskExamples, EveryShippedExampleLoadsAndValidates) {
+TEST(task_examples, EveryShippedExampleLoadsAndValidates) {
   const char* files[] = {"thesis_min_time.yaml", "thesis_min_energy.yaml", "thesis_time_energy.yaml",
                          "cartesian_via_point.yaml"};
   int n = 0;
@@ -125,7 +128,7 @@ TEST(TaskExamples, EveryShippedExampleLoadsAndValidates) {
   for (const char* f : files) EXPECT_TRUE(fs::exists(example(f))) << f;
 }
 
-TEST(TaskExamples, ThesisFilesAreTheThesisCases) {
+TEST(task_examples, ThesisFilesAreTheThesisCases) {
   const std::pair<const char*, ThesisCase> files[] = {{"thesis_min_time.yaml", ThesisCase::min_time},
                                                       {"thesis_min_energy.yaml", ThesisCase::min_energy},
                                                       {"thesis_time_energy.yaml", ThesisCase::time_energy}};
@@ -153,7 +156,7 @@ TEST(TaskExamples, ThesisFilesAreTheThesisCases) {
   }
 }
 
-TEST(TaskExamples, CartesianExampleHasTheIntendedGeometry) {
+TEST(task_examples, CartesianExampleHasTheIntendedGeometry) {
   const Task t = mpm::load_task(example("cartesian_via_point.yaml"));
   // The robot path is resolved against the task file's folder.
   ASSERT_FALSE(t.robot.empty());
@@ -186,7 +189,7 @@ TEST(TaskExamples, CartesianExampleHasTheIntendedGeometry) {
   EXPECT_GT(t.weights.U.minCoeff(), 0);
 }
 
-TEST(TaskExamples, TheDocumentsExamplesParseAndValidate) {
+TEST(task_examples, TheDocumentsExamplesParseAndValidate) {
   // Every ```yaml block of docs/task-file.md is a task the loader and validate_task accept
   // (with the embedded robot: the blocks' relative robot paths point nowhere from here).
   std::ifstream in(std::string(MPM_SOURCE_DIR) + "/docs/task-file.md");
@@ -216,7 +219,7 @@ TEST(TaskExamples, TheDocumentsExamplesParseAndValidate) {
 
 // ---- reading every field -----------------------------------------------------------------------
 
-TEST(TaskYaml, MinimalFileGetsTheDefaults) {
+TEST(task_yaml, MinimalFileGetsTheDefaults) {
   const Task t = parse(kMinimal);
   const Task d;  // the struct's defaults
   ASSERT_NE(d.solver.max_iterations, 500) << "EveryFieldIsRead needs a non-default value";
@@ -247,7 +250,7 @@ TEST(TaskYaml, MinimalFileGetsTheDefaults) {
   EXPECT_FALSE(t.solver.verbose);
 }
 
-TEST(TaskYaml, EveryFieldIsRead) {
+TEST(task_yaml, EveryFieldIsRead) {
   const std::string text = R"(
 name: every field
 robot: robots/other.yaml
@@ -339,7 +342,7 @@ solver:
   EXPECT_TRUE(t.solver.verbose);
 }
 
-TEST(TaskYaml, AcceptedSpellings) {
+TEST(task_yaml, AcceptedSpellings) {
   // Every discretisation name and every solver name.
   for (const char* d : {"piecewise_linear", "piecewise_constant", "adams_bashforth"}) {
     const Task t = parse(kMinimal + "discretisation: " + d + "\n");
@@ -416,7 +419,7 @@ void expect_same(const Task& a, const Task& b) {
   EXPECT_EQ(a.solver.verbose, b.solver.verbose);
 }
 
-TEST(TaskYaml, RoundTripOfEveryField) {
+TEST(task_yaml, RoundTripOfEveryField) {
   Task t;
   t.name = "round: trip # with 'quotes' and \"more\"";
   t.robot = "/some/where/robot file.yaml";
@@ -468,7 +471,7 @@ TEST(TaskYaml, RoundTripOfEveryField) {
 
 // ---- load_task -------------------------------------------------------------------------------
 
-TEST(TaskYaml, LoadTaskResolvesTheRobotAndNamesTheTask) {
+TEST(task_yaml, LoadTaskResolvesTheRobotAndNamesTheTask) {
   TempDir dir;
   const std::string rel = dir.write("sub/task.yaml", "robot: ../robots/r.yaml\n" + kMinimal);
   const Task t = mpm::load_task(rel);
@@ -486,7 +489,7 @@ TEST(TaskYaml, LoadTaskResolvesTheRobotAndNamesTheTask) {
   EXPECT_NE(msg.find(bad + ": N"), std::string::npos) << msg;
 }
 
-TEST(TaskYaml, UnreadableFilesNameTheFile) {
+TEST(task_yaml, UnreadableFilesNameTheFile) {
   TempDir dir;
   const std::string missing = (dir.path() / "nope.yaml").string();
   std::string msg = error_of([&] { mpm::load_task(missing); });
@@ -509,17 +512,17 @@ TEST(TaskYaml, UnreadableFilesNameTheFile) {
 // ---- malformed files: table-driven -----------------------------------------------------------
 
 struct Bad {
-  const char* what;
+  const char* what;    // nullptr: "non-finite <key> <value>"
   std::string text;
   std::string key;     // "" = the file itself
   std::string reason;  // a part of the message
 };
 
-void PrintTo(const Bad& b, std::ostream* os) { *os << b.what; }
+void PrintTo(const Bad& b, std::ostream* os) { *os << (b.what ? b.what : "non-finite") << " (" << b.key << ")"; }
 
-class MalformedTask : public ::testing::TestWithParam<Bad> {};
+class task_malformed : public ::testing::TestWithParam<Bad> {};
 
-TEST_P(MalformedTask, IsRejectedNamingKeyAndReason) {
+TEST_P(task_malformed, IsRejectedNamingKeyAndReason) {
   const Bad& b = GetParam();
   const std::string msg = load_error(b.text);
   const std::string where = std::string(kSource) + ": " + (b.key.empty() ? "" : b.key + ": ");
@@ -678,16 +681,34 @@ std::vector<Bad> malformed_cases() {
     for (const char* bad : {".nan", ".inf", "-.inf", ".NaN"}) {
       std::string t = text;
       t.replace(t.find('@'), 1, bad);
-      v.push_back({"non-finite", t, key, std::string("value must be finite, got '") + bad + "'"});
+      v.push_back({nullptr, t, key, std::string("value must be finite, got '") + bad + "'"});
     }
   return v;
 }
 
-INSTANTIATE_TEST_SUITE_P(Table, MalformedTask, ::testing::ValuesIn(malformed_cases()));
+// Unique test names: the index and the description (or the key and value), alphanumerics only.
+std::string case_name(const ::testing::TestParamInfo<Bad>& info) {
+  const Bad& b = info.param;
+  const std::string text = b.what ? std::string(b.what) : "non finite " + b.key + " " + b.reason.substr(b.reason.find('\'') + 1);
+  std::string name = std::to_string(info.index) + "_";
+  bool gap = false;
+  for (char c : text) {
+    if (std::isalnum(static_cast<unsigned char>(c))) {
+      if (gap && name.back() != '_') name += '_';
+      name += c;
+      gap = false;
+    } else {
+      gap = true;
+    }
+  }
+  return name;
+}
+
+INSTANTIATE_TEST_SUITE_P(Table, task_malformed, ::testing::ValuesIn(malformed_cases()), case_name);
 
 // ---- the thesis cases ------------------------------------------------------------------------
 
-TEST(ThesisCases, StartGoalAndWeights) {
+TEST(task_thesis_cases, StartGoalAndWeights) {
   for (ThesisCase c : {ThesisCase::min_time, ThesisCase::min_energy, ThesisCase::time_energy}) {
     const Task t = mpm::planning::thesis_case(c, 37);
     SCOPED_TRACE(t.name);
@@ -736,7 +757,7 @@ TEST(ThesisCases, StartGoalAndWeights) {
   EXPECT_EQ(tt.goal.q, thesis_goal());
 }
 
-TEST(Discretisation, NamesRoundTrip) {
+TEST(task_discretisation, NamesRoundTrip) {
   using mpm::planning::Discretisation;
   EXPECT_STREQ(mpm::planning::to_string(Discretisation::piecewise_linear), "piecewise_linear");
   EXPECT_STREQ(mpm::planning::to_string(Discretisation::piecewise_constant), "piecewise_constant");
@@ -748,7 +769,7 @@ TEST(Discretisation, NamesRoundTrip) {
   EXPECT_FALSE(mpm::planning::discretisation_from_string(""));
 }
 
-TEST(LimitOverrides, OnlyTheGivenLimitsChange) {
+TEST(task_limit_overrides, OnlyTheGivenLimitsChange) {
   const mpm::Model& m = mpm::default_model();
   Task t = mpm::planning::thesis_case(ThesisCase::time_energy);
   const mpm::Model same = mpm::planning::apply_limit_overrides(m, t);
@@ -786,7 +807,7 @@ void expect_invalid(const Task& t, const std::string& key, const std::string& re
   EXPECT_NE(msg.find(reason), std::string::npos) << "message: " << msg << "\nexpected reason: " << reason;
 }
 
-TEST(ValidateTask, StartOutsideTheJointLimits) {
+TEST(task_validate, StartOutsideTheJointLimits) {
   Task t = base_task();
   t.start_q[3] = 1.7;  // th2 > 1.65
   expect_invalid(t, "start.q th2", "outside the joint limits");
@@ -802,7 +823,7 @@ TEST(ValidateTask, StartOutsideTheJointLimits) {
   expect_invalid(t, "start.q th1", "outside the joint limits");
 }
 
-TEST(ValidateTask, StartDeltaThatDoesNotAssemble) {
+TEST(task_validate, StartDeltaThatDoesNotAssemble) {
   // th1 = th3 at the bottom of their range, th2 at the top: the three sphere centres form a
   // flat triangle whose circumradius exceeds the upper-link length a, so the spheres have no
   // common point (the independent geometry of test_util.hpp), yet every angle is in the limits.
@@ -822,7 +843,7 @@ TEST(ValidateTask, StartDeltaThatDoesNotAssemble) {
   expect_invalid(t, "via_points[0].q", "does not assemble");
 }
 
-TEST(ValidateTask, RatesAtStartAndGoal) {
+TEST(task_validate, RatesAtStartAndGoal) {
   Task t = base_task();
   t.start_qd[2] = 2.5;  // qd_max = 2
   expect_invalid(t, "start.qd th1", "exceeds qd_max");
@@ -846,13 +867,13 @@ TEST(ValidateTask, RatesAtStartAndGoal) {
   expect_invalid(t, "start.base", "finite");
 }
 
-TEST(ValidateTask, GoalJointsOutsideTheLimits) {
+TEST(task_validate, GoalJointsOutsideTheLimits) {
   Task t = base_task();
   t.goal.q[4] = 0.6;
   expect_invalid(t, "goal.q th3", "outside the joint limits");
 }
 
-TEST(ValidateTask, ReachabilityOfPoseGoals) {
+TEST(task_validate, ReachabilityOfPoseGoals) {
   const mpm::Model& m = mpm::default_model();
   Task t = base_task();
   t.goal.kind = Goal::Kind::pose;
@@ -875,7 +896,7 @@ TEST(ValidateTask, ReachabilityOfPoseGoals) {
   expect_invalid(t, "goal.pose", "finite");
 }
 
-TEST(ValidateTask, ReachabilityAgreesWithABruteForceScanNearTheTop) {
+TEST(task_validate, ReachabilityAgreesWithABruteForceScanNearTheTop) {
   // The highest platform position within the limits: every lower link raised to q_max (the
   // brute-force scan confirms that nothing is reachable 2 mm higher).
   const mpm::Model& m = mpm::default_model();
@@ -901,7 +922,7 @@ TEST(ValidateTask, ReachabilityAgreesWithABruteForceScanNearTheTop) {
   EXPECT_NO_THROW(mpm::planning::validate_task(m, t));
 }
 
-TEST(ValidateTask, ReachabilityNearTheBottomOfTheWorkspace) {
+TEST(task_validate, ReachabilityNearTheBottomOfTheWorkspace) {
   // The bottom of the workspace borders a parallel singularity, where the slices at one height
   // are thin. The lowest height at which the brute-force scan finds a point (bisection to
   // 0.05 mm between a height it reaches and one it does not), then 0.5 mm above it: reachable.
@@ -922,7 +943,7 @@ TEST(ValidateTask, ReachabilityNearTheBottomOfTheWorkspace) {
   expect_invalid(t, "goal.pose", "unreachable");
 }
 
-TEST(ValidateTask, ReachabilityAgreesWithABruteForceScanOverHeights) {
+TEST(task_validate, ReachabilityAgreesWithABruteForceScanOverHeights) {
   // Sweep heights across (and beyond) the workspace; where the brute-force scan on its 1 mm grid
   // finds a point, validate_task must accept. Where the scan finds none, validate_task may still
   // find a thin slice the grid misses, but not 1 cm beyond the scanned range.
@@ -949,7 +970,7 @@ TEST(ValidateTask, ReachabilityAgreesWithABruteForceScanOverHeights) {
   }
 }
 
-TEST(ValidateTask, ViaPoints) {
+TEST(task_validate, ViaPoints) {
   const mpm::Model& m = mpm::default_model();
   Task t = base_task();
   ViaPoint v;
@@ -1007,7 +1028,7 @@ TEST(ValidateTask, ViaPoints) {
   expect_invalid(t, "via_points[0].pose", "unreachable");
 }
 
-TEST(ValidateTask, NWeightsAndOptions) {
+TEST(task_validate, NWeightsAndOptions) {
   Task t = base_task();
   t.N = 1;
   expect_invalid(t, "N", "at least 2");
@@ -1043,7 +1064,7 @@ TEST(ValidateTask, NWeightsAndOptions) {
   expect_invalid(t, "manipulability_min", ">= 0");
 }
 
-TEST(ValidateTask, ManipulabilityFloorAtStartAndGoal) {
+TEST(task_validate, ManipulabilityFloorAtStartAndGoal) {
   const mpm::Model& m = mpm::default_model();
   mpm::Data data(m);
   Task t = base_task();
@@ -1057,7 +1078,7 @@ TEST(ValidateTask, ManipulabilityFloorAtStartAndGoal) {
   expect_invalid(t, "manipulability_min", "below the floor");
 }
 
-TEST(ValidateTask, LimitsAfterTheOverrides) {
+TEST(task_validate, LimitsAfterTheOverrides) {
   Task t = base_task();
   t.limits.h_min = 0.3;  // the robot's h_max is 0.25
   expect_invalid(t, "limits.h_min", "h_min 0.3 > h_max 0.25");
@@ -1079,7 +1100,7 @@ TEST(ValidateTask, LimitsAfterTheOverrides) {
   expect_invalid(t, "limits.h_min", "h_min 0.3 > h_max 0.25", overridden);
 }
 
-TEST(ValidateTask, LoadedFileThroughValidation) {
+TEST(task_validate, LoadedFileThroughValidation) {
   // The loader accepts these (their checks need the robot); validate_task rejects them.
   const std::pair<std::string, std::pair<std::string, std::string>> cases[] = {
       {"start: {q: [0, 0, 1.3, 2.0, 1.4]}\n" + kGoal, {"start.q th2", "outside the joint limits"}},
