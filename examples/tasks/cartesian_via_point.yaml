@@ -10,17 +10,14 @@ start:
   q: [0, 0, 1.3, 0.8, 1.4]
   base: [0, 0, 0]
 goal:
-  # 0.83 m from the start's end-effector (0.80 m forward, 0.21 m to the left, 5 cm lower),
-  # turned by 0.5 rad; reached at rest. The height z = 0.48 puts the platform at
-  # z_p = z - h = 0.28 in frame B, well inside the Delta's reachable heights (0.09 .. 0.398).
-  # Not much farther: the wheel angles are limited to +-10 rad, i.e. 0.8 m of wheel travel
-  # (r = 0.08 m), and the outer wheel of the 0.5 rad turn travels 0.1 m more than the base.
-  pose: [0.58, 0.22, 0.48, 0.5]
+  # 27 cm ahead of the start's end-effector and 1.3 cm lower, same heading, reached at rest: the
+  # base drives forward about 12 cm and the Delta does the rest. (Goals that need the base to
+  # turn or move sideways do not converge yet: docs/planning.md, known gaps.)
+  pose: [0.05, 0.0, 0.52, 0.0]
 via_points:
-  # Roughly halfway, 4 cm to the left of the straight line and 1.5 cm above it; no `time`
-  # (a free knot: the optimiser chooses when) and no `knot` (the planner picks one).
-  - position: [0.17, 0.155, 0.52]
-# A time + energy mix: one second of duration costs as much as 10 N^2 m^2 s of torque energy.
+  # 3 cm to the left of the start's end-effector and 0.7 cm above it, with no `time` (a free
+  # knot: the optimiser chooses when) and no `knot` (the planner picks the middle one).
+  - position: [-0.12, 0.03, 0.54]
 weights:
   U: 0.1
   w_t: 1

@@ -56,6 +56,11 @@ BlockLimits limits_of(const Model& m, Block b) {
   throw std::logic_error("limits_of");
 }
 
+/// World-pose rows (goal, via-points) are divided by these scales: 1 cm for x, y, z, 1 rad for phi.
+/// In metres the residuals are so small that a weak initial penalty lets a time-weighted cost
+/// shrink the motion and miss the goal; in centimetres they weigh like the joint rows.
+const Vector4 kPoseRowScale(0.01, 0.01, 0.01, 1.0);
+
 /// World pose of P and its Jacobian wrt (x_m, y_m, phi_m, th1, th2, th3).
 bool world_pose_and_jacobian(const Model& model, Data& kin, const Eigen::Vector3d& base_xyphi,
                              const Vector3& theta, Vector4& pose, Eigen::Matrix<double, 4, 6>* J) {
@@ -228,6 +233,13 @@ class MpmStage final : public optim::StageModel {
     d.h = hs_ * u[0];
     d.v = vs_.cwiseProduct(u.tail<5>());
     const double h = d.h;
+    // The solver may try periods outside [h_min, h_max] (its bounds are penalties); far below
+    // h_min the square roots of the cost degenerate, so such a trial point is rejected.
+    if (!(h >= 0.5 * model_.limits.h_min)) {
+      d.cost = std::numeric_limits<double>::quiet_NaN();
+      if (diff) throw std::domain_error("sampling period below h_min / 2");
+      return;
+    }
     d.q = x.segment<5>(iq);
     d.qd = x.segment<5>(iqd);
     const bool pl = disc_ == Discretisation::piecewise_linear;
@@ -308,7 +320,7 @@ class MpmStage final : public optim::StageModel {
                                      diff ? &Jpose : nullptr))
           throw InputError("via-point", "the Delta cannot be assembled");
         const int n = via_kind_rows();
-        d.c.head(n) = pose_k.head(n) - via_->pose.head(n);
+        d.c.head(n) = (pose_k.head(n) - via_->pose.head(n)).cwiseQuotient(kPoseRowScale.head(n));
       }
       row = via_kind_rows();
       if (via_->timed()) d.c[row++] = x[L_.t] - via_->time;
@@ -438,8 +450,8 @@ class MpmStage final : public optim::StageModel {
         d.Cx.block(0, iq, 5, 5).setIdentity();
       } else {
         const int n = via_kind_rows();
-        d.Cx.block(0, L_.base, n, 3) = Jpose.block(0, 0, n, 3);
-        d.Cx.block(0, iq + 2, n, 3) = Jpose.block(0, 3, n, 3);
+        d.Cx.block(0, L_.base, n, 3) = kPoseRowScale.head(n).cwiseInverse().asDiagonal() * Jpose.block(0, 0, n, 3);
+        d.Cx.block(0, iq + 2, n, 3) = kPoseRowScale.head(n).cwiseInverse().asDiagonal() * Jpose.block(0, 3, n, 3);
       }
       row = via_kind_rows();
       if (via_->timed()) d.Cx(row++, L_.t) = 1;
@@ -600,7 +612,7 @@ class MpmTerminal final : public optim::TerminalModel {
       if (!world_pose_and_jacobian(model_, d.kin, x.segment<3>(L_.base), q.tail<3>(), pose,
                                    diff ? &Jpose : nullptr))
         throw InputError("goal", "the Delta cannot be assembled at the last knot");
-      d.c.head<4>() = pose - goal_.pose;
+      d.c.head<4>() = (pose - goal_.pose).cwiseQuotient(kPoseRowScale);
     }
     row = goal_rows();
     d.c.segment<5>(row) = qd.cwiseQuotient(lim.qd_max);
@@ -624,8 +636,8 @@ class MpmTerminal final : public optim::TerminalModel {
     if (goal_.kind == Goal::Kind::joints) {
       d.Cx.block(0, L_.q, 5, 5).setIdentity();
     } else {
-      d.Cx.block(0, L_.base, 4, 3) = Jpose.leftCols<3>();
-      d.Cx.block(0, L_.q + 2, 4, 3) = Jpose.rightCols<3>();
+      d.Cx.block(0, L_.base, 4, 3) = kPoseRowScale.cwiseInverse().asDiagonal() * Jpose.leftCols<3>();
+      d.Cx.block(0, L_.q + 2, 4, 3) = kPoseRowScale.cwiseInverse().asDiagonal() * Jpose.rightCols<3>();
     }
     row = goal_rows();
     d.Cx.block(row, L_.qd, 5, 5) = lim.qd_max.cwiseInverse().asDiagonal();
