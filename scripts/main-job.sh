@@ -25,12 +25,20 @@ run kinematics_target.json fk --joints $TARGET
 run workspace.json workspace --resolution 21 --summary
 run profile.json profile --from $START --to $TARGET --samples 201
 # The offline planner: each case writes DIR/trajectory.json, knots.csv and samples.csv (1 kHz).
+# Exit code 1 means "solved but not converged" (the result says why): keep going, report it;
+# 2 (bad input) or anything else stops the job.
+solve() {  # solve FILE ARGS...: mpm ARGS --json > FILE atomically, tolerating exit 1
+  local file="$OUT/$1"; shift
+  local rc=0
+  "$MPM" "$@" --json > "$file.tmp" || rc=$?
+  if [ "$rc" -ne 0 ] && [ "$rc" -ne 1 ]; then rm -f "$file.tmp"; exit "$rc"; fi
+  [ "$rc" -eq 1 ] && echo "warning: mpm $1 did not converge everywhere (see $file)" >&2
+  mv "$file.tmp" "$file"
+}
 for c in min_time min_energy time_energy; do
-  "$MPM" plan examples/tasks/thesis_$c.yaml --out "$OUT/plan_$c" --json > "$OUT/plan_$c.json.tmp"
-  mv "$OUT/plan_$c.json.tmp" "$OUT/plan_$c.json"
+  solve plan_$c.json plan examples/tasks/thesis_$c.yaml --out "$OUT/plan_$c"
 done
-"$MPM" pareto examples/tasks/thesis_time_energy.yaml --points 5 --out "$OUT/pareto" --json > "$OUT/pareto.json.tmp"
-mv "$OUT/pareto.json.tmp" "$OUT/pareto.json"
+solve pareto.json pareto examples/tasks/thesis_time_energy.yaml --points 5 --out "$OUT/pareto"
 run simulate_line.json simulate --scenario line
 run simulate_parabola.json simulate --scenario parabola
 run condition_0.001.json simulate --scenario hold --self-motion 0.001 --joint-limit-gain 0
@@ -43,7 +51,7 @@ $MPM fk --joints $TARGET
 echo "== minimum-time cycloidal trajectory (warm start of the planner)"
 $MPM profile --from $START --to $TARGET
 echo "== offline planner, thesis Sec. 7.5 (case 3: time and energy 1:1)"
-$MPM plan examples/tasks/thesis_time_energy.yaml
+$MPM plan examples/tasks/thesis_time_energy.yaml || true
 echo "== task-space controller, thesis Sec. 5.3.2"
 $MPM simulate --scenario line
 $MPM simulate --scenario parabola
