@@ -103,9 +103,21 @@ class PeerTnlp : public Ipopt::TNLP {
   std::vector<IterationLog> history_;
 };
 
-class DenseTnlp final : public PeerTnlp {
+// The Jacobian values of each view (the single-shooting view computes them in a separate pass).
+bool fill_jacobian(SingleShooting& view, const Number* x, Number* values) {
+  if (!view.jacobian(x)) return false;
+  view.jacobian_values(values);
+  return true;
+}
+bool fill_jacobian(MultipleShooting& view, const Number* x, Number* values) {
+  return view.jacobian_values(x, values);
+}
+
+/// IPOPT's view of one form: SingleShooting (the dense form) or MultipleShooting (the sparse one).
+template <class View>
+class ViewTnlp final : public PeerTnlp {
  public:
-  DenseTnlp(SingleShooting& view, const SolverSettings& settings, Clock::time_point t0)
+  ViewTnlp(View& view, const SolverSettings& settings, Clock::time_point t0)
       : PeerTnlp(settings, t0, view.n(), view.m()), view_(view) {
     view_.bounds(lo_.data(), hi_.data());
   }
@@ -149,66 +161,11 @@ class DenseTnlp final : public PeerTnlp {
       view_.jacobian_structure(iRow, jCol);
       return true;
     }
-    if (!view_.jacobian(x)) return false;
-    view_.jacobian_values(values);
-    return true;
+    return fill_jacobian(view_, x, values);
   }
 
  private:
-  SingleShooting& view_;
-};
-
-class SparseTnlp final : public PeerTnlp {
- public:
-  SparseTnlp(MultipleShooting& view, const SolverSettings& settings, Clock::time_point t0)
-      : PeerTnlp(settings, t0, view.n(), view.m()), view_(view) {
-    view_.bounds(lo_.data(), hi_.data());
-  }
-
-  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
-                    IndexStyleEnum& index_style) override {
-    n = view_.n();
-    m = view_.m();
-    nnz_jac_g = view_.jacobian_nnz();
-    nnz_h_lag = 0;
-    index_style = C_STYLE;
-    return true;
-  }
-
-  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l, Number* g_u) override {
-    for (Index j = 0; j < n; ++j) {
-      x_l[j] = finite_bound(lo_[j]);
-      x_u[j] = finite_bound(hi_[j]);
-    }
-    for (Index i = 0; i < m; ++i) {
-      g_l[i] = view_.is_equality(i) ? 0.0 : -kNlpInfinity;
-      g_u[i] = 0.0;
-    }
-    return true;
-  }
-
-  bool eval_f(Index, const Number* x, bool, Number& f) override {
-    if (!view_.evaluate(x)) return false;
-    f = view_.objective();
-    return true;
-  }
-  bool eval_grad_f(Index, const Number* x, bool, Number* g) override { return view_.gradient(x, g); }
-  bool eval_g(Index, const Number* x, bool, Index m, Number* g) override {
-    if (!view_.evaluate(x)) return false;
-    Eigen::Map<VectorXd>(g, m) = view_.constraints();
-    return true;
-  }
-  bool eval_jac_g(Index, const Number* x, bool, Index, Index, Index* iRow, Index* jCol,
-                  Number* values) override {
-    if (!values) {
-      view_.jacobian_structure(iRow, jCol);
-      return true;
-    }
-    return view_.jacobian_values(x, values);
-  }
-
- private:
-  MultipleShooting& view_;
+  View& view_;
 };
 
 const char* ipopt_status_name(Ipopt::ApplicationReturnStatus s) {
@@ -307,12 +264,12 @@ SolverResults solve_ipopt(const Problem& problem, const std::vector<VectorXd>& u
   Ipopt::SmartPtr<PeerTnlp> nlp;
   if (form == IpoptForm::dense) {
     dense = std::make_unique<SingleShooting>(problem);
-    auto* p = new DenseTnlp(*dense, settings, t0);
+    auto* p = new ViewTnlp<SingleShooting>(*dense, settings, t0);
     dense->pack(us0, p->start().data());
     nlp = p;
   } else {
     sparse = std::make_unique<MultipleShooting>(problem);
-    auto* p = new SparseTnlp(*sparse, settings, t0);
+    auto* p = new ViewTnlp<MultipleShooting>(*sparse, settings, t0);
     std::vector<VectorXd> xs(N + 1, VectorXd::Zero(problem.nx()));
     std::vector<std::unique_ptr<StageData>> datas(N);
     for (int k = 0; k < N; ++k) datas[k] = problem.stages[k]->create_data();

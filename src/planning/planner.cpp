@@ -73,8 +73,10 @@ void measure(const Transcription& tr, PlanResult& r, int dense) {
   }
   all_v = knots_v;
   for (int k = 0; k < N; ++k) {
-    for (int i = 1; i <= dense; ++i) {
-      const double s = double(i) / (dense + 1);
+    // At least `dense` points per interval and at least one per millisecond (long intervals).
+    const int n = std::max(dense, static_cast<int>(std::ceil(r.knots[k].h * 1000.0)));
+    for (int i = 1; i <= n; ++i) {
+      const double s = double(i) / (n + 1);
       const IntervalState st = interval_state(disc, r.knots[k], r.knots[k + 1], s);
       Vector5 tau;
       try {

@@ -62,7 +62,8 @@ struct PlanOptions {
   /// Warm start: empty = the cycloidal minimum-time trajectory; otherwise a previous result
   /// (same N and discretisation) whose controls are reused (used by the Pareto sweep).
   const PlanResult* warm_start = nullptr;
-  /// Dense check: samples per interval for max_violation (besides the knots).
+  /// Dense check: samples per interval for max_violation (besides the knots); at least one
+  /// per millisecond of the interval is taken in any case.
   int dense_samples = 10;
 };
 
