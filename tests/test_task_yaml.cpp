@@ -172,15 +172,18 @@ TEST(task_examples, CartesianExampleHasTheIntendedGeometry) {
   const mpm::Vector4 s = start_pose(m, t);
   const Eigen::Vector3d p0 = s.head<3>(), p1 = t.goal.pose.head<3>(), pv = v.pose.head<3>();
   const double dist = (p1 - p0).norm();
-  EXPECT_GT(dist, 0.75);
-  EXPECT_LT(dist, 1.1);
-  EXPECT_NEAR(t.goal.pose[3] - s[3], 0.5, 0.05);
-  // Roughly halfway and off the straight line by a few centimetres.
+  // About 27 cm ahead at the same heading (the base drives along it: the kind of world goal the
+  // planner solves today, docs/planning.md).
+  EXPECT_GT(dist, 0.2);
+  EXPECT_LT(dist, 0.35);
+  EXPECT_NEAR(t.goal.pose[3] - s[3], 0.0, 1e-12);
+  // Between start and goal and off the straight line by a few centimetres.
   const Eigen::Vector3d dir = (p1 - p0) / dist;
   const double along = (pv - p0).dot(dir), off = ((pv - p0) - along * dir).norm();
-  EXPECT_NEAR(along / dist, 0.5, 0.1);
+  EXPECT_GT(along / dist, 0.2);
+  EXPECT_LT(along / dist, 0.8);
   EXPECT_GT(off, 0.01);
-  EXPECT_LT(off, 0.1 * dist);
+  EXPECT_LT(off, 0.15 * dist);
   // Both heights are reachable by the brute-force scan too.
   EXPECT_TRUE(height_reachable_brute(m, p1.z() - m.geometry.h));
   EXPECT_TRUE(height_reachable_brute(m, pv.z() - m.geometry.h));

@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// General-purpose NLP solvers on the same optim::Problem, for the race against our augmented
-/// Lagrangian (docs/planning.md says what each was given). All return SolverResults with the
+/// Lagrangian (docs/peers.md says what each was given). All return SolverResults with the
 /// same meaning of the fields; us/xs are the final iterate.
 ///
 ///  - IPOPT, dense (single-shooting) form: variables u_0..u_{N-1}, every stage and terminal
