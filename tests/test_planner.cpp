@@ -105,6 +105,50 @@ TEST(Transcription, StageDerivativesMatchFiniteDifferences) {
     }
 }
 
+// The DDP term: sum_i lambda_i d^2 f_i / dz^2 against central differences of lambda^T df/dz, for a
+// co-state with zero base entries (the base pose's second derivatives are deliberately left out).
+TEST(Transcription, TransitionHessianMatchesFiniteDifferencesOfTheJacobian) {
+  for (auto disc : {Discretisation::piecewise_linear, Discretisation::piecewise_constant,
+                    Discretisation::adams_bashforth}) {
+    const Transcription tr = transcribe(robot(), fd_task(disc, false));
+    const optim::Problem& pb = tr.problem;
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> U(-1, 1);
+    for (int k : {0, 3}) {
+      const optim::StageModel& st = *pb.stages[k];
+      const int nx = st.nx(), nz = nx + st.nu();
+      VectorXd x = pb.x0, u = tr.warm_start[k];
+      for (int i = 1; i < nx; ++i) x[i] += 0.01 * U(rng);
+      VectorXd lambda(nx);
+      for (int i = 0; i < nx; ++i) lambda[i] = U(rng);
+      lambda.segment<3>(tr.layout.base).setZero();
+      auto d = st.create_data();
+      st.calc(*d, x, u);
+      st.calc_diff(*d, x, u);
+      MatrixXd H = MatrixXd::Zero(nz, nz);
+      st.add_transition_hessian(*d, x, u, lambda, H);
+      auto gradient = [&](const VectorXd& z) {
+        auto dd = st.create_data();
+        st.calc(*dd, z.head(nx), z.tail(st.nu()));
+        st.calc_diff(*dd, z.head(nx), z.tail(st.nu()));
+        VectorXd g(nz);
+        g << dd->Fx.transpose() * lambda, dd->Fu.transpose() * lambda;
+        return g;
+      };
+      VectorXd z(nz);
+      z << x, u;
+      MatrixXd Hfd(nz, nz);
+      for (int i = 0; i < nz; ++i) {
+        VectorXd zp = z, zm = z;
+        zp[i] += 1e-6;
+        zm[i] -= 1e-6;
+        Hfd.col(i) = (gradient(zp) - gradient(zm)) / 2e-6;
+      }
+      EXPECT_LT((H - Hfd).cwiseAbs().maxCoeff(), 1e-6) << to_string(disc) << " stage " << k;
+    }
+  }
+}
+
 // The AL merit of the whole transcription (rollout + PHR terms) against finite differences of
 // its adjoint gradient, at random multipliers.
 TEST(Transcription, AugmentedLagrangianGradientMatchesFiniteDifferences) {

@@ -149,7 +149,7 @@ class MpmStage final : public optim::StageModel {
   // The joint transition is polynomial in h and linear in everything else, so its second
   // derivatives are the h-rows: d^2 f / dh dz and d^2 f / dh^2. The base pose's second
   // derivatives are left out (Gauss–Newton there; its co-state is zero without world goals).
-  void add_transition_hessian(optim::StageData& base_data, const VecRef& x, const VecRef& u,
+  void add_transition_hessian(optim::StageData& base_data, const VecRef& x, const VecRef&,
                               const VecRef& lambda, MatrixXd& H) const override {
     auto& d = static_cast<MpmStageData&>(base_data);
     const int nx = this->nx(), iu = nx, iq = L_.q, iqd = L_.qd;
@@ -170,8 +170,7 @@ class MpmStage final : public optim::StageModel {
       } else {
         row.segment(iqd, 5) += lq.transpose();
       }
-      row.noalias() += lqd.transpose() * d.Dacc;
-      H(iu, iu) += 0.0;
+      row.noalias() += lqd.transpose() * d.Dacc;  // (both updates are linear in h: no h-h term)
     } else {
       // q+ = q + h qd + h^2/2 acc0 + h^3/6 j,  qd+ = qd + h acc0 + h^2/2 j,  a+ = a + h j
       row.segment(iqd, 5) += lq.transpose();
@@ -184,7 +183,6 @@ class MpmStage final : public optim::StageModel {
     row[iu] = 0;  // the h-h term is added above
     H.row(iu) += row;
     H.col(iu) += row.transpose();
-    (void)u;
   }
 
   std::string constraint_name(int row) const override {
