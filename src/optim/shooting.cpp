@@ -117,19 +117,28 @@ bool SingleShooting::evaluate(const double* z) {
   return point_ok_;
 }
 
+namespace {
+// calc_diff of every stage and the terminal at the current point; false if anything is not finite.
+// Shared by both views.
+bool differentiate_all(const Problem& problem, const std::vector<VectorXd>& xs,
+                       const std::vector<VectorXd>& us, std::vector<std::unique_ptr<StageData>>& datas,
+                       TerminalData& terminal_data) {
+  bool ok = true;
+  for (int k = 0; k < problem.horizon(); ++k) {
+    problem.stages[k]->calc_diff(*datas[k], xs[k], us[k]);
+    ok = ok && finite_diff_data(*datas[k]);
+  }
+  problem.terminal->calc_diff(terminal_data, xs[problem.horizon()]);
+  return ok && terminal_data.lx.allFinite() && terminal_data.Cx.allFinite();
+}
+}  // namespace
+
 bool SingleShooting::differentiate() {
   if (!point_ok_) return false;
   if (have_diff_) return true;
   ++n_diff_evals_;
-  bool ok = true;
-  for (int k = 0; k < N_; ++k) {
-    problem_.stages[k]->calc_diff(*datas_[k], xs_[k], us_[k]);
-    ok = ok && finite_diff_data(*datas_[k]);
-  }
-  problem_.terminal->calc_diff(*terminal_data_, xs_[N_]);
-  ok = ok && terminal_data_->lx.allFinite() && terminal_data_->Cx.allFinite();
-  have_diff_ = ok;
-  return ok;
+  have_diff_ = differentiate_all(problem_, xs_, us_, datas_, *terminal_data_);
+  return have_diff_;
 }
 
 bool SingleShooting::gradient(const double* z, double* g) {
@@ -314,15 +323,8 @@ bool MultipleShooting::differentiate() {
   if (!point_ok_) return false;
   if (have_diff_) return true;
   ++n_diff_evals_;
-  bool ok = true;
-  for (int k = 0; k < N_; ++k) {
-    problem_.stages[k]->calc_diff(*datas_[k], xs_[k], us_[k]);
-    ok = ok && finite_diff_data(*datas_[k]);
-  }
-  problem_.terminal->calc_diff(*terminal_data_, xs_[N_]);
-  ok = ok && terminal_data_->lx.allFinite() && terminal_data_->Cx.allFinite();
-  have_diff_ = ok;
-  return ok;
+  have_diff_ = differentiate_all(problem_, xs_, us_, datas_, *terminal_data_);
+  return have_diff_;
 }
 
 bool MultipleShooting::gradient(const double* z, double* g) {
