@@ -6,7 +6,8 @@ PACKAGES=(
   libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   liblbfgspp-dev coinor-libipopt-dev libnlopt-cxx-dev
-  python3 python3-numpy python3-matplotlib
+  python3 python3-dev python3-numpy python3-matplotlib python3-pytest pybind11-dev
+  chromium libjs-three
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
