@@ -46,6 +46,7 @@ PARETO_FIGURES = ("pareto",)
 SIMULATION_FIGURES = ("loci", "errors", "condition")
 HOLD_FIGURES = ("joints", "condition")
 PROFILE_FIGURES = ("profile",)
+TRACKING_FIGURES = ("joint_errors", "tracking_torques", "loci", "errors")
 
 CAPTIONS = {
     "joints": "joint angles q(t) (thesis Figs. 7.2, 7.7, 7.12)",
@@ -59,6 +60,8 @@ CAPTIONS = {
     "errors": "position and heading tracking errors (Figs. 5.3, 5.5)",
     "condition": "condition number of the MPM Jacobian J (Figs. 5.6, 5.7)",
     "profile": "minimum-time cycloidal profile (the planner's warm start)",
+    "joint_errors": "joint tracking errors q − q_d of the planned trajectory",
+    "tracking_torques": "applied and planned (feedforward) torques, and the limits of the simulated robot",
 }
 
 # One style for every figure.
@@ -146,10 +149,12 @@ def detect_kind(d, source="result"):
         return "pareto"
     if "scenario" in d and "samples" in d:
         return "simulation"
+    if "trajectory" in d and "samples" in d and "plan_duration" in d:
+        return "tracking"
     if "per_joint" in d and "samples" in d:
         return "profile"
     raise ResultError(source, "not a result of mpm plan, pareto, simulate or profile "
-                              "(none of the fields knots, points, scenario, per_joint)")
+                              "(none of the fields knots, points, scenario, trajectory, per_joint)")
 
 
 def plan_arrays(rows, source, what="knots"):
@@ -300,22 +305,27 @@ def ee_velocity(arrays):
 
 # ---- plan ----------------------------------------------------------------------------------
 
-def plan_figures(result, limits=None, samples=None, name=""):
+def plan_figures(result, limits=None, samples=None, name="", source=None):
     """Figures of a plan, as {figure name: matplotlib Figure} in PLAN_FIGURES order.
 
     ``limits``: the robot's limits (the ``limits`` of ``mpm model --json``): torque limits and
     h_min/h_max are drawn when given. ``samples``: dense samples (samples.csv rows), drawn as lines
     with the knots as markers."""
     plan = as_dict(result)
-    k = plan_arrays(_field(plan, "knots", name or "plan"), name or "plan")
-    s = plan_arrays(samples, "samples.csv", "samples") if samples is not None else None
+    src = source or name or "plan"
+    k = plan_arrays(_field(plan, "knots", src), src)
+    # The samples.csv next to a trajectory.json (or the file itself) names the dense samples.
+    ssrc = "samples.csv"
+    if source and os.path.basename(str(source)) in ("trajectory.json", "samples.csv"):
+        ssrc = os.path.join(os.path.dirname(str(source)), "samples.csv")
+    s = plan_arrays(samples, ssrc, "samples") if samples is not None else None
     if s is not None:
         tol = 1e-6 * max(1.0, abs(k["t"][-1]))
         if abs(s["t"][0] - k["t"][0]) > tol or not np.allclose(s["q"][0], k["q"][0], atol=1e-9, rtol=0):
-            raise ResultError("samples.csv", "does not start at the plan's first knot (stale file?)")
+            raise ResultError(ssrc, "does not start at the plan's first knot (stale file?)")
         step = s["t"][1] - s["t"][0]
         if abs(s["t"][-1] - k["t"][-1]) > step + tol:
-            raise ResultError("samples.csv", f"ends at t = {s['t'][-1]:.6g} s, the plan at {k['t'][-1]:.6g} s (stale file?)")
+            raise ResultError(ssrc, f"ends at t = {s['t'][-1]:.6g} s, the plan at {k['t'][-1]:.6g} s (stale file?)")
     lim = _check_limits(limits) if limits is not None else None
     line = _plan_line(plan)
     dense = s if s is not None else k
@@ -382,7 +392,7 @@ def plan_figures(result, limits=None, samples=None, name=""):
     if lim is not None:
         _limit(ax, lim["h_min"], "limit:h_min", "h_min, h_max")
         _limit(ax, lim["h_max"], "limit:h_max")
-    ax.set_xlabel("interval k")
+    ax.set_xlabel("interval k [–]")
     ax.set_ylabel("sampling period h_k [s]")
     ax.set_title(f"sampling periods ({n} intervals, T = Σ h_k = {k['h'][:n].sum():.4g} s)")
     ax.legend()
@@ -430,9 +440,9 @@ def _check_limits(limits):
 
 # ---- Pareto front --------------------------------------------------------------------------
 
-def pareto_figures(result, name=""):
+def pareto_figures(result, name="", source=None):
     front = as_dict(result)
-    src = name or "pareto"
+    src = source or name or "pareto"
     pts = _field(front, "points", src)
     if not isinstance(pts, list) or len(pts) < 1:
         raise ResultError(f"{src}: points", "expected a non-empty list")
@@ -492,9 +502,9 @@ def simulation_arrays(sim, src):
     return {k: np.asarray(v, dtype=float) for k, v in out.items()}
 
 
-def simulation_figures(result, name=""):
+def simulation_figures(result, name="", source=None):
     sim = as_dict(result)
-    src = name or "simulation"
+    src = source or name or "simulation"
     s = simulation_arrays(sim, src)
     scenario = str(sim.get("scenario", ""))
     line = f"scenario {scenario}"
@@ -558,11 +568,104 @@ def simulation_figures(result, name=""):
     return figs
 
 
+# ---- a plan tracked by the closed-loop simulator (mpm simulate --trajectory) ---------------
+
+TRACKING_FIELDS = (("q", 5), ("q_desired", 5), ("tau", 5), ("tau_feedforward", 5), ("pose", 4),
+                   ("pose_desired", 4), ("base", 3), ("base_desired", 3))
+
+
+def tracking_figures(result, name="", source=None):
+    tr = as_dict(result)
+    src = source or name or "tracking"
+    samples = _field(tr, "samples", src)
+    if not isinstance(samples, list) or len(samples) < 2:
+        raise ResultError(f"{src}: samples", "expected a list of at least 2 samples")
+    data = {k: [] for k in ("t", "position_error", "heading_error")}
+    data.update({k: [] for k, _ in TRACKING_FIELDS})
+    for i, x in enumerate(samples):
+        where = f"samples[{i}]"
+        try:
+            for key in ("t", "position_error", "heading_error"):
+                data[key].append(_number(_field(x, key, where), f"{where}.{key}"))
+            for key, n in TRACKING_FIELDS:
+                data[key].append(_vector(x, key, n, where))
+        except ResultError as e:
+            raise ResultError(f"{src}: {e.source}", e.reason) from None
+    s = {k: np.asarray(v, dtype=float) for k, v in data.items()}
+    lim = None
+    if "tau_min" in tr or "tau_max" in tr:
+        try:
+            lim = {k: _vector(tr, k, 5, src) for k in ("tau_min", "tau_max")}
+        except ResultError as e:
+            raise ResultError(f"{src}: {e.source}", e.reason) from None
+    line = f"tracking {tr.get('trajectory', 'a plan')}"
+    if isinstance(tr.get("kp"), (int, float)) and isinstance(tr.get("kd"), (int, float)):
+        line += f", kp = {tr['kp']:g}, kd = {tr['kd']:g}"
+    figs = {}
+    t_end = tr.get("plan_duration") if isinstance(tr.get("plan_duration"), (int, float)) else None
+
+    fig, ax = _figure()
+    ax = ax[0][0]
+    for j, jn in enumerate(JOINTS):
+        ln, = ax.plot(s["t"], s["q"][:, j] - s["q_desired"][:, j], color=JOINT_COLORS[jn], label=jn)
+        ln.set_gid(f"joint_error:{jn}")
+    if t_end is not None:
+        ax.axvline(t_end, color="0.5", ls=":", lw=0.9, label="end of the plan")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("q − q_d [rad]")
+    ax.set_title("joint tracking errors")
+    ax.legend(ncol=3)
+    _title(fig, name, line)
+    figs["joint_errors"] = fig
+
+    fig, axes = _figure(5, 1, sharex=True, figsize=(7.5, 8.0))
+    for j, jn in enumerate(JOINTS):
+        ax = axes[j][0]
+        ln, = ax.plot(s["t"], s["tau_feedforward"][:, j], label="planned (feedforward)", **DESIRED_STYLE)
+        ln.set_gid(f"tau_feedforward:{jn}")
+        ln, = ax.plot(s["t"], s["tau"][:, j], color=JOINT_COLORS[jn], label="applied")
+        ln.set_gid(f"tau:{jn}")
+        if lim is not None:
+            _limit(ax, lim["tau_min"][j], f"limit:tau_min:{jn}", "limits")
+            _limit(ax, lim["tau_max"][j], f"limit:tau_max:{jn}")
+        ax.set_ylabel(f"τ {jn} [N·m]")
+    axes[0][0].legend(ncol=3, loc="upper right")
+    axes[-1][0].set_xlabel("t [s]")
+    axes[0][0].set_title("torques of the tracked plan")
+    _title(fig, name, line)
+    figs["tracking_torques"] = fig
+
+    fig, ax = _figure(figsize=(6.5, 5.5))
+    ax = ax[0][0]
+    ax.plot(s["pose_desired"][:, 0], s["pose_desired"][:, 1], label="planned P", **DESIRED_STYLE)[0].set_gid("desired:xy")
+    ax.plot(s["pose"][:, 0], s["pose"][:, 1], color="C3", label="tracked P")[0].set_gid("actual:xy")
+    ax.plot(s["base_desired"][:, 0], s["base_desired"][:, 1], color="0.4", ls=":", lw=1.0, label="planned base M")
+    ax.plot(s["base"][:, 0], s["base"][:, 1], color="C0", lw=1.0, label="tracked base M")[0].set_gid("path:base")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("top view")
+    ax.legend()
+    _title(fig, name, line)
+    figs["loci"] = fig
+
+    fig, axes = _figure(2, 1, sharex=True)
+    axes[0][0].plot(s["t"], s["position_error"], color="C3")[0].set_gid("error:position")
+    axes[1][0].plot(s["t"], s["heading_error"], color="C4")[0].set_gid("error:heading")
+    axes[0][0].set_ylabel("position error [m]")
+    axes[1][0].set_ylabel("heading error [rad]")
+    axes[1][0].set_xlabel("t [s]")
+    axes[0][0].set_title("end-effector tracking errors")
+    _title(fig, name, line)
+    figs["errors"] = fig
+    return figs
+
+
 # ---- cycloidal profile ---------------------------------------------------------------------
 
-def profile_figures(result, limits=None, name=""):
+def profile_figures(result, limits=None, name="", source=None):
     prof = as_dict(result)
-    src = name or "profile"
+    src = source or name or "profile"
     samples = _field(prof, "samples", src)
     if not isinstance(samples, list) or len(samples) < 2:
         raise ResultError(f"{src}: samples", "expected a list of at least 2 samples")
@@ -602,21 +705,26 @@ def profile_figures(result, limits=None, name=""):
 
 # ---- any result ----------------------------------------------------------------------------
 
-def figures(result, limits=None, samples=None, name="", kind=None):
-    """{figure name: Figure} of any result (dict, object with to_dict(), or a file path)."""
+def figures(result, limits=None, samples=None, name="", kind=None, source=None):
+    """{figure name: Figure} of any result (dict, object with to_dict(), or a file path).
+
+    ``source`` names the input in error messages (default: the path, or ``name``)."""
     if isinstance(result, (str, os.PathLike)):
+        source = source or os.fspath(result)
         kind, result, file_samples = load_result(os.fspath(result))
         samples = samples if samples is not None else file_samples
     d = as_dict(result)
-    kind = kind or detect_kind(d, name or "result")
+    kind = kind or detect_kind(d, source or name or "result")
     if kind == "plan":
-        return plan_figures(d, limits=limits, samples=samples, name=name)
+        return plan_figures(d, limits=limits, samples=samples, name=name, source=source)
     if kind == "pareto":
-        return pareto_figures(d, name=name)
+        return pareto_figures(d, name=name, source=source)
     if kind == "simulation":
-        return simulation_figures(d, name=name)
+        return simulation_figures(d, name=name, source=source)
     if kind == "profile":
-        return profile_figures(d, limits=limits, name=name)
+        return profile_figures(d, limits=limits, name=name, source=source)
+    if kind == "tracking":
+        return tracking_figures(d, name=name, source=source)
     raise ResultError(name or "result", f"unknown kind '{kind}'")
 
 
@@ -695,7 +803,7 @@ def _default_name(result):
         path = os.fspath(result)
         stem = os.path.splitext(os.path.basename(path))[0]
         # trajectory.json / pareto.json of `mpm plan|pareto --out DIR`: the folder names the case.
-        if stem in ("trajectory", "samples", "knots") and os.path.basename(os.path.dirname(os.path.abspath(path))):
+        if stem in ("trajectory", "samples", "knots", "tracking") and os.path.basename(os.path.dirname(os.path.abspath(path))):
             return os.path.basename(os.path.dirname(os.path.abspath(path)))
         return stem
     return detect_kind(as_dict(result))
@@ -761,6 +869,7 @@ def main(argv=None):
     g.add_argument("--robot", help="robot YAML file whose limits are drawn (read through mpm model)")
     g.add_argument("--model-json", help=argparse.SUPPRESS)  # the model as text (mpm plot passes it)
     ap.add_argument("--format", default="png,svg", help="comma-separated formats (default: png,svg)")
+    ap.add_argument("--json", action="store_true", help="print one JSON object: kind, files")
     args = ap.parse_args(argv)
     error_prefix = "mpm: error:" if prog.startswith("mpm") and prog != "mpmplan.plot" else f"{prog}: error:"
     try:
@@ -772,11 +881,11 @@ def main(argv=None):
         limits = None
         if kind in ("plan", "profile"):
             if args.model_json is not None:
-                limits = json.loads(args.model_json)["limits"]
+                limits = json.loads(args.model_json).get("limits")
             else:
                 limits = model_limits(args.model, args.robot)
         name = args.name if args.name is not None else _default_name(args.result)
-        figs = figures(result, limits=limits, samples=samples, name=name, kind=kind)
+        figs = figures(result, limits=limits, samples=samples, name=name, kind=kind, source=args.result)
         try:
             paths = save_figures(figs, args.out, name, formats)
         finally:
@@ -784,8 +893,11 @@ def main(argv=None):
     except ResultError as e:
         print(f"{error_prefix} {e}", file=sys.stderr)
         return 2
-    for p in paths:
-        print(p)
+    if args.json:
+        print(json.dumps({"kind": kind, "files": paths}, indent=2))
+    else:
+        for p in paths:
+            print(p)
     return 0
 
 
