@@ -9,6 +9,10 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <cerrno>   // mpm plot: execv
+#include <cstdlib>
+#include <cstring>
+#include <unistd.h>
 
 #include "mpm/io/json.hpp"
 #include "mpm/io/plan_json.hpp"
@@ -202,6 +206,62 @@ void print_plan_summary(const mpm::planning::PlanResult& r) {
   std::cout << "\n";
 }
 
+// ---- mpm plot --------------------------------------------------------------------------------
+// The figures are drawn by the Python package (python/mpmplan/plot.py, docs/figures.md): this
+// finds the package next to the executable (build tree <build>/python, installed
+// <prefix>/lib/python3/dist-packages), resolves the robot whose limits are drawn and replaces
+// itself with `/usr/bin/python3 -m mpmplan.plot`, whose exit code and messages are ours.
+struct PlotArgs {
+  std::string result;
+  std::string out = ".";
+  std::string task;    // the plan's task: its robot and limit overrides give the limits drawn
+  std::string name;    // file-name prefix (default: the result's)
+  std::string format;  // default: png,svg
+};
+
+[[noreturn]] void run_plot(const PlotArgs& a, const Common& c) {
+  namespace fs = std::filesystem;
+  nlohmann::json model;
+  if (!a.task.empty()) {
+    PlanArgs pa;
+    pa.task = a.task;
+    model = mpm::model_to_json(resolve_task(pa, c).model);
+  } else {
+    model = mpm::model_to_json(resolve_model(c));
+  }
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw InputError("plot", "cannot locate the mpm executable: " + ec.message());
+  const fs::path bin = exe.parent_path();
+  std::string package;
+  for (const fs::path& dir : {bin / ".." / "python", bin / ".." / "lib" / "python3" / "dist-packages"})
+    if (fs::exists(dir / "mpmplan" / "plot.py", ec)) {
+      package = fs::weakly_canonical(dir, ec).string();
+      break;
+    }
+  if (package.empty())
+    throw InputError("plot", "the mpmplan Python package was not found next to " + exe.string() + " (looked in " +
+                                 (bin / ".." / "python").string() + " and " +
+                                 (bin / ".." / "lib/python3/dist-packages").string() + ")");
+  const char* old_path = std::getenv("PYTHONPATH");
+  const std::string path = package + (old_path && *old_path ? ":" + std::string(old_path) : std::string());
+  ::setenv("PYTHONPATH", path.c_str(), 1);
+  ::setenv("MPM_CLI", exe.c_str(), 1);
+  ::setenv("MPM_PLOT_PROG", "mpm", 1);
+  const std::string python = "/usr/bin/python3";
+  std::vector<std::string> args = {python, "-m", "mpmplan.plot", a.result, "--out", a.out,
+                                   "--model-json", model.dump()};
+  if (!a.name.empty()) args.insert(args.end(), {"--name", a.name});
+  if (!a.format.empty()) args.insert(args.end(), {"--format", a.format});
+  if (c.json) args.push_back("--json");
+  std::vector<char*> argv;
+  for (std::string& s : args) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  std::cout.flush();
+  ::execv(python.c_str(), argv.data());
+  throw InputError(python, std::string("cannot run the figures' Python: ") + std::strerror(errno));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -316,6 +376,21 @@ int main(int argc, char** argv) {
   add_common(pa_cmd, pa_opt);
   add_plan_args(pa_cmd, pa_args, "pareto.json (the --json object), pareto.csv");
   pa_cmd->add_option("--points", pa_points, "number of points K >= 2, from alpha = 1 to 0")->required();
+
+  // --- plot ----------------------------------------------------------------------------------
+  Common pt_opt;
+  PlotArgs pt_args;
+  CLI::App* pt_cmd = app.add_subcommand(
+      "plot",
+      "figures (PNG and SVG) of a result file: a plan (trajectory.json, knots.csv, samples.csv), a\n"
+      "Pareto front (pareto.json), mpm simulate or mpm profile --json output (docs/figures.md).\n"
+      "Runs /usr/bin/python3 -m mpmplan.plot. Exit code 2 for bad input (nothing written).");
+  add_common(pt_cmd, pt_opt);
+  pt_cmd->add_option("RESULT", pt_args.result, "result file")->required();
+  pt_cmd->add_option("--out", pt_args.out, "folder (created if needed) for NAME_<figure>.png/.svg (default .)");
+  pt_cmd->add_option("--task", pt_args.task, "the plan's task file: its robot and limit overrides give the limits drawn");
+  pt_cmd->add_option("--name", pt_args.name, "file-name prefix (default: the result file's name, or its folder's)");
+  pt_cmd->add_option("--format", pt_args.format, "comma-separated: png, svg, pdf (default png,svg)");
 
   try {
     app.parse(argc, argv);
@@ -505,6 +580,8 @@ int main(int argc, char** argv) {
         }
       });
       return all_converged ? 0 : 1;
+    } else if (*pt_cmd) {
+      run_plot(pt_args, pt_opt);
     }
   } catch (const InputError& e) {
     // Library options are named without dashes; say them as the user typed them.
