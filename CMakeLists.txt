@@ -108,3 +108,10 @@ endif()
 if(MPM_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# The Python package mpmplan (python/, docs/python.md). Required by default so that a machine
+# without pybind11 fails at configure time instead of silently skipping the package and its tests.
+option(MPM_BUILD_PYTHON "Build the mpmplan Python package (pybind11) and its pytest suite" ON)
+if(MPM_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
