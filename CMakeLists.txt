@@ -65,6 +65,7 @@ add_library(mpm
   src/planning/pareto.cpp
   src/io/task_yaml.cpp
   src/io/plan_json.cpp
+  src/control/tracking.cpp
   ${CMAKE_BINARY_DIR}/generated/embedded_robot.cpp)
 add_library(mpm::mpm ALIAS mpm)
 set_target_properties(mpm PROPERTIES EXPORT_NAME mpm OUTPUT_NAME mpmplan)

@@ -22,6 +22,7 @@
 #include "mpm/kinematics/workspace.hpp"
 #include "mpm/planning/planner.hpp"
 #include "mpm/control/simulation.hpp"
+#include "mpm/control/tracking.hpp"
 #include "mpm/dynamics/dynamics.hpp"
 #include "mpm/trajectory/cycloid.hpp"
 
@@ -341,14 +342,30 @@ int main(int argc, char** argv) {
   si_cmd->add_option("--scenario", si_scenario, "line | parabola | hold")
       ->check(CLI::IsMember({"line", "parabola", "hold"}));
   si_cmd->add_option("--duration", si.duration, "seconds (default 10)");
-  si_cmd->add_option("--kp", si.gains.kp, "K_P = kp I (default 25)");
-  si_cmd->add_option("--kd", si.gains.kd, "K_D = kd I (default 10)");
+  si_cmd->add_option("--kp", si.gains.kp, "K_P = kp I (default 25; 400 with --trajectory)");
+  si_cmd->add_option("--kd", si.gains.kd, "K_D = kd I (default 10; 40 with --trajectory)");
   si_cmd->add_option("--dt", si.dt, "RK4 step (default 0.001 s)");
   si_cmd->add_option("--self-motion", si.self_motion_rate,
                      "constant secondary rate qdot_s per joint (thesis Fig. 5.6/5.7: 0.001, 0.0001)");
   si_cmd->add_option("--joint-limit-gain", si.joint_limit_gain,
                      "gain of the joint-limit-avoidance secondary task (default 200)");
   si_cmd->add_option("--sample-every", si.sample_every, "record every k-th step (default 10)");
+  // simulate --trajectory: a plan result tracked in joint space (docs/dynamics.md §8).
+  std::string si_trajectory, si_plan_robot, si_out;
+  std::vector<double> si_offset;
+  double si_hold = 0;
+  si_cmd->add_option("--trajectory", si_trajectory,
+                     "track a plan result (DIR/trajectory.json of mpm plan --out DIR) with joint-space computed "
+                     "torque instead of a scenario; --robot is then the simulated robot");
+  si_cmd->add_option("--plan-robot", si_plan_robot,
+                     "with --trajectory: the robot the plan was made with (default: the embedded robot)");
+  si_cmd->add_option("--initial-offset", si_offset,
+                     "with --trajectory: q(0) - q_d(0) as thL thR th1 th2 th3 (rad; default 0)")
+      ->expected(5);
+  si_cmd->add_option("--hold", si_hold, "with --trajectory: seconds simulated after the plan's end (default 0)");
+  si_cmd->add_option("--out", si_out,
+                     "with --trajectory: folder (created if needed) for tracking.json (the --json object) and "
+                     "tracking.csv; all or none");
 
   // --- plan ----------------------------------------------------------------------------------
   Common pl_opt;
@@ -519,6 +536,42 @@ int main(int argc, char** argv) {
                   << "gravity  = " << fmt_vec(j["gravity"]) << "\n"
                   << "coriolis = " << fmt_vec(j["coriolis"]) << "\n"
                   << "M =\n" << dyn.M << "\n";
+      });
+    } else if (*si_cmd && !si_trajectory.empty()) {
+      for (const char* o : {"--scenario", "--duration", "--self-motion", "--joint-limit-gain"})
+        if (si_cmd->count(o) > 0) throw InputError(o, "applies to the scenarios, not to --trajectory");
+      if (!(si_hold >= 0 && si_hold <= 3600)) throw InputError("--hold", "must lie in [0, 3600] s");
+      if (!si_out.empty()) check_out_dir(si_out);
+      const mpm::Model robot = resolve_model(si_opt);
+      const mpm::Model plan_robot = si_plan_robot.empty() ? mpm::default_model() : mpm::load_model(si_plan_robot);
+      const mpm::planning::PlanResult plan = mpm::read_plan_result_file(si_trajectory);
+      mpm::validate_plan_for_tracking(plan_robot, plan, si_trajectory);
+      mpm::TrackingOptions to;
+      to.dt = si.dt;
+      if (si_cmd->count("--kp") > 0) to.kp = si.gains.kp;
+      if (si_cmd->count("--kd") > 0) to.kd = si.gains.kd;
+      if (!si_offset.empty()) {
+        require_finite(si_offset, "--initial-offset");
+        for (int i = 0; i < 5; ++i) to.initial_offset[i] = si_offset[i];
+      }
+      to.hold = si_hold;
+      to.sample_every = si.sample_every;
+      const mpm::TrackingResult r = mpm::track_plan(plan_robot, robot, plan, to);
+      const nlohmann::json j = mpm::tracking_to_json(si_trajectory, plan, robot, to, r);
+      if (!si_out.empty())
+        write_outputs(si_out, {{"tracking.json", j.dump(2) + "\n"}, {"tracking.csv", mpm::tracking_csv(r)}});
+      print(j, si_opt.json, [&] {
+        std::cout << "tracked " << si_trajectory << " (" << r.plan_duration << " s"
+                  << (to.hold > 0 ? " + " + std::to_string(to.hold) + " s hold" : std::string()) << ", kp " << to.kp
+                  << ", kd " << to.kd << ", " << r.steps << " RK4 steps)\n"
+                  << "joint error max " << fmt_vec(j["joint_error_max"]) << " rad\n"
+                  << "joint error RMS " << fmt_vec(j["joint_error_rms"]) << " rad\n"
+                  << "EE position error: max " << r.max_position_error << " m, final " << r.final_position_error
+                  << " m\n"
+                  << "max |tau| " << fmt_vec(j["max_abs_tau"]) << " N m; "
+                  << (r.torque_limits_exceeded ? "TORQUE LIMITS EXCEEDED by " + fmt_vec(j["max_torque_excess"]) + " N m"
+                                               : std::string("within the torque limits"))
+                  << "\n";
       });
     } else if (*si_cmd) {
       const mpm::Model model = resolve_model(si_opt);
