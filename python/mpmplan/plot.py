@@ -274,7 +274,7 @@ def _plan_line(plan):
         parts.append(f"T = {plan['duration']:.4g} s")
     obj = plan.get("objective")
     if isinstance(obj, dict) and isinstance(obj.get("energy"), (int, float)):
-        parts.append(f"energy {obj['energy']:.4g} N²·m²·s")
+        parts.append(f"energy term {obj['energy']:.4g} N²·m²·s")
     if isinstance(plan.get("max_violation"), (int, float)):
         parts.append(f"max violation {plan['max_violation']:.2e}")
     return ", ".join(parts)
