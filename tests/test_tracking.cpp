@@ -87,7 +87,9 @@ TEST(Tracking, SameRobotFollowsThePlanToIntegrationAccuracy) {
     mpm::TrackingOptions o;  // defaults: dt = 1 ms, kp = 400, kd = 40
     const mpm::TrackingResult r = mpm::track_plan(robot(), robot(), plan, o);
     RecordProperty("max_joint_error_" + std::string(to_string(d)), sci(r.joint_error_max.maxCoeff(), 3));
-    // RK4 with h <= 1 ms on motions whose time scale is ~0.1 s: errors far below 1e-6.
+    // RK4's global error is ~ (h / tau)^4 times the motion, h <= 1 ms, tau ~ 0.1 s (the shortest
+    // time scale of the plan and of the loop, 1/w = 50 ms): ~1e-8 of ~1 rad; 1e-6 has margin
+    // (seen: ~4e-11, the truncation is smaller still because the motion is nearly polynomial).
     EXPECT_LT(r.joint_error_max.maxCoeff(), 1e-6);
     EXPECT_LT(r.max_position_error, 1e-6);
     EXPECT_LT(r.max_feedback_torque.maxCoeff(), 1e-4);
@@ -158,8 +160,8 @@ TEST(Tracking, HeavierPlatformErrorIsBoundedAndShrinksWithGain) {
     EXPECT_LT(ee[i + 1], ee[i]) << "kp step " << i;
   }
   // Larger than the same-robot error by orders of magnitude, yet bounded: +0.4 kg on the
-  // platform is ~0.4 N m more gravity torque per Delta joint against M_ii ~ 0.02 kg m^2, so
-  // e ~ 0.4 / (0.02 kp): below 0.5 rad even at kp = 25, and the joints stay in their range.
+  // platform is up to ~0.5 N m more gravity torque on a Delta joint against M_ii ~ 0.05-0.075
+  // kg m^2, so e ~ 0.5 / (0.06 kp): ~0.3 rad at kp = 25, and the joints stay in their range.
   EXPECT_GT(errs[1], 1e3 * exact.joint_error_max.maxCoeff());
   EXPECT_LT(errs[0], 0.5);
   // At high gain the error is proportional to 1/kp (the mismatch torque over M kp): x4 in kp gives

@@ -564,7 +564,8 @@ int main(int argc, char** argv) {
         std::cout << "tracked " << si_trajectory << " (" << r.plan_duration << " s"
                   << (to.hold > 0 ? " + " + std::to_string(to.hold) + " s hold" : std::string()) << ", kp " << to.kp
                   << ", kd " << to.kd << ", " << r.steps << " RK4 steps)\n"
-                  << "joint error max " << fmt_vec(j["joint_error_max"]) << " rad\n"
+                  << "joint error max " << fmt_vec(j["joint_error_max"]) << " rad (largest "
+                  << r.joint_error_max.maxCoeff() << ")\n"
                   << "joint error RMS " << fmt_vec(j["joint_error_rms"]) << " rad\n"
                   << "EE position error: max " << r.max_position_error << " m, final " << r.final_position_error
                   << " m\n"

@@ -30,8 +30,9 @@ struct TrackingOptions {
   double dt = 1e-3;  ///< largest RK4 step (s)
   /// K_P = kp I, K_D = kd I. Defaults: a double pole at -20 rad/s (critically damped, time
   /// constant 50 ms against plans of about 1 s). A model error leaves an error of about
-  /// M^-1 (torque error) / kp, and the Delta's inertia is small (M_ii ~ 0.02 kg m^2), so the
-  /// thesis's task-space 25 would leave ~0.1 rad for a 25 % heavier platform (docs/dynamics.md §8).
+  /// M^-1 (torque error) / kp, and the joint inertias are small (M_ii ~ 0.05 kg m^2), so the
+  /// thesis's task-space kp = 25 would leave ~0.15 rad for a 25 % heavier platform
+  /// (docs/dynamics.md §8).
   double kp = 400;
   double kd = 40;
   Vector5 initial_offset = Vector5::Zero();  ///< q(0) - q_d(0) (rad); qd(0) = qd_d(0)
