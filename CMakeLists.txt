@@ -79,6 +79,27 @@ target_link_libraries(mpm PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIV
 # The static library's users link IPOPT through its flags (the pkg-config target is not exported).
 target_link_libraries(mpm INTERFACE $<INSTALL_INTERFACE:${IPOPT_LINK_LIBRARIES}>)
 
+# The 3D viewer (`mpm view`, docs/viewer.md): the page template viewer/* is embedded verbatim;
+# three.js is read at run time from Debian's libjs-three (or $MPM_THREE_JS).
+foreach(asset html css js)
+  string(TOUPPER ${asset} ASSET)
+  file(READ ${CMAKE_SOURCE_DIR}/viewer/viewer.${asset} MPM_VIEWER_${ASSET})
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS viewer/viewer.${asset})
+endforeach()
+configure_file(viewer/viewer_assets.cpp.in ${CMAKE_BINARY_DIR}/generated/viewer_assets.cpp @ONLY)
+find_file(MPM_THREE_JS three.min.js PATHS /usr/share/javascript/three NO_DEFAULT_PATH
+  DOC "three.js inlined into the pages of mpm view (Debian package libjs-three)")
+if(NOT MPM_THREE_JS)
+  message(WARNING "three.min.js not found (apt install libjs-three): `mpm view` will fail until "
+                  "it is installed or MPM_THREE_JS names it")
+  set(MPM_THREE_JS_DEFAULT /usr/share/javascript/three/three.min.js)
+else()
+  set(MPM_THREE_JS_DEFAULT ${MPM_THREE_JS})
+endif()
+target_sources(mpm PRIVATE src/io/viewer.cpp ${CMAKE_BINARY_DIR}/generated/viewer_assets.cpp)
+set_source_files_properties(src/io/viewer.cpp PROPERTIES
+  COMPILE_DEFINITIONS "MPM_THREE_JS_DEFAULT=\"${MPM_THREE_JS_DEFAULT}\"")
+
 add_executable(mpm_cli apps/mpm/main.cpp)
 set_target_properties(mpm_cli PROPERTIES OUTPUT_NAME mpm)
 target_link_libraries(mpm_cli PRIVATE mpm nlohmann_json::nlohmann_json CLI11::CLI11 mpm_warnings)

@@ -24,3 +24,14 @@ add_test(NAME install_downstream
     -DMPM_WORK_DIR=${CMAKE_BINARY_DIR}/downstream-test
     -P ${CMAKE_CURRENT_SOURCE_DIR}/downstream/run_downstream_test.cmake)
 set_tests_properties(install_downstream PROPERTIES TIMEOUT 900)
+
+# The viewer page in headless Chromium (Debian's chromium): no JS errors, a non-blank screenshot,
+# the platform shown at #t=... equal to the trajectory's (tests/viewer/check_viewer_page.py).
+find_program(MPM_CHROMIUM chromium PATHS /usr/bin)
+if(NOT MPM_CHROMIUM)
+  set(MPM_CHROMIUM /usr/bin/chromium)  # the test then fails saying Chromium is missing
+endif()
+add_test(NAME viewer_page
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/viewer/check_viewer_page.py
+    --mpm $<TARGET_FILE:mpm_cli> --chromium ${MPM_CHROMIUM})
+set_tests_properties(viewer_page PROPERTIES TIMEOUT 300)

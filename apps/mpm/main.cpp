@@ -16,6 +16,7 @@
 
 #include "mpm/io/json.hpp"
 #include "mpm/io/plan_json.hpp"
+#include "mpm/io/viewer.hpp"
 #include "mpm/io/robot_yaml.hpp"
 #include "mpm/io/task_yaml.hpp"
 #include "mpm/kinematics/kinematics.hpp"
@@ -263,6 +264,69 @@ struct PlotArgs {
   throw InputError(python, std::string("cannot run the figures' Python: ") + std::strerror(errno));
 }
 
+// ---- mpm view --------------------------------------------------------------------------------
+// The 3D viewer page of a plan result (src/io/viewer.cpp, docs/viewer.md).
+struct ViewArgs {
+  std::string result;
+  std::string out;
+  std::string task;  // the plan's task: its robot and limit overrides give the limits marked
+  double rate = 60;
+};
+
+int run_view(const ViewArgs& a, const Common& c) {
+  namespace fs = std::filesystem;
+  if (!std::isfinite(a.rate) || !(a.rate > 0) || a.rate > 10000)
+    throw InputError("--rate", "must be a frame rate in (0, 10000] Hz, got " + std::to_string(a.rate));
+  std::error_code ec;
+  if (fs::is_directory(a.out, ec)) throw InputError("--out " + a.out, "is a folder, expected an .html file name");
+  const fs::path parent = fs::absolute(a.out, ec).parent_path();
+  if (!fs::is_directory(parent, ec)) throw InputError("--out " + a.out, "folder " + parent.string() + " does not exist");
+  if (fs::is_directory(a.result, ec)) throw InputError(a.result, "is a directory, expected a result file (DIR/trajectory.json)");
+  const mpm::planning::PlanResult result = mpm::read_plan_result_file(a.result);
+  if (result.knots.size() < 2)
+    throw InputError(a.result, "has no trajectory (" + std::to_string(result.knots.size()) + " knots; status " +
+                                   result.status + ")");
+  mpm::Model model;
+  if (!a.task.empty()) {
+    PlanArgs pa;
+    pa.task = a.task;
+    model = resolve_task(pa, c).model;
+  } else {
+    model = resolve_model(c);
+  }
+  const auto [three, orbit] = mpm::load_three_js();
+  mpm::ViewerOptions vo;
+  vo.rate = a.rate;
+  vo.source = a.result;
+  nlohmann::json scene;
+  try {
+    scene = mpm::viewer_scene_json(model, result, vo);
+  } catch (const InputError& e) {
+    throw InputError(a.result, e.what());
+  }
+  const std::string title = "mpm view: " + fs::path(a.result).filename().string() + " (" + result.status + ", " +
+                            std::to_string(result.duration) + " s)";
+  const std::string html = mpm::viewer_html(scene, three, orbit, title);
+  mpm::write_file_atomic(a.out, html);
+  for (const auto& w : scene["warnings"]) std::cerr << "mpm: warning: " << a.result << ": " << w.get<std::string>() << "\n";
+  nlohmann::json j;
+  j["out"] = a.out;
+  j["bytes"] = html.size();
+  j["frames"] = scene["frames"].size();
+  j["rate"] = a.rate;
+  j["duration"] = mpm::json_number(result.duration);
+  j["knots"] = scene["knots"].size();
+  j["knots_active"] = scene["summary"]["knots_active"];
+  j["knots_violated"] = scene["summary"]["knots_violated"];
+  j["warnings"] = scene["warnings"];
+  print(j, c.json, [&] {
+    std::cout << "wrote " << a.out << ": " << j["frames"] << " frames at " << a.rate << " Hz over "
+              << result.duration << " s; " << j["knots_active"] << " of " << j["knots"]
+              << " knots with a limit active, " << j["knots_violated"] << " violated\n";
+  });
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -393,6 +457,20 @@ int main(int argc, char** argv) {
   add_common(pa_cmd, pa_opt);
   add_plan_args(pa_cmd, pa_args, "pareto.json (the --json object), pareto.csv");
   pa_cmd->add_option("--points", pa_points, "number of points K >= 2, from alpha = 1 to 0")->required();
+
+  // --- view ----------------------------------------------------------------------------------
+  Common vw_opt;
+  ViewArgs vw_args;
+  CLI::App* vw_cmd = app.add_subcommand(
+      "view",
+      "3D viewer of a plan result: one self-contained HTML page (three.js inlined, works from\n"
+      "file://) animating the robot along the trajectory (docs/viewer.md). Exit code 2 for bad input\n"
+      "(nothing written).");
+  add_common(vw_cmd, vw_opt);
+  vw_cmd->add_option("RESULT", vw_args.result, "result file (DIR/trajectory.json of mpm plan --out DIR)")->required();
+  vw_cmd->add_option("--out", vw_args.out, "the HTML file to write (atomically)")->required();
+  vw_cmd->add_option("--task", vw_args.task, "the plan's task file: its robot and limit overrides give the limits marked");
+  vw_cmd->add_option("--rate", vw_args.rate, "frames per second computed for the page (default 60)");
 
   // --- plot ----------------------------------------------------------------------------------
   Common pt_opt;
@@ -634,6 +712,8 @@ int main(int argc, char** argv) {
         }
       });
       return all_converged ? 0 : 1;
+    } else if (*vw_cmd) {
+      return run_view(vw_args, vw_opt);
     } else if (*pt_cmd) {
       run_plot(pt_args, pt_opt);
     }
