@@ -46,7 +46,7 @@ PARETO_FIGURES = ("pareto",)
 SIMULATION_FIGURES = ("loci", "errors", "condition")
 HOLD_FIGURES = ("joints", "condition")
 PROFILE_FIGURES = ("profile",)
-TRACKING_FIGURES = ("joint_errors", "tracking_torques", "loci", "errors")
+TRACKING_FIGURES = ("joint_errors", "tracking_torques", "tracking_loci", "tracking_errors")
 
 CAPTIONS = {
     "joints": "joint angles q(t) (thesis Figs. 7.2, 7.7, 7.12)",
@@ -62,6 +62,8 @@ CAPTIONS = {
     "profile": "minimum-time cycloidal profile (the planner's warm start)",
     "joint_errors": "joint tracking errors q − q_d of the planned trajectory",
     "tracking_torques": "applied and planned (feedforward) torques, and the limits of the simulated robot",
+    "tracking_loci": "top view: planned and tracked paths of the end-effector and the base",
+    "tracking_errors": "end-effector position and heading errors of the tracked plan",
 }
 
 # One style for every figure.
@@ -598,7 +600,8 @@ def tracking_figures(result, name="", source=None):
             lim = {k: _vector(tr, k, 5, src) for k in ("tau_min", "tau_max")}
         except ResultError as e:
             raise ResultError(f"{src}: {e.source}", e.reason) from None
-    line = f"tracking {tr.get('trajectory', 'a plan')}"
+    plan_path = str(tr.get("trajectory", "a plan"))
+    line = "tracking " + os.path.join(os.path.basename(os.path.dirname(plan_path)), os.path.basename(plan_path))
     if isinstance(tr.get("kp"), (int, float)) and isinstance(tr.get("kd"), (int, float)):
         line += f", kp = {tr['kp']:g}, kd = {tr['kd']:g}"
     figs = {}
@@ -647,7 +650,7 @@ def tracking_figures(result, name="", source=None):
     ax.set_title("top view")
     ax.legend()
     _title(fig, name, line)
-    figs["loci"] = fig
+    figs["tracking_loci"] = fig
 
     fig, axes = _figure(2, 1, sharex=True)
     axes[0][0].plot(s["t"], s["position_error"], color="C3")[0].set_gid("error:position")
@@ -657,7 +660,7 @@ def tracking_figures(result, name="", source=None):
     axes[1][0].set_xlabel("t [s]")
     axes[0][0].set_title("end-effector tracking errors")
     _title(fig, name, line)
-    figs["errors"] = fig
+    figs["tracking_errors"] = fig
     return figs
 
 

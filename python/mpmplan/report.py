@@ -169,7 +169,7 @@ def build(out, output=None):
             bad.append(len(rows) - 1)
         summary.append(f"{title}: " + ("no result" if plan is None else
                        f"{status}, T = {_fmt(plan.get('duration'), '.4g')} s, "
-                       f"energy {_fmt(_get(plan, 'objective', 'energy'), '.4g')}, "
+                       f"energy term {_fmt(_get(plan, 'objective', 'energy'), '.4g')}, "
                        f"max violation {_fmt(plan.get('max_violation'), '.2e')}, "
                        f"{_fmt(plan.get('solve_time_ms'), '.0f')} ms"))
         rel = os.path.relpath(path, out)

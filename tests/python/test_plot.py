@@ -292,6 +292,28 @@ def test_self_motion_condition_number(work):
     mp.close(figs)
 
 
+def test_tracked_plan(plan_dir, work):
+    d = work / "tracking"
+    r = mpm("simulate", "--trajectory", plan_dir / "trajectory.json", "--out", d, check=False)
+    assert r.returncode == 0, r.stderr
+    tr = json.loads((d / "tracking.json").read_text())
+    figs = mp.figures(str(d / "tracking.json"))
+    assert list(figs) == list(mp.TRACKING_FIGURES)
+    s = tr["samples"]
+    for j, jn in enumerate(JOINTS):
+        x, y = line(figs["joint_errors"], f"joint_error:{jn}")
+        np.testing.assert_array_equal(x, [p["t"] for p in s])
+        np.testing.assert_array_equal(y, [p["q"][j] - p["q_desired"][j] for p in s])
+        _, y = line(figs["tracking_torques"], f"tau_feedforward:{jn}")
+        np.testing.assert_array_equal(y, [p["tau_feedforward"][j] for p in s])
+        _, y = line(figs["tracking_torques"], f"limit:tau_max:{jn}")
+        assert y[0] == tr["tau_max"][j]
+    _, y = line(figs["tracking_errors"], "error:position")
+    np.testing.assert_array_equal(y, [p["position_error"] for p in s])
+    assert max(y) <= tr["max_position_error"]
+    mp.close(figs)
+
+
 # ---- bad input: exit 2, a message naming the file and the reason, nothing written ----------
 
 def bad_cases(plan_dir, work):
