@@ -310,7 +310,7 @@
         violated = material(0xe0002a, { emissive: 0x550000 });
     knots.forEach(function (k) {
       var bad = k.violated.length > 0, act = k.active.length > 0;
-      var m = ball(bad || act ? 0.011 : 0.006, bad ? violated : act ? active : plain);
+      var m = ball(bad || act ? 0.007 : 0.005, bad ? violated : act ? active : plain);
       m.position.copy(v3(k.P));
       if (bad || act) {
         var g = ball(0.008, bad ? violated : active);
