@@ -342,6 +342,11 @@ TEST(CliView, BadInputNamesTheFileAndTheReason) {
   bad["knots"][2]["q"] = {0, 0, 0, 1.3, 0};  // the Delta does not assemble
   const std::string unassembled = write("unassembled.json", bad.dump());
   expect_view_error({"view", unassembled, "--out", page.string()}, {unassembled, "knots[2]", "assembled"}, page);
+  bad = json::parse(good);
+  bad["knots"] = json::array();
+  bad["status"] = "numerical_error";
+  const std::string no_knots = write("no-knots.json", bad.dump());
+  expect_view_error({"view", no_knots, "--out", page.string()}, {no_knots, "no trajectory", "numerical_error"}, page);
   const std::string dir_input = (dir / "out").string();
   expect_view_error({"view", dir_input, "--out", page.string()}, {dir_input, "directory"}, page);
   const std::string ok = (plan_dir() / "trajectory.json").string();
