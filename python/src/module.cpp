@@ -170,6 +170,18 @@ const char* const kModelDoc =
     "(e.g. model.inertia.m_p = 1.2 for a heavier platform); call model.validate() afterwards to\n"
     "check them with the robot-file rules.";
 
+// A 5-vector field as a writable NumPy view into the model (def_readwrite would give a
+// read-only one): model.limits.tau_max[2] = 4.0 edits the model.
+template <class S, mpm::Vector5 S::*field>
+py::cpp_function vector_view() {
+  return py::cpp_function([](S& self) -> mpm::Vector5& { return self.*field; },
+                          py::return_value_policy::reference_internal);
+}
+template <class S, mpm::Vector5 S::*field>
+py::cpp_function vector_set() {
+  return py::cpp_function([](S& self, const mpm::Vector5& v) { self.*field = v; });
+}
+
 void bind_model(py::module_& m) {
   py::class_<mpm::Geometry>(m, "Geometry", "Lengths of the robot (m); docs/kinematics.md has the frames.")
       .def_readwrite("a", &mpm::Geometry::a, "upper (parallelogram) link length")
@@ -193,19 +205,19 @@ void bind_model(py::module_& m) {
                           "Joint, rate and torque limits: 5-vectors in joint order [thL, thR, th1, th2, th3]\n"
                           "(NumPy views: model.limits.tau_max[2] = 4.0 edits the model), and the\n"
                           "planner's sampling-period bounds h_min, h_max (s).")
-      .def_readwrite("q_min", &mpm::Limits::q_min, "lower joint limits (rad)")
-      .def_readwrite("q_max", &mpm::Limits::q_max, "upper joint limits (rad)")
-      .def_readwrite("qd_max", &mpm::Limits::qd_max, "rate limits (rad/s)")
-      .def_readwrite("qdd_max", &mpm::Limits::qdd_max, "acceleration limits (rad/s^2)")
-      .def_readwrite("qddd_max", &mpm::Limits::qddd_max, "jerk limits (rad/s^3)")
-      .def_readwrite("tau_min", &mpm::Limits::tau_min, "lower torque limits (N m)")
-      .def_readwrite("tau_max", &mpm::Limits::tau_max, "upper torque limits (N m)")
+      .def_property("q_min", vector_view<mpm::Limits, &mpm::Limits::q_min>(), vector_set<mpm::Limits, &mpm::Limits::q_min>(), "lower joint limits (rad)")
+      .def_property("q_max", vector_view<mpm::Limits, &mpm::Limits::q_max>(), vector_set<mpm::Limits, &mpm::Limits::q_max>(), "upper joint limits (rad)")
+      .def_property("qd_max", vector_view<mpm::Limits, &mpm::Limits::qd_max>(), vector_set<mpm::Limits, &mpm::Limits::qd_max>(), "rate limits (rad/s)")
+      .def_property("qdd_max", vector_view<mpm::Limits, &mpm::Limits::qdd_max>(), vector_set<mpm::Limits, &mpm::Limits::qdd_max>(), "acceleration limits (rad/s^2)")
+      .def_property("qddd_max", vector_view<mpm::Limits, &mpm::Limits::qddd_max>(), vector_set<mpm::Limits, &mpm::Limits::qddd_max>(), "jerk limits (rad/s^3)")
+      .def_property("tau_min", vector_view<mpm::Limits, &mpm::Limits::tau_min>(), vector_set<mpm::Limits, &mpm::Limits::tau_min>(), "lower torque limits (N m)")
+      .def_property("tau_max", vector_view<mpm::Limits, &mpm::Limits::tau_max>(), vector_set<mpm::Limits, &mpm::Limits::tau_max>(), "upper torque limits (N m)")
       .def_readwrite("h_min", &mpm::Limits::h_min, "smallest sampling period of the planner (s)")
       .def_readwrite("h_max", &mpm::Limits::h_max, "largest sampling period of the planner (s)");
   py::class_<mpm::Friction>(m, "Friction",
                             "Joint friction f = viscous*qd + coulomb*tanh(qd/coulomb_velocity).")
-      .def_readwrite("viscous", &mpm::Friction::viscous, "viscous coefficients (N m s/rad), 5-vector")
-      .def_readwrite("coulomb", &mpm::Friction::coulomb, "Coulomb torques (N m), 5-vector")
+      .def_property("viscous", vector_view<mpm::Friction, &mpm::Friction::viscous>(), vector_set<mpm::Friction, &mpm::Friction::viscous>(), "viscous coefficients (N m s/rad), 5-vector")
+      .def_property("coulomb", vector_view<mpm::Friction, &mpm::Friction::coulomb>(), vector_set<mpm::Friction, &mpm::Friction::coulomb>(), "Coulomb torques (N m), 5-vector")
       .def_readwrite("coulomb_velocity", &mpm::Friction::coulomb_velocity, "smoothing velocity of the tanh (rad/s)");
 
   py::class_<mpm::Model>(m, "Model", kModelDoc)
@@ -267,7 +279,13 @@ py::object fk(const mpm::Model& model, const py::object& q_obj, const py::object
     const mpm::BasePose b = base_at(base, 0);
     const mpm::FkFailure f = mpm::kinematic_analysis(model, data, b, qv);
     if (f != mpm::FkFailure::none) throw InputError(q.name, mpm::to_string(f));
-    return record_from_json(mpm::kinematics_to_json(data));
+    // JSON writes inf (cond(J) at det A = 0) as null; the attributes keep the number itself.
+    py::dict exact;
+    exact["condition_number"] = data.condition_number;
+    exact["manipulability"] = data.manipulability;
+    exact["det_a"] = data.det_a;
+    exact["det_b"] = data.det_b;
+    return record_from_json(mpm::kinematics_to_json(data), exact);
   }
   Array platform = out_array(false, n, {3}), pose = out_array(false, n, {4}), jac = out_array(false, n, {4, 5}),
         jp = out_array(false, n, {3, 3}), det_a = out_array(false, n, {}), det_b = out_array(false, n, {}),

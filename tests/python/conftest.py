@@ -55,3 +55,32 @@ def cli_json(cli):
         return json.loads(out)
 
     return run
+
+
+@pytest.fixture()
+def rng():
+    """A seeded generator: every run draws the same configurations."""
+    import numpy as np
+
+    return np.random.default_rng(20240607)
+
+
+def random_configurations(model, rng, n):
+    """n configurations drawn uniformly inside the joint limits that the Delta can assemble
+    (about 9 % of the box cannot: those draws are redrawn)."""
+    import numpy as np
+
+    out = []
+    while len(out) < n:
+        q = rng.uniform(model.limits.q_min, model.limits.q_max)
+        try:
+            mpmplan.fk(model, q)
+        except mpmplan.InputError:
+            continue
+        out.append(q)
+    return np.array(out)
+
+
+def cli_numbers(values):
+    """Numbers as CLI arguments that parse back to the same doubles."""
+    return [repr(float(v)) for v in values]
