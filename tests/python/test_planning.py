@@ -1,0 +1,152 @@
+"""plan(), pareto(), load_result() and sample_plan() against `mpm plan` / `mpm pareto` for the
+same small task (N = 10, a joint goal): the same result fields, from a path and from a dict."""
+import json
+
+import numpy as np
+import pytest
+
+import mpmplan
+
+TASK = {
+    "name": "small joint goal",
+    "start": {"q": [0, 0, 1.3, 0.8, 1.4]},
+    "goal": {"q": [0.3, 0.2, 1.2, 1.0, 1.3]},
+    "weights": {"U": 0.1, "w_t": 1},
+    "N": 10,
+}
+TASK_YAML = """name: small joint goal
+start:
+  q: [0, 0, 1.3, 0.8, 1.4]
+goal:
+  q: [0.3, 0.2, 1.2, 1.0, 1.3]
+weights:
+  U: 0.1
+  w_t: 1
+N: 10
+"""
+
+
+def without_timing(d):
+    d = dict(d)
+    d.pop("solve_time_ms")
+    return d
+
+
+@pytest.fixture(scope="module")
+def task_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("plan") / "small.yaml"
+    path.write_text(TASK_YAML)
+    return path
+
+
+@pytest.fixture(scope="module")
+def cli_plan(cli, task_file, tmp_path_factory):
+    out = tmp_path_factory.mktemp("plan-out") / "dir"
+    rc, stdout, err = cli("plan", task_file, "--json", "--out", out, "--rate", "200")
+    assert rc in (0, 1), err
+    j = json.loads(stdout)
+    assert (rc == 0) == (j["status"] == "converged")
+    return j, out
+
+
+@pytest.fixture(scope="module")
+def py_plan(task_file):
+    return mpmplan.plan(task_file)
+
+
+def test_plan_of_a_file_has_the_clis_fields(py_plan, cli_plan):
+    j, _ = cli_plan
+    r = py_plan
+    assert set(r.to_dict()) == set(j)
+    assert without_timing(r.to_dict()) == without_timing(j)  # deterministic: the same numbers
+    assert r.solve_time_ms > 0
+    # attributes carry the contract's names
+    assert r.status == j["status"] and r.duration == j["duration"]
+    assert r.objective.total == j["objective"]["total"] and r.objective.energy == j["objective"]["energy"]
+    assert r.iterations.outer == j["iterations"]["outer"] and r.iterations.inner == j["iterations"]["inner"]
+    assert r.max_violation == j["max_violation"]
+    assert len(r.knots) == 11
+    for name, width in (("q", 5), ("qd", 5), ("qdd", 5), ("tau", 5), ("base", 3), ("pose", 4)):
+        assert getattr(r.knots, name).shape == (11, width)
+        np.testing.assert_array_equal(getattr(r.knots, name), [k[name] for k in j["knots"]])
+    assert r.knots[4].t == j["knots"][4]["t"] and r.knots[4].h == j["knots"][4]["h"]
+
+
+def test_the_plan_does_what_the_task_says(py_plan):
+    r = py_plan
+    assert r.status == "converged", r.message
+    np.testing.assert_allclose(r.knots.q[0], TASK["start"]["q"], atol=1e-12)
+    np.testing.assert_allclose(r.knots.q[-1], TASK["goal"]["q"], atol=1e-5)
+    np.testing.assert_allclose(r.knots.qd[[0, -1]], 0, atol=1e-5)
+    np.testing.assert_allclose(np.cumsum(r.knots.h)[:-1], r.knots.t[1:], rtol=1e-12)
+    assert r.duration == pytest.approx(r.knots.t[-1], rel=1e-12)
+    # the reported poses are the forward kinematics of the knots
+    k = mpmplan.fk(mpmplan.default_model(), r.knots.q, r.knots.base)
+    np.testing.assert_allclose(k.pose, r.knots.pose, atol=1e-9)
+    # the knots' torques are inverse dynamics of the knots' states
+    tau = mpmplan.inverse_dynamics(mpmplan.default_model(), r.knots.q, r.knots.qd, r.knots.qdd)
+    np.testing.assert_allclose(tau, r.knots.tau, atol=1e-6)
+
+
+def test_plan_of_a_dict_equals_the_plan_of_the_file(py_plan):
+    r = mpmplan.plan(TASK)
+    assert without_timing(r.to_dict()) == without_timing(py_plan.to_dict())
+    t = mpmplan.task_from_dict(TASK)
+    assert t.N == 10 and t.name == "small joint goal"
+    assert t.to_yaml() == mpmplan.task_from_yaml(TASK_YAML).to_yaml()
+
+
+def test_overrides_of_N_and_solver(task_file):
+    r = mpmplan.plan(task_file, N=6, solver="newton")
+    assert len(r.knots) == 7
+    t = mpmplan.load_task(str(task_file))
+    t.N = 6
+    assert without_timing(mpmplan.plan(t, solver="newton").to_dict()) == without_timing(r.to_dict())
+    assert "newton" in mpmplan.solver_names
+
+
+def test_load_result_reads_the_clis_file(cli_plan, py_plan):
+    j, out = cli_plan
+    r = mpmplan.load_result(out / "trajectory.json")
+    assert r.to_dict() == j
+    assert without_timing(r.to_dict()) == without_timing(py_plan.to_dict())
+
+
+def test_sample_plan_equals_the_clis_samples_csv(cli_plan):
+    j, out = cli_plan
+    header = (out / "samples.csv").read_text().splitlines()[0].split(",")
+    rows = np.loadtxt(out / "samples.csv", delimiter=",", skiprows=1, ndmin=2)
+    s = mpmplan.sample_plan(mpmplan.load_result(out / "trajectory.json"), rate=200)
+    assert s.q.shape == (len(rows), 5)
+    col = {name: i for i, name in enumerate(header)}
+    np.testing.assert_allclose(s.t, rows[:, col["t"]], rtol=1e-15, atol=1e-15)
+    names = mpmplan.joint_names
+    np.testing.assert_allclose(s.q, rows[:, [col[f"q_{n}"] for n in names]], rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(s.tau, rows[:, [col[f"tau_{n}"] for n in names]], rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(s.pose, rows[:, [col[c] for c in ("x", "y", "z", "phi")]], rtol=1e-14, atol=1e-15)
+    # a dict of the contract works as well as a Record
+    s2 = mpmplan.sample_plan(j, rate=200)
+    np.testing.assert_array_equal(s2.q, s.q)
+
+
+def test_pareto_matches_the_cli(cli, task_file):
+    rc, stdout, err = cli("pareto", task_file, "--points", "3", "--N", "8", "--json")
+    assert rc in (0, 1), err
+    j = json.loads(stdout)
+    front = mpmplan.pareto(task_file, 3, N=8)
+    assert front.to_dict() == j
+    assert len(front.points) == 3 and front.points.weight_time.tolist() == [1.0, 0.5, 0.0]
+    assert front.min_time == j["min_time"] and front.min_energy == j["min_energy"]
+    assert len(front.plans) == 3
+    for p, plan in zip(front.points, front.plans):
+        assert plan.duration == p.duration and plan.status == p.status
+    # along the front, time goes up as energy goes down
+    assert np.all(np.diff(front.points.duration) >= -1e-9)
+    assert np.all(np.diff(front.points.energy) <= 1e-9)
+
+
+def test_thesis_cases():
+    t = mpmplan.thesis_case(1, N=12)
+    assert isinstance(t, mpmplan.Task) and t.N == 12
+    with pytest.raises(mpmplan.InputError, match="^case: expected 1, 2 or 3, got 4$"):
+        mpmplan.thesis_case(4)
