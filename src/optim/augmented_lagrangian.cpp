@@ -39,6 +39,12 @@ struct AlSolver::Impl {
   // Per-stage AL coefficient buffers.
   std::vector<VectorXd> w, wd;  // dpsi/dc and the Gauss–Newton weight (rho or 0)
   VectorXd wN, wdN;
+  // The Newton step's model of the PHR terms (see predict_active_set): linear coefficient and
+  // curvature of each row, for stage rows, terminal rows and the bound rows (lower, upper).
+  std::vector<VectorXd> wm, wdm, bm_lo, bm_hi, bdm_lo, bdm_hi;
+  VectorXd wmN, wdmN;
+  // The step of the linearised rollout: dxs[k], dus[k].
+  std::vector<VectorXd> dxs, dus;
   // Riccati workspace.
   std::vector<MatrixXd> K;
   std::vector<VectorXd> kff;
@@ -85,6 +91,8 @@ struct AlSolver::Impl {
     costate.assign(N + 1, VectorXd::Zero(nx));
     dat.clear();
     dat_try.clear();
+    for (auto* v : {&wm, &wdm, &bm_lo, &bm_hi, &bdm_lo, &bdm_hi, &dus}) v->clear();
+    dxs.assign(N + 1, VectorXd::Zero(nx));
     lam.resize(N);
     w.resize(N);
     wd.resize(N);
@@ -103,6 +111,9 @@ struct AlSolver::Impl {
       lam_hi[k] = VectorXd::Zero(m.nu());
       w[k] = VectorXd::Zero(m.nc());
       wd[k] = VectorXd::Zero(m.nc());
+      wm.push_back(VectorXd::Zero(m.nc()));
+      wdm.push_back(VectorXd::Zero(m.nc()));
+      for (auto* v : {&bm_lo, &bm_hi, &bdm_lo, &bdm_hi, &dus}) v->push_back(VectorXd::Zero(m.nu()));
       K[k] = MatrixXd::Zero(m.nu(), nx);
       kff[k] = VectorXd::Zero(m.nu());
       max_nc = std::max(max_nc, m.nc());
@@ -113,6 +124,8 @@ struct AlSolver::Impl {
     lamN = VectorXd::Zero(problem.terminal->nc());
     wN = VectorXd::Zero(problem.terminal->nc());
     wdN = VectorXd::Zero(problem.terminal->nc());
+    wmN = VectorXd::Zero(problem.terminal->nc());
+    wdmN = VectorXd::Zero(problem.terminal->nc());
     Vx = VectorXd::Zero(nx);
     Qx = VectorXd::Zero(nx);
     ax = VectorXd::Zero(nx);
@@ -247,14 +260,99 @@ struct AlSolver::Impl {
   }
 
   // ---- Newton (Riccati) inner solver -------------------------------------------------------
+  // The Newton step minimises a model of the AL: the cost and dynamics to second order, the
+  // constraints linearised, and the PHR terms exact in the linearised rows — a convex piecewise
+  // quadratic. Each piece (set of active inequality rows) is a quadratic that one Riccati pass
+  // minimises; the pieces are searched by a primal-dual active-set iteration (Hintermüller, Ito
+  // & Kunisch 2002): minimise on the current piece, predict the rows active at the minimiser,
+  // repeat until the prediction is stable. Without it, every row that the step switches on is
+  // missing from the model, the line search cuts the step, and the iteration crawls.
+  static void model_row(double lam_i, double c_i, double c_pred, double rho, double& wm_i, double& wdm_i) {
+    if (lam_i + rho * c_pred > 0) {
+      wm_i = lam_i + rho * c_i;  // the piece's gradient at the current point (may be < 0)
+      wdm_i = rho;
+    } else {
+      wm_i = 0;
+      wdm_i = 0;
+    }
+  }
+  // The model at the current point's active set (the plain Gauss–Newton AL step).
+  void model_from_current() {
+    for (int k = 0; k < N; ++k) {
+      wm[k] = w[k];
+      wdm[k] = wd[k];
+      if (bounds_in_al) model_bounds(k, us[k]);
+    }
+    wmN = wN;
+    wdmN = wdN;
+  }
+  void model_bounds(int k, const VectorXd& u_pred) {
+    const StageModel& m = *pb->stages[k];
+    for (int j = 0; j < m.nu(); ++j) {
+      bm_hi[k][j] = bdm_hi[k][j] = bm_lo[k][j] = bdm_lo[k][j] = 0;
+      if (std::isfinite(m.u_upper[j]))
+        model_row(lam_hi[k][j], us[k][j] - m.u_upper[j], u_pred[j] - m.u_upper[j], rho, bm_hi[k][j], bdm_hi[k][j]);
+      if (std::isfinite(m.u_lower[j]))
+        model_row(lam_lo[k][j], m.u_lower[j] - us[k][j], m.u_lower[j] - u_pred[j], rho, bm_lo[k][j], bdm_lo[k][j]);
+    }
+  }
+  // The step of the last backward pass along the linearised dynamics (dxs, dus).
+  void linear_rollout() {
+    dxs[0].setZero();
+    for (int k = 0; k < N; ++k) {
+      dus[k] = kff[k];
+      dus[k].noalias() += K[k] * dxs[k];
+      dxs[k + 1].noalias() = dat[k]->Fx * dxs[k];
+      dxs[k + 1].noalias() += dat[k]->Fu * dus[k];
+    }
+  }
+  // Re-selects the model's active rows at the linearised step; returns how many changed.
+  int predict_active_set() {
+    int changed = 0;
+    auto update = [&](double lam_i, double c_i, double c_pred, double& wm_i, double& wdm_i) {
+      const bool was = wdm_i > 0;
+      model_row(lam_i, c_i, c_pred, rho, wm_i, wdm_i);
+      changed += was != (wdm_i > 0);
+    };
+    for (int k = 0; k < N; ++k) {
+      const StageData& d = *dat[k];
+      const int n_eq = pb->stages[k]->n_eq();
+      for (int i = n_eq; i < d.c.size(); ++i) {
+        const double cp = d.c[i] + d.Cx.row(i).dot(dxs[k]) + d.Cu.row(i).dot(dus[k]);
+        update(lam[k][i], d.c[i], cp, wm[k][i], wdm[k][i]);
+      }
+      if (bounds_in_al) {
+        const StageModel& m = *pb->stages[k];
+        for (int j = 0; j < m.nu(); ++j) {
+          const double up = us[k][j] + dus[k][j];
+          if (std::isfinite(m.u_upper[j]))
+            update(lam_hi[k][j], us[k][j] - m.u_upper[j], up - m.u_upper[j], bm_hi[k][j], bdm_hi[k][j]);
+          if (std::isfinite(m.u_lower[j]))
+            update(lam_lo[k][j], m.u_lower[j] - us[k][j], m.u_lower[j] - up, bm_lo[k][j], bdm_lo[k][j]);
+        }
+      }
+    }
+    for (int i = pb->terminal->n_eq(); i < tdat->c.size(); ++i) {
+      const double cp = tdat->c[i] + tdat->Cx.row(i).dot(dxs[N]);
+      update(lamN[i], tdat->c[i], cp, wmN[i], wdmN[i]);
+    }
+    return changed;
+  }
+  // Directional derivative of the AL along the linearised step (needs adjoint_gradient).
+  double directional_derivative() const {
+    double dd = 0;
+    for (int k = 0; k < N; ++k) dd += grad[k].dot(dus[k]);
+    return dd;
+  }
+
   // Backward pass with Gauss–Newton AL Hessians; false if Q_uu was not positive definite.
-  bool backward(double mu, double& dV1, double& dV2) {
+  bool backward(double mu, double& dV1, double& dV2, bool second_order) {
     const TerminalModel& tm = *pb->terminal;
     (void)tm;
-    Vx.noalias() = tdat->lx + tdat->Cx.transpose() * wN;
+    Vx.noalias() = tdat->lx + tdat->Cx.transpose() * wmN;
     Vxx = tdat->lxx;
-    for (int i = 0; i < wN.size(); ++i)
-      if (wdN[i] > 0) Vxx.noalias() += wdN[i] * tdat->Cx.row(i).transpose() * tdat->Cx.row(i);
+    for (int i = 0; i < wmN.size(); ++i)
+      if (wdmN[i] > 0) Vxx.noalias() += wdmN[i] * tdat->Cx.row(i).transpose() * tdat->Cx.row(i);
     dV1 = dV2 = 0;
     for (int k = N - 1; k >= 0; --k) {
       const StageModel& m = *pb->stages[k];
@@ -262,9 +360,9 @@ struct AlSolver::Impl {
       const int nu = m.nu(), nc = m.nc();
       // AL derivatives of the stage
       ax = d.lx;
-      ax.noalias() += d.Cx.transpose() * w[k];
+      ax.noalias() += d.Cx.transpose() * wm[k];
       au = d.lu;
-      au.noalias() += d.Cu.transpose() * w[k];
+      au.noalias() += d.Cu.transpose() * wm[k];
       axx = d.lxx;
       axu = d.lxu;
       auu = d.luu;
@@ -273,8 +371,8 @@ struct AlSolver::Impl {
         // the stage's rows): gather them, scaled by sqrt(rho), into CD = [Cx Cu].
         int na = 0;
         for (int i = 0; i < nc; ++i) {
-          if (wd[k][i] <= 0) continue;
-          const double sr = std::sqrt(wd[k][i]);
+          if (wdm[k][i] <= 0) continue;
+          const double sr = std::sqrt(wdm[k][i]);
           CD.block(na, 0, 1, nx) = sr * d.Cx.row(i);
           CD.block(na, nx, 1, nu) = sr * d.Cu.row(i);
           ++na;
@@ -288,13 +386,8 @@ struct AlSolver::Impl {
         }
       }
       if (bounds_in_al) {
-        add_bound_gradient(k, us[k], au);
-        for (int j = 0; j < nu; ++j) {
-          double hj = 0;
-          if (std::isfinite(m.u_upper[j]) && lam_hi[k][j] + rho * (us[k][j] - m.u_upper[j]) > 0) hj += rho;
-          if (std::isfinite(m.u_lower[j]) && lam_lo[k][j] + rho * (m.u_lower[j] - us[k][j]) > 0) hj += rho;
-          auu(j, j) += hj;
-        }
+        au.head(nu) += bm_hi[k] - bm_lo[k];
+        auu.diagonal().head(nu) += bdm_hi[k] + bdm_lo[k];
       }
       // Q function
       Qx = ax;
@@ -309,7 +402,7 @@ struct AlSolver::Impl {
       VFu.noalias() = Vxx * d.Fu;
       Quu = auu;
       Quu.noalias() += d.Fu.transpose() * VFu;
-      if (st.second_order_dynamics) {  // DDP: the co-state-weighted curvature of the transition
+      if (second_order) {  // DDP: the co-state-weighted curvature of the transition
         Hzz.setZero();
         m.add_transition_hessian(*dat[k], xs[k], us[k], Vx, Hzz);
         Qxx += Hzz.topLeftCorner(nx, nx);
@@ -337,6 +430,18 @@ struct AlSolver::Impl {
       Vxx.noalias() += K[k].transpose() * Qux;
       Vxx.noalias() += Qux.transpose() * K[k];
       Vxx = 0.5 * (Vxx + Vxx.transpose()).eval();
+    }
+    return true;
+  }
+
+  // A backward pass whose Q_uu are positive definite, raising the Levenberg–Marquardt term mu
+  // until they are. (Falling back to the Gauss–Newton step when the transition's curvature makes
+  // Q_uu indefinite was tried: more iterations on the thesis cases, worse optima.) False when mu
+  // runs away.
+  bool regularised_backward(double& mu, double& dV1, double& dV2) {
+    while (!backward(mu, dV1, dV2, st.second_order_dynamics)) {
+      mu = std::max(mu * 10, 1e-8);
+      if (mu > 1e12) return false;
     }
     return true;
   }
@@ -379,17 +484,27 @@ struct AlSolver::Impl {
       ++inner_total;
       bool accepted = false;
       for (int attempt = 0; attempt < 12 && !accepted; ++attempt) {
-        double dV1 = 0, dV2 = 0;
-        while (!backward(mu, dV1, dV2)) {
-          mu = std::max(mu * 10, 1e-8);
-          if (mu > 1e12) return InnerExit::numerical;
+        double dV1 = 0, dV2 = 0, slope = 0;
+        model_from_current();
+        for (int pass = 0;; ++pass) {
+          if (!regularised_backward(mu, dV1, dV2)) return InnerExit::numerical;
+          linear_rollout();
+          slope = directional_derivative();
+          if (pass + 1 >= st.newton_active_set_passes || predict_active_set() == 0) break;
         }
-        if (dV1 > -1e-14 * (1 + std::abs(current))) return InnerExit::stalled;  // no descent left
+        if (slope > -1e-14 * (1 + std::abs(current))) {
+          // The active-set search can end on a piece whose step is not a descent direction:
+          // fall back to the plain step, and stop if that has no descent left either.
+          model_from_current();
+          if (!regularised_backward(mu, dV1, dV2)) return InnerExit::numerical;
+          linear_rollout();
+          slope = directional_derivative();
+          if (slope > -1e-14 * (1 + std::abs(current))) return InnerExit::stalled;
+        }
         for (double alpha = 1; alpha > 1e-3; alpha *= 0.5) {
           if (!forward(alpha)) continue;
           const double trial = merit(us_try, dat_try, *tdat_try);
-          const double expected = alpha * dV1 + alpha * alpha * dV2;
-          if (trial - current <= 1e-4 * expected) {
+          if (trial - current <= 1e-4 * alpha * slope) {
             accept_trial();
             current = trial;
             accepted = true;

@@ -32,6 +32,9 @@ struct AlSettings : SolverSettings {
   /// newton: add the transition's second derivatives weighted by the value gradient (DDP) where
   /// the stage provides them; false gives the Gauss–Newton (iLQR) step.
   bool second_order_dynamics = true;
+  /// newton: passes of the primal-dual active-set search for the rows active at the step
+  /// (1 = the plain Gauss–Newton step on the current active set).
+  int newton_active_set_passes = 8;
 };
 
 /// Scratch and per-stage data, sized once by setup(); solve() allocates nothing after that.
