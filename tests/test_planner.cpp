@@ -4,6 +4,7 @@
 // tasks, the other discretisations, determinism and random start/goal pairs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -410,15 +411,28 @@ TEST(Planner, SameTaskGivesBitIdenticalResults) {
   EXPECT_EQ(a.inner_iterations, b.inner_iterations);
 }
 
-// Random start/goal pairs inside the limits (seeded): a solve reported converged satisfies every
-// limit at the knots and reaches the goal. The convergence rate is far below the issue's 98 %
-// (docs/planning.md, known gaps): this asserts at least half, and prints the rate.
+// Random start/goal pairs inside the limits (seeded). A pair is feasible when the Delta can be
+// assembled at both ends and the torques that hold start and goal at rest are within the limits
+// (no trajectory can change those); the issue asks for at least 98 of 100 feasible pairs to
+// converge, and none reported converged while violating a limit. The pairs rejected for their
+// holding torque must come back `infeasible`, naming the torque limit, without a solve.
+bool holds_at_rest(const Model& m, const Vector5& q) {
+  DynamicsData dyn(m);
+  Vector5 tau;
+  try {
+    tau = inverse_dynamics(m, dyn, q, Vector5::Zero(), Vector5::Zero());
+  } catch (const mpm::InputError&) {
+    return false;
+  }
+  return (tau.array() <= m.limits.tau_max.array()).all() && (tau.array() >= m.limits.tau_min.array()).all();
+}
+
 TEST(Planner, RandomStartGoalPairs) {
   const Model& m = robot();
   std::mt19937 rng(2026);
-  int converged = 0, total = 0;
-  while (total < 8) {
-    Task t = thesis_case(ThesisCase::time_energy, 20);
+  int converged = 0, total = 0, infeasible_pairs = 0;
+  while (total < 100) {
+    Task t = thesis_case(ThesisCase::time_energy, 15);
     Vector5 a, b;
     for (int i = 0; i < 5; ++i) {
       const double lo = i < 2 ? -2.0 : m.limits.q_min[i] + 0.05, hi = i < 2 ? 2.0 : m.limits.q_max[i] - 0.05;
@@ -434,15 +448,31 @@ TEST(Planner, RandomStartGoalPairs) {
     } catch (const mpm::InputError&) {
       continue;  // a start or goal the Delta cannot assemble: not a pair within the workspace
     }
+    if (!holds_at_rest(m, a) || !holds_at_rest(m, b)) {
+      ++infeasible_pairs;
+      EXPECT_EQ(r.status, "infeasible") << "pair with a holding torque beyond the limits";
+      EXPECT_NE(r.message.find("outside the limits"), std::string::npos) << r.message;
+      EXPECT_EQ(r.inner_iterations, 0);
+      continue;
+    }
     ++total;
     if (r.status == "converged") {
       ++converged;
-      EXPECT_LE(knot_violation(m, r, t.discretisation), 1e-5) << "pair " << total;
+      // The tolerance applies to rows divided by their limit (docs/task-file.md): in physical
+      // units a converged plan may exceed a limit by up to tolerance x that limit (jerk: 50).
+      const Limits& L = m.limits;
+      const double scale = std::max({L.qddd_max.maxCoeff(), L.qdd_max.maxCoeff(), L.qd_max.maxCoeff(),
+                                     L.tau_max.cwiseAbs().maxCoeff(), L.tau_min.cwiseAbs().maxCoeff(), 1.0});
+      EXPECT_LE(knot_violation(m, r, t.discretisation), 1.01 * t.solver.tolerance * scale) << "pair " << total;
       EXPECT_LE((r.knots.back().q - b).cwiseAbs().maxCoeff(), 1e-5) << "pair " << total;
+    } else {
+      std::printf("pair %d: %s (%s)\n", total, r.status.c_str(), r.message.c_str());
     }
   }
-  std::printf("random pairs: %d of %d converged\n", converged, total);
-  EXPECT_GE(converged, total / 2) << converged << " of " << total;
+  std::printf("random pairs: %d of %d feasible pairs converged (%d infeasible pairs rejected)\n", converged,
+              total, infeasible_pairs);
+  EXPECT_GE(converged, 98) << converged << " of " << total;
+  EXPECT_GT(infeasible_pairs, 0);  // the generator does reach the limits it filters
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "mpm/dynamics/dynamics.hpp"
@@ -152,6 +153,42 @@ void find_binding(const Transcription& tr, PlanResult& r) {
   });
 }
 
+/// The torque a state fixed by the task needs: the start (its given rate and, for the
+/// jerk-limited discretisation, acceleration; otherwise at rest it holds against gravity) and a
+/// joint goal, held at rest. No trajectory can change these, so a limit they break makes the task
+/// infeasible before any solve. Returns the first such limit, or an empty string.
+std::string fixed_state_torque_violation(const Model& m, const Task& task) {
+  DynamicsData dyn(m);
+  const Limits& L = m.limits;
+  const bool pl = task.discretisation == Discretisation::piecewise_linear;
+  auto check = [&](const char* what, const Vector5& q, const Vector5& qd, const Vector5& qdd) -> std::string {
+    Vector5 tau;
+    try {
+      tau = inverse_dynamics(m, dyn, q, qd, qdd);
+    } catch (const InputError&) {
+      return "";  // validate_task reports configurations the Delta cannot assemble
+    }
+    for (int j = 0; j < 5; ++j) {
+      if (tau[j] <= L.tau_max[j] + 1e-9 && tau[j] >= L.tau_min[j] - 1e-9) continue;
+      char buf[200];
+      std::snprintf(buf, sizeof buf, "%s needs tau %s = %.6g N m, outside the limits [%.6g, %.6g]", what,
+                    kJointNames[j], tau[j], L.tau_min[j], L.tau_max[j]);
+      return buf;
+    }
+    return "";
+  };
+  const bool start_at_rest = task.start_qd.isZero(0);
+  if (pl || start_at_rest) {
+    const std::string v = check(pl ? "the start state (start.q, start.qd, start.qdd)" : "holding the start (start.q) at rest",
+                                task.start_q, task.start_qd, pl ? task.start_qdd : Vector5::Zero());
+    if (!v.empty()) return v;
+  }
+  if (task.goal.kind == Goal::Kind::joints)
+    return check(pl ? "the goal state (goal.q at rest, goal.qdd)" : "holding the goal (goal.q) at rest", task.goal.q,
+                 Vector5::Zero(), pl ? task.goal.qdd : Vector5::Zero());
+  return "";
+}
+
 }  // namespace
 
 PlanResult plan(const Model& model, const Task& task, const PlanOptions& options) {
@@ -167,7 +204,21 @@ PlanResult plan(const Model& model, const Task& task, const PlanOptions& options
   base.verbose = task.solver.verbose;
   optim::SolverResults res;
   PlanResult r;
-  if (name == "default" || name == "newton" || name == "lbfgs") {
+  const std::string fixed_violation = fixed_state_torque_violation(tr.model, task);
+  if (!fixed_violation.empty()) {
+    // Report the warm start with the status, without a solve that cannot succeed.
+    std::vector<std::unique_ptr<optim::StageData>> datas;
+    for (const auto& stage : tr.problem.stages) datas.push_back(stage->create_data());
+    auto tdata = tr.problem.terminal->create_data();
+    res.us = us0;
+    res.xs.assign(task.N + 1, Eigen::VectorXd());
+    optim::rollout(tr.problem, res.us, res.xs, datas, *tdata);
+    res.status = optim::Status::infeasible;
+    res.message = "infeasible before solving: " + fixed_violation;
+    res.worst_constraint = fixed_violation;
+    for (const auto& d : datas) res.objective += d->cost;
+    r.solver = "none (infeasible task)";
+  } else if (name == "default" || name == "newton" || name == "lbfgs") {
     optim::AlSettings s;
     static_cast<optim::SolverSettings&>(s) = base;
     s.inner = name == "lbfgs" ? optim::InnerSolver::lbfgs : optim::InnerSolver::newton;
