@@ -29,7 +29,7 @@ declare -A CASE_TITLE=([min_time]="case 1, minimum time" [min_energy]="case 2, m
                        [time_energy]="case 3, time and energy 1:1")
 
 STEP=0
-TOTAL=19
+TOTAL=20
 begin() {  # begin DESCRIPTION: the step's line on the terminal, its header in the log
   STEP=$((STEP + 1))
   printf '[%2d/%d] %s ... ' "$STEP" "$TOTAL" "$1"
@@ -109,18 +109,17 @@ result condition_0.001.json "controller, self-motion 0.001 rad/s (condition numb
 result condition_0.0001.json "controller, self-motion 0.0001 rad/s (condition number)" \
   simulate --scenario hold --self-motion 0.0001 --joint-limit-gain 0
 
-# Case 3 through the closed-loop simulator (mpm simulate --trajectory, issue 7 item 5).
+# Case 3 through the closed-loop simulator (mpm simulate --trajectory, issue 7 item 5): on the
+# robot it was planned for (the feedforward is exact: errors at integration accuracy), and on a
+# robot whose platform is 25 % heavier (feedback has to correct the model error).
 CASE3="$OUT/plan_time_energy/trajectory.json"
-if "$MPM" simulate --help 2>/dev/null | grep -q -- "--trajectory"; then
-  begin "case 3 tracked by the closed-loop simulator"
-  echo "\$ mpm simulate --trajectory $CASE3 --out $OUT/tracking_time_energy" >> "$LOG"
-  "$MPM" simulate --trajectory "$CASE3" --out "$OUT/tracking_time_energy" >> "$LOG" 2>&1 \
-    || fail "mpm simulate --trajectory $CASE3"
-  echo "ok"
-else
-  begin "case 3 tracked by the closed-loop simulator"
-  echo "skipped (this mpm has no simulate --trajectory)"
-fi
+run "case 3 tracked by the closed-loop simulator" \
+  "$MPM" simulate --trajectory "$CASE3" --out "$OUT/tracking_time_energy"
+sed 's/^\(  m_p: \)0\.8 /\11.0 /' examples/robots/thesis.yaml > "$OUT/robot_heavy_platform.yaml"
+grep -q '^  m_p: 1.0 ' "$OUT/robot_heavy_platform.yaml" || { begin "heavier-platform robot file"; fail "could not derive it from examples/robots/thesis.yaml"; }
+run "case 3 tracked on a robot with a 25 % heavier platform" \
+  "$MPM" simulate --trajectory "$CASE3" --robot "$OUT/robot_heavy_platform.yaml" --hold 0.5 \
+  --out "$OUT/tracking_heavy_platform"
 
 # The figures (mpm plot = python3 -m mpmplan.plot). A plan that did not converge may hold no
 # trajectory: then it has no figures, and the report says so.
@@ -145,24 +144,14 @@ plot "$OUT/profile.json" profile || fail "the figures of the profile"
 for f in simulate_line simulate_parabola condition_0.001 condition_0.0001; do
   plot "$OUT/$f.json" "$f" || fail "the figures of $f"
 done
-if [ -f "$OUT/tracking_time_energy/tracking.json" ]; then
-  plot "$OUT/tracking_time_energy/tracking.json" tracking_time_energy || fail "the figures of the tracked plan"
-fi
+plot "$OUT/tracking_time_energy/tracking.json" tracking_time_energy || fail "the figures of the tracked plan"
+plot "$OUT/tracking_heavy_platform/tracking.json" tracking_heavy_platform \
+  || fail "the figures of the plan tracked on the heavier robot"
 echo "ok ($(find "$OUT/figures" -name '*.png' | wc -l) figures)"
 
 # The 3D viewer of case 3 (mpm view, issue 7 item 4).
-if "$MPM" --help 2>/dev/null | grep -qE '^ +view '; then
-  if [ -f "$CASE3" ] && grep -q '"t"' "$CASE3"; then
-    run "3D viewer of case 3 (out/viewer.html)" \
-      "$MPM" view "$CASE3" --task examples/tasks/thesis_time_energy.yaml --out "$OUT/viewer.html"
-  else
-    begin "3D viewer of case 3 (out/viewer.html)"
-    echo "skipped (case 3 holds no trajectory)"
-  fi
-else
-  begin "3D viewer of case 3 (out/viewer.html)"
-  echo "skipped (this mpm has no view subcommand)"
-fi
+run "3D viewer of case 3 (out/viewer.html)" \
+  "$MPM" view "$CASE3" --task examples/tasks/thesis_time_energy.yaml --out "$OUT/viewer.html"
 
 begin "report (out/report.html)"
 echo "\$ python3 -m mpmplan.report $OUT" >> "$LOG"
