@@ -35,3 +35,13 @@ add_test(NAME viewer_page
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/viewer/check_viewer_page.py
     --mpm $<TARGET_FILE:mpm_cli> --chromium ${MPM_CHROMIUM})
 set_tests_properties(viewer_page PROPERTIES TIMEOUT 300)
+
+# docs/tutorial.md, followed as a new user would: every sh and python block in order, in a scratch
+# folder laid out like the checkout with `build` linked to this build (tests/tutorial/run_tutorial.py).
+# Needs the Python package (MPM_BUILD_PYTHON, defined after this folder is read: unset means ON).
+if(NOT DEFINED MPM_BUILD_PYTHON OR MPM_BUILD_PYTHON)
+  add_test(NAME tutorial
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tutorial/run_tutorial.py
+      --source ${CMAKE_SOURCE_DIR} --build ${CMAKE_BINARY_DIR})
+  set_tests_properties(tutorial PROPERTIES TIMEOUT 300 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+endif()
