@@ -216,7 +216,9 @@ TEST(Tracking, TorqueExcessAgainstLoweredLimits) {
                             hi_k[4] - low.limits.tau_max[4]);
   for (int j = 2; j < 5; ++j) {
     EXPECT_GE(r.max_torque_excess[j], lower_bound[j] - 1e-6) << "joint " << j;
-    EXPECT_LE(r.max_torque_excess[j], (j == 3 ? 0.3 : 0.4) + 1e-6) << "joint " << j;
+    // Above the 20 kHz envelope by no more than its sampling error and the feedback torque of
+    // the integration error (seen: 2e-6 N m).
+    EXPECT_LE(r.max_torque_excess[j], (j == 3 ? 0.3 : 0.4) + 1e-5) << "joint " << j;
     // Steps are <= 1 ms apart; the torque moves by far less than 0.01 N m between them.
     EXPECT_NEAR(r.max_torque_excess[j], j == 3 ? 0.3 : 0.4, 0.01) << "joint " << j;
   }

@@ -505,8 +505,23 @@ struct AlSolver::Impl {
           if (!forward(alpha)) continue;
           const double trial = merit(us_try, dat_try, *tdat_try);
           if (trial - current <= 1e-4 * alpha * slope) {
+            double best_trial = trial;
+            if (alpha == 1 && st.newton_step_extension > 1) {
+              // Near a saddle of the AL the regularised step is short: extend it while the merit
+              // keeps falling.
+              double best_alpha = 1, last = 1;
+              for (double a = 2; a <= st.newton_step_extension; a *= 2) {
+                last = a;
+                if (!forward(a)) break;
+                const double t = merit(us_try, dat_try, *tdat_try);
+                if (!(t < best_trial)) break;
+                best_trial = t;
+                best_alpha = a;
+              }
+              if (last != best_alpha) forward(best_alpha);  // the trial buffers hold the last try
+            }
             accept_trial();
-            current = trial;
+            current = best_trial;
             accepted = true;
             if (alpha == 1) mu = std::max(mu / 10, st.newton_regularization);
             break;

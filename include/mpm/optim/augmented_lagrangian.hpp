@@ -35,6 +35,9 @@ struct AlSettings : SolverSettings {
   /// newton: passes of the primal-dual active-set search for the rows active at the step
   /// (1 = the plain Gauss–Newton step on the current active set).
   int newton_active_set_passes = 8;
+  /// newton: when the full step is accepted, try 2, 4, ... up to this factor times it while the
+  /// merit keeps falling (near saddles of the AL the regularised step is short); 1 = off.
+  double newton_step_extension = 8;
 };
 
 /// Scratch and per-stage data, sized once by setup(); solve() allocates nothing after that.
