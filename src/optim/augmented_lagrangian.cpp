@@ -45,6 +45,8 @@ struct AlSolver::Impl {
   VectorXd wmN, wdmN;
   // The step of the linearised rollout: dxs[k], dus[k].
   std::vector<VectorXd> dxs, dus;
+  VectorXd c_pred;  // scratch: the linearised rows of one stage
+  long passes_total = 0;
   // Riccati workspace.
   std::vector<MatrixXd> K;
   std::vector<VectorXd> kff;
@@ -134,6 +136,7 @@ struct AlSolver::Impl {
     axx = MatrixXd::Zero(nx, nx);
     VF = MatrixXd::Zero(nx, nx);
     CD = MatrixXd::Zero(std::max(max_nc, problem.terminal->nc()), nx + max_nu);
+    c_pred = VectorXd::Zero(max_nc);
     z = VectorXd::Zero(nu_total);
     z_lb = VectorXd::Zero(nu_total);
     z_ub = VectorXd::Zero(nu_total);
@@ -316,11 +319,12 @@ struct AlSolver::Impl {
     };
     for (int k = 0; k < N; ++k) {
       const StageData& d = *dat[k];
-      const int n_eq = pb->stages[k]->n_eq();
-      for (int i = n_eq; i < d.c.size(); ++i) {
-        const double cp = d.c[i] + d.Cx.row(i).dot(dxs[k]) + d.Cu.row(i).dot(dus[k]);
-        update(lam[k][i], d.c[i], cp, wm[k][i], wdm[k][i]);
-      }
+      const int n_eq = pb->stages[k]->n_eq(), nc = static_cast<int>(d.c.size());
+      auto cp = c_pred.head(nc);  // the linearised rows at the step, as two matrix-vector products
+      cp.noalias() = d.Cx * dxs[k];
+      cp.noalias() += d.Cu * dus[k];
+      cp += d.c;
+      for (int i = n_eq; i < nc; ++i) update(lam[k][i], d.c[i], cp[i], wm[k][i], wdm[k][i]);
       if (bounds_in_al) {
         const StageModel& m = *pb->stages[k];
         for (int j = 0; j < m.nu(); ++j) {
@@ -488,6 +492,7 @@ struct AlSolver::Impl {
         model_from_current();
         for (int pass = 0;; ++pass) {
           if (!regularised_backward(mu, dV1, dV2)) return InnerExit::numerical;
+          ++passes_total;
           linear_rollout();
           slope = directional_derivative();
           if (pass + 1 >= st.newton_active_set_passes || predict_active_set() == 0) break;
@@ -632,6 +637,7 @@ struct AlSolver::Impl {
     res.worst_constraint.clear();
     res.message.clear();
     inner_total = 0;
+    passes_total = 0;
     newton_mu = st.newton_regularization;
     rho = st.penalty_initial;
     double omega = 1 / rho, eta = 1 / std::pow(rho, st.eta_initial_exponent);
@@ -705,6 +711,7 @@ struct AlSolver::Impl {
     res.complementarity = complementarity();
     res.outer_iterations = std::min(outer, st.max_outer_iterations);
     res.inner_iterations = inner_total;
+    log("Riccati passes %.0f over %.0f inner iterations", double(passes_total), double(inner_total));
     res.solve_time_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t_start).count();
     if (status != Status::converged && status != Status::numerical_error) {
       std::string worst;
