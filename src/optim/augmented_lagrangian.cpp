@@ -350,14 +350,13 @@ struct AlSolver::Impl {
   }
 
   // Backward pass with Gauss–Newton AL Hessians; false if Q_uu was not positive definite.
-  bool backward(double mu, double& dV1, double& dV2, bool second_order) {
+  bool backward(double mu, bool second_order) {
     const TerminalModel& tm = *pb->terminal;
     (void)tm;
     Vx.noalias() = tdat->lx + tdat->Cx.transpose() * wmN;
     Vxx = tdat->lxx;
     for (int i = 0; i < wmN.size(); ++i)
       if (wdmN[i] > 0) Vxx.noalias() += wdmN[i] * tdat->Cx.row(i).transpose() * tdat->Cx.row(i);
-    dV1 = dV2 = 0;
     for (int k = N - 1; k >= 0; --k) {
       const StageModel& m = *pb->stages[k];
       const StageData& d = *dat[k];
@@ -422,8 +421,6 @@ struct AlSolver::Impl {
       llt.solveInPlace(K[k]);
       // Value function (with the regularised Quu the expressions stay consistent).
       tmp_u.noalias() = Quu * kff[k];
-      dV1 += kff[k].dot(Qu);
-      dV2 += 0.5 * kff[k].dot(tmp_u);
       Vx = Qx;
       Vx.noalias() += K[k].transpose() * tmp_u;
       Vx.noalias() += K[k].transpose() * Qu;
@@ -442,8 +439,8 @@ struct AlSolver::Impl {
   // until they are. (Falling back to the Gauss–Newton step when the transition's curvature makes
   // Q_uu indefinite was tried: more iterations on the thesis cases, worse optima.) False when mu
   // runs away.
-  bool regularised_backward(double& mu, double& dV1, double& dV2) {
-    while (!backward(mu, dV1, dV2, st.second_order_dynamics)) {
+  bool regularised_backward(double& mu) {
+    while (!backward(mu, st.second_order_dynamics)) {
       mu = std::max(mu * 10, 1e-8);
       if (mu > 1e12) return false;
     }
@@ -488,10 +485,10 @@ struct AlSolver::Impl {
       ++inner_total;
       bool accepted = false;
       for (int attempt = 0; attempt < 12 && !accepted; ++attempt) {
-        double dV1 = 0, dV2 = 0, slope = 0;
+        double slope = 0;  // the AL's directional derivative along the step
         model_from_current();
         for (int pass = 0;; ++pass) {
-          if (!regularised_backward(mu, dV1, dV2)) return InnerExit::numerical;
+          if (!regularised_backward(mu)) return InnerExit::numerical;
           ++passes_total;
           linear_rollout();
           slope = directional_derivative();
@@ -501,7 +498,7 @@ struct AlSolver::Impl {
           // The active-set search can end on a piece whose step is not a descent direction:
           // fall back to the plain step, and stop if that has no descent left either.
           model_from_current();
-          if (!regularised_backward(mu, dV1, dV2)) return InnerExit::numerical;
+          if (!regularised_backward(mu)) return InnerExit::numerical;
           linear_rollout();
           slope = directional_derivative();
           if (slope > -1e-14 * (1 + std::abs(current))) return InnerExit::stalled;
