@@ -66,6 +66,10 @@ add_library(mpm
   src/io/task_yaml.cpp
   src/io/plan_json.cpp
   src/control/tracking.cpp
+  src/learning/anfis.cpp
+  src/learning/nefik.cpp
+  src/planning/dataset.cpp
+  src/planning/online.cpp
   ${CMAKE_BINARY_DIR}/generated/embedded_robot.cpp)
 add_library(mpm::mpm ALIAS mpm)
 set_target_properties(mpm PROPERTIES EXPORT_NAME mpm OUTPUT_NAME mpmplan)
@@ -100,7 +104,8 @@ target_sources(mpm PRIVATE src/io/viewer.cpp ${CMAKE_BINARY_DIR}/generated/viewe
 set_source_files_properties(src/io/viewer.cpp PROPERTIES
   COMPILE_DEFINITIONS "MPM_THREE_JS_DEFAULT=\"${MPM_THREE_JS_DEFAULT}\"")
 
-add_executable(mpm_cli apps/mpm/main.cpp)
+add_executable(mpm_cli apps/mpm/main.cpp apps/mpm/cmd_nefik.cpp apps/mpm/cmd_dataset.cpp
+  apps/mpm/cmd_online.cpp)
 set_target_properties(mpm_cli PROPERTIES OUTPUT_NAME mpm)
 target_link_libraries(mpm_cli PRIVATE mpm nlohmann_json::nlohmann_json CLI11::CLI11 mpm_warnings)
 

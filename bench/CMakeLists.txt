@@ -1,5 +1,5 @@
 find_package(benchmark REQUIRED)
-foreach(name kinematics dynamics)
+foreach(name kinematics dynamics learning dataset online)
   add_executable(bench_${name} timings-${name}.cpp)
   target_link_libraries(bench_${name} PRIVATE mpm benchmark::benchmark mpm_warnings)
 endforeach()

@@ -16,7 +16,8 @@ set(MPM_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
   "Install folder of the mpmplan Python package, relative to CMAKE_INSTALL_PREFIX")
 
 # NO_EXTRAS: no LTO (a slow link on a shared 2-core machine, nothing to gain for thin bindings).
-pybind11_add_module(mpmplan_python MODULE NO_EXTRAS src/module.cpp)
+pybind11_add_module(mpmplan_python MODULE NO_EXTRAS src/module.cpp src/bind_dataset.cpp
+  src/bind_learning.cpp)
 set_target_properties(mpmplan_python PROPERTIES
   OUTPUT_NAME _core
   LIBRARY_OUTPUT_DIRECTORY ${MPM_PYTHON_PACKAGE_DIR})

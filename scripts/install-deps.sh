@@ -8,6 +8,7 @@ PACKAGES=(
   liblbfgspp-dev coinor-libipopt-dev libnlopt-cxx-dev
   python3 python3-dev python3-numpy python3-matplotlib python3-pytest pybind11-dev
   chromium libjs-three
+  libfuzzylite-dev python3-distributed
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -26,61 +26,11 @@
 #include "mpm/control/tracking.hpp"
 #include "mpm/dynamics/dynamics.hpp"
 #include "mpm/trajectory/cycloid.hpp"
+#include "cli_common.hpp"
 
 namespace {
 
-using mpm::InputError;
-
-struct Common {
-  std::string robot;  // empty: the embedded thesis robot
-  bool json = false;
-};
-
-void add_common(CLI::App* sub, Common& c, bool uses_robot = true) {
-  if (uses_robot)
-    sub->add_option("--robot", c.robot, "robot YAML file (default: the embedded thesis robot)");
-  sub->add_flag("--json", c.json, "print exactly one JSON object on stdout");
-}
-
-mpm::Model resolve_model(const Common& c) {
-  return c.robot.empty() ? mpm::default_model() : mpm::load_model(c.robot);
-}
-
-// Finite-value check for numeric options (CLI11 accepts "nan" and "inf" as doubles).
-void require_finite(const std::vector<double>& v, const std::string& name) {
-  for (size_t i = 0; i < v.size(); ++i)
-    if (!std::isfinite(v[i]))
-      throw InputError(name + "[" + std::to_string(i) + "]", "value must be finite");
-}
-
-mpm::Vector5 joints_arg(const std::vector<double>& v, const mpm::Model& model, const std::string& name) {
-  require_finite(v, name);
-  mpm::Vector5 q;
-  for (int i = 0; i < 5; ++i) q[i] = v[i];
-  mpm::check_joint_limits(model, q, name);
-  return q;
-}
-
-mpm::BasePose base_arg(const std::vector<double>& v, const std::string& name) {
-  require_finite(v, name);
-  return {v[0], v[1], v[2]};
-}
-
-void print(const nlohmann::json& j, bool json, const std::function<void()>& text) {
-  if (json)
-    std::cout << j.dump(2) << "\n";
-  else
-    text();
-}
-
-std::string fmt_vec(const nlohmann::json& a) {
-  std::string s = "[";
-  for (size_t i = 0; i < a.size(); ++i) {
-    if (i) s += ", ";
-    s += a[i].is_null() ? "null" : std::to_string(a[i].get<double>());
-  }
-  return s + "]";
-}
+using namespace mpm::cli;
 
 // ---- planning helpers ---------------------------------------------------------------------
 
@@ -110,44 +60,6 @@ int parse_knots(const std::string& text) {
     throw InputError("--N", "expected an integer number of intervals, got '" + text + "'");
   if (n < 2 || n > 100000) throw InputError("--N", "must lie in [2, 100000], got " + text);
   return static_cast<int>(n);
-}
-
-// --out DIR must be an existing folder or creatable: checked before any solve, so that a bad
-// path costs nothing and leaves nothing behind.
-void check_out_dir(const std::string& dir) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  fs::path p = fs::absolute(dir, ec);
-  if (ec) throw InputError("--out " + dir, ec.message());
-  if (fs::exists(p, ec)) {
-    if (!fs::is_directory(p, ec)) throw InputError("--out " + dir, "exists and is not a folder");
-    return;
-  }
-  for (fs::path a = p.parent_path(); !a.empty(); a = a.parent_path()) {
-    if (fs::exists(a, ec)) {
-      if (!fs::is_directory(a, ec))
-        throw InputError("--out " + dir, "cannot create the folder: " + a.string() + " is not a folder");
-      return;
-    }
-    if (a == a.parent_path()) break;
-  }
-}
-
-// Creates DIR and writes the files; nothing is left behind if any step fails.
-void write_outputs(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const bool existed = fs::is_directory(dir, ec);
-  if (!existed && !fs::create_directories(dir, ec) && !fs::is_directory(dir))
-    throw InputError("--out " + dir, "cannot create the folder: " + ec.message());
-  std::vector<std::pair<std::string, std::string>> paths;
-  for (const auto& [name, text] : files) paths.emplace_back((fs::path(dir) / name).string(), text);
-  try {
-    mpm::write_files_atomic(paths);
-  } catch (...) {
-    if (!existed) fs::remove(dir, ec);  // only if empty
-    throw;
-  }
 }
 
 // Task, robot and overrides resolved as SPEC §7 says: --robot over the task's robot over the
@@ -487,6 +399,12 @@ int main(int argc, char** argv) {
   pt_cmd->add_option("--name", pt_args.name, "file-name prefix (default: the result file's name, or its folder's)");
   pt_cmd->add_option("--format", pt_args.format, "comma-separated: png, svg, pdf (default png,svg)");
 
+  // Subcommands defined in their own files (cmd_*.cpp).
+  std::vector<mpm::cli::Command> commands;
+  mpm::cli::add_nefik_command(app, commands);
+  mpm::cli::add_dataset_command(app, commands);
+  mpm::cli::add_online_commands(app, commands);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -504,6 +422,8 @@ int main(int argc, char** argv) {
   }
 
   try {
+    for (const mpm::cli::Command& c : commands)
+      if (*c.app) return c.run();
     if (*model_cmd) {
       const mpm::Model model = resolve_model(model_opt);
       if (model_yaml) {

@@ -938,6 +938,10 @@ const char* const kBatchNote =
 
 }  // namespace
 
+// Defined in their own files (bind_*.cpp).
+void bind_dataset(py::module_& m);
+void bind_learning(py::module_& m);
+
 PYBIND11_MODULE(_core, m) {
   m.doc() = "Bindings of libmpmplan (import the package mpmplan, not this module).";
   static py::exception<InputError> input_error(m, "InputError", PyExc_ValueError);
@@ -1013,4 +1017,6 @@ PYBIND11_MODULE(_core, m) {
         "and samples (a RecordList: samples.t, samples.pose, samples.pose_desired, ...).");
 
   bind_planning(m);
+  bind_dataset(m);
+  bind_learning(m);
 }

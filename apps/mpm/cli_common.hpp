@@ -1,0 +1,124 @@
+#pragma once
+// Helpers shared by the subcommands of `mpm` (main.cpp and the cmd_*.cpp files): the common
+// options, argument checks and all-or-nothing output writing.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "mpm/io/error.hpp"
+#include "mpm/io/json.hpp"
+#include "mpm/io/plan_json.hpp"
+#include "mpm/io/robot_yaml.hpp"
+#include "mpm/kinematics/kinematics.hpp"
+
+namespace mpm::cli {
+
+using mpm::InputError;
+
+struct Common {
+  std::string robot;  // empty: the embedded thesis robot
+  bool json = false;
+};
+
+inline void add_common(CLI::App* sub, Common& c, bool uses_robot = true) {
+  if (uses_robot)
+    sub->add_option("--robot", c.robot, "robot YAML file (default: the embedded thesis robot)");
+  sub->add_flag("--json", c.json, "print exactly one JSON object on stdout");
+}
+
+inline mpm::Model resolve_model(const Common& c) {
+  return c.robot.empty() ? mpm::default_model() : mpm::load_model(c.robot);
+}
+
+// Finite-value check for numeric options (CLI11 accepts "nan" and "inf" as doubles).
+inline void require_finite(const std::vector<double>& v, const std::string& name) {
+  for (size_t i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i]))
+      throw InputError(name + "[" + std::to_string(i) + "]", "value must be finite");
+}
+
+inline mpm::Vector5 joints_arg(const std::vector<double>& v, const mpm::Model& model, const std::string& name) {
+  require_finite(v, name);
+  mpm::Vector5 q;
+  for (int i = 0; i < 5; ++i) q[i] = v[i];
+  mpm::check_joint_limits(model, q, name);
+  return q;
+}
+
+inline mpm::BasePose base_arg(const std::vector<double>& v, const std::string& name) {
+  require_finite(v, name);
+  return {v[0], v[1], v[2]};
+}
+
+inline void print(const nlohmann::json& j, bool json, const std::function<void()>& text) {
+  if (json)
+    std::cout << j.dump(2) << "\n";
+  else
+    text();
+}
+
+inline std::string fmt_vec(const nlohmann::json& a) {
+  std::string s = "[";
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (i) s += ", ";
+    s += a[i].is_null() ? "null" : std::to_string(a[i].get<double>());
+  }
+  return s + "]";
+}
+
+// --out DIR must be an existing folder or creatable: checked before any solve, so that a bad
+// path costs nothing and leaves nothing behind.
+inline void check_out_dir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::path p = fs::absolute(dir, ec);
+  if (ec) throw InputError("--out " + dir, ec.message());
+  if (fs::exists(p, ec)) {
+    if (!fs::is_directory(p, ec)) throw InputError("--out " + dir, "exists and is not a folder");
+    return;
+  }
+  for (fs::path a = p.parent_path(); !a.empty(); a = a.parent_path()) {
+    if (fs::exists(a, ec)) {
+      if (!fs::is_directory(a, ec))
+        throw InputError("--out " + dir, "cannot create the folder: " + a.string() + " is not a folder");
+      return;
+    }
+    if (a == a.parent_path()) break;
+  }
+}
+
+// Creates DIR and writes the files; nothing is left behind if any step fails.
+inline void write_outputs(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const bool existed = fs::is_directory(dir, ec);
+  if (!existed && !fs::create_directories(dir, ec) && !fs::is_directory(dir))
+    throw InputError("--out " + dir, "cannot create the folder: " + ec.message());
+  std::vector<std::pair<std::string, std::string>> paths;
+  for (const auto& [name, text] : files) paths.emplace_back((fs::path(dir) / name).string(), text);
+  try {
+    mpm::write_files_atomic(paths);
+  } catch (...) {
+    if (!existed) fs::remove(dir, ec);  // only if empty
+    throw;
+  }
+}
+
+/// A subcommand defined outside main.cpp: its parsed CLI11 app and what runs it (the exit code).
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+
+/// Registered by main.cpp; each adds its subcommands to `app` (after main's own).
+void add_nefik_command(CLI::App& app, std::vector<Command>& out);    // cmd_nefik.cpp: mpm nefik
+void add_dataset_command(CLI::App& app, std::vector<Command>& out);  // cmd_dataset.cpp: mpm dataset
+void add_online_commands(CLI::App& app, std::vector<Command>& out);  // cmd_online.cpp: mpm train, mpm online
+
+}  // namespace mpm::cli
