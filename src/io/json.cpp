@@ -1,6 +1,8 @@
 #include "mpm/io/json.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -194,6 +196,18 @@ void write_file_atomic(const std::string& path, const std::string& text) {
     fs::remove(tmp, ec);
     throw InputError(path, "cannot rename temporary file: " + ec.message());
   }
+}
+
+std::string model_digest(const Model& model) {
+  const std::string text = model_to_json(model).dump();
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
 }
 
 }  // namespace mpm

@@ -1,6 +1,8 @@
 #pragma once
 /// \file
 /// JSON forms of the library's results (the CLI's --json output, SPEC §7 names).
+#include <string>
+
 #include <nlohmann/json.hpp>
 
 #include "mpm/control/simulation.hpp"
@@ -19,6 +21,10 @@ nlohmann::json json_matrix(const Eigen::Ref<const Eigen::MatrixXd>& m);
 
 /// The resolved robot: `geometry`, `inertia`, `limits` (SPEC §7 field names), `friction`, ...
 nlohmann::json model_to_json(const Model& model);
+
+/// A short fingerprint of the resolved robot (16 hex digits, FNV-1a of model_to_json's dump):
+/// learned models and datasets record it, so that they refuse a robot they were not made for.
+std::string model_digest(const Model& model);
 
 /// `platform`, `pose`, `jacobian`, `jacobian_parallel`, `det_a`, `det_b`, `singularity`,
 /// `condition_number`, `manipulability`, `null_space` (after kinematic_analysis).
