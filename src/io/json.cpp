@@ -3,7 +3,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
