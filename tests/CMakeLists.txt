@@ -45,3 +45,10 @@ if(NOT DEFINED MPM_BUILD_PYTHON OR MPM_BUILD_PYTHON)
       --source ${CMAKE_SOURCE_DIR} --build ${CMAKE_BINARY_DIR})
   set_tests_properties(tutorial PROPERTIES TIMEOUT 300 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endif()
+
+# The ANFIS test loads the FLL export in fuzzylite (Debian's libfuzzylite-dev) and compares.
+if(TARGET test_anfis)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(FUZZYLITE REQUIRED IMPORTED_TARGET fuzzylite)
+  target_link_libraries(test_anfis PRIVATE PkgConfig::FUZZYLITE)
+endif()

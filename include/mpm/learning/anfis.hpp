@@ -127,4 +127,14 @@ Anfis load_anfis(const std::string& path);
 /// that fuzzylite computes the same outputs from unscaled inputs.
 std::string anfis_to_fll(const Anfis& anfis, const std::string& engine_name = "mpmplan");
 
+/// Premise parameter vector order used below (and by training): rule-major, rule r contributing
+/// [c_r1..c_rn, w_r1..w_rn] (Gaussian) or [c_r1..c_rn, a_r1..a_rn, b_r1..b_rn] (bell), scaled units.
+/// Jacobian (outputs x premise parameters) of the unscaled outputs at x, consequents fixed.
+void premise_jacobian(const Anfis& anfis, AnfisWorkspace& ws, const Eigen::Ref<const Eigen::VectorXd>& x,
+                      Eigen::MatrixXd& jacobian);
+/// Gradient wrt the premises (consequents fixed) of the training objective
+/// E = sum_k ||ys_k - ANFIS_scaled(xs_k)||^2 over the samples X (rows) -> Y, in scaled outputs:
+/// the batch code path of hybrid and LM training, exposed for tests.
+Eigen::VectorXd premise_gradient(const Anfis& anfis, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y);
+
 }  // namespace mpm::learning
