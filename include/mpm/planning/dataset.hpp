@@ -55,9 +55,37 @@ DatasetRecord solve_dataset_record(const Model& model, const DatasetOptions& opt
 
 /// Solves this shard's records on options.threads threads; `progress(done, total)` is called
 /// from the calling thread (may be empty). Records already in `existing` (resume) are kept.
+/// `on_record` (may be empty) is called from the calling thread with each newly solved record,
+/// in the order they finish (the CLI appends them to FILE.partial).
 Dataset generate_dataset(const Model& model, const DatasetOptions& options,
                          const std::function<void(int, int)>& progress = {},
-                         const std::vector<DatasetRecord>& existing = {});
+                         const std::vector<DatasetRecord>& existing = {},
+                         const std::function<void(const DatasetRecord&)>& on_record = {});
+
+/// Throws InputError ("count", "shard", "N", "threads", "sample_min"...) for options no run
+/// can use: count < 1, shard not 0 <= K < M, N < 2, threads < 0, an empty or non-finite box.
+void check_dataset_options(const DatasetOptions& options);
+
+/// The sampling box with its NaN entries resolved: [q_min + margin, q_max - margin] of the model
+/// (margin 0.05 rad). Throws InputError if an entry stays non-finite or empty.
+void dataset_sample_box(const Model& model, const DatasetOptions& options, Vector5& lo, Vector5& hi);
+
+/// The seed of record `index`'s `redraw`-th pair: SplitMix64 of (seed, index, redraw).
+std::uint64_t dataset_pair_seed(std::uint64_t seed, int index, int redraw);
+/// The `redraw`-th candidate pair of record `index`: ten uniforms (x >> 11) 2^-53 of a
+/// std::mt19937_64 seeded by dataset_pair_seed, start then goal, mapped onto [lo, hi].
+void dataset_pair(std::uint64_t seed, int index, int redraw, const Vector5& lo, const Vector5& hi,
+                  Vector5& start, Vector5& goal);
+
+/// The record indices of this shard: index % shard_count == shard_index, below count.
+std::vector<int> dataset_shard_indices(const DatasetOptions& options);
+
+/// Objective weights from a name: "time-energy" (thesis case 3), "time" (case 1), "energy"
+/// (case 2), or "W_T,W_U": w_t = W_T and U = W_U I. Throws InputError("weights", ...).
+Weights dataset_weights(const std::string& spec);
+
+/// The options of a header (dataset_header_json's "options" member, inverse of that writer).
+DatasetOptions dataset_options_from_json(const nlohmann::json& header, const std::string& source);
 
 nlohmann::json dataset_header_json(const Model& model, const DatasetOptions& options);
 nlohmann::json dataset_record_to_json(const DatasetRecord& record);
@@ -68,5 +96,18 @@ DatasetRecord dataset_record_from_json(const nlohmann::json& j, const std::strin
 Dataset read_dataset(const std::string& path);
 /// Writes atomically (temp file + rename), records sorted by index.
 void write_dataset(const Dataset& data, const std::string& path);
+/// The file's text: the header line, then one line per record (sorted by index).
+std::string dataset_text(const Dataset& data);
+
+/// The records of an interrupted run's FILE.partial whose header equals `header`: every complete
+/// line up to the first that is cut short or unreadable (a kill can only damage the last one).
+/// A missing file or one without a complete header line gives no records. Throws InputError if
+/// the header differs (another seed, options or robot).
+std::vector<DatasetRecord> read_dataset_partial(const std::string& path, const nlohmann::json& header);
+
+/// The union of shards (sources name them in messages): same robot digest and options except
+/// the shard; every index 0 .. count-1 exactly once. The result is the single run's dataset
+/// (shard 0/1), so that write_dataset gives the same bytes.
+Dataset merge_datasets(const std::vector<Dataset>& shards, const std::vector<std::string>& sources);
 
 }  // namespace mpm::planning
