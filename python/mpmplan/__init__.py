@@ -52,6 +52,8 @@ from ._core import (
     thesis_case,
 )
 from ._records import Record, RecordList
+from .online import OnlinePlanner, online  # docs/online.md
+from .dataset import Dataset, dataset, read_dataset  # docs/dataset.md
 
 __version__ = "0.1.0"
 
