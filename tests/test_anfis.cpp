@@ -333,6 +333,11 @@ TEST(Anfis, MalformedJsonIsRejectedNamingFileAndKey) {
 }
 
 TEST(Anfis, FuzzyliteEvaluatesTheFllExportIdentically) {
+  // fuzzylite drops every rule whose activation is not above its macheps (1e-6 by default), which
+  // moves the output by up to ~1e-3 where only weakly firing rules cover x; ANFIS keeps them all.
+  // macheps is a library-wide setting, not part of an FLL file (docs/anfis.md).
+  const fl::scalar default_macheps = fl::fuzzylite::macheps();
+  fl::fuzzylite::setMachEps(0.0);
   for (MembershipShape shape : {MembershipShape::gaussian, MembershipShape::generalized_bell}) {
     // Inputs with very different units, so that folding the scaling in is exercised.
     Eigen::MatrixXd X = uniform_samples(300, 3, 0, 1, 31);
@@ -376,6 +381,7 @@ TEST(Anfis, FuzzyliteEvaluatesTheFllExportIdentically) {
                 anfis.rules(), worst);
     EXPECT_LT(worst, 1e-9);
   }
+  fl::fuzzylite::setMachEps(default_macheps);
 }
 
 TEST(Anfis, SubtractiveClusteringFindsSeparatedBlobs) {
@@ -434,6 +440,38 @@ TEST(Anfis, DomainAndFiringFlagExtrapolation) {
   EXPECT_GT(firing_inside, 0.1);
   EXPECT_LT(ws.max_firing, 1e-6);
   EXPECT_TRUE(ws.output.allFinite());  // normalised in log space: no 0/0 far away
+}
+
+// The two sizes the planners need, briefly (20 epochs): timings are printed, not asserted.
+TEST(Anfis, TrainsPlannerSizedProblems) {
+  struct Case {
+    int samples, inputs, outputs;
+    double radius;
+    bool cluster_outputs;
+  };
+  for (const Case c : {Case{1000, 8, 41, 0.75, false}, Case{10000, 3, 3, 0.5, true}}) {
+    const Eigen::MatrixXd X = uniform_samples(c.samples, c.inputs, -1, 1, 51);
+    const Eigen::MatrixXd W = uniform_samples(c.outputs, c.inputs, -1, 1, 52);
+    // Smooth ridge functions y_o = sin(z), z = w_o . x (+ 0.3 z^2 on every third output).
+    // Gentler in 8-D (z / 2): 700 training samples cannot pin down many local planes on a fast sine.
+    Eigen::MatrixXd Y = (c.inputs == 8 ? 0.5 : 1.0) * X * W.transpose();
+    for (Eigen::Index k = 0; k < Y.rows(); ++k)
+      for (Eigen::Index o = 0; o < Y.cols(); ++o)
+        Y(k, o) = std::sin(Y(k, o)) + (o % 3 == 0 ? 0.3 * Y(k, o) * Y(k, o) : 0.0);
+    TrainOptions opt;
+    opt.clustering.radius = c.radius;
+    opt.cluster_outputs = c.cluster_outputs;
+    opt.max_epochs = 20;
+    TrainReport rep;
+    mpm::learning::train_anfis(X, Y, opt, &rep);
+    std::printf("[ %d x %d -> %d ] %d rules, %d epochs: train RMSE %.3g -> %.3g, test %.3g, %.2f s\n", c.samples,
+                c.inputs, c.outputs, rep.rules, rep.epochs, rep.train_history.front(), rep.train_rmse, rep.test_rmse,
+                rep.seconds);
+    EXPECT_GE(rep.rules, 10);
+    EXPECT_LE(rep.rules, 80);
+    EXPECT_LT(rep.train_rmse, 0.9 * rep.train_history.front());
+    EXPECT_LT(rep.test_rmse, c.inputs == 3 ? 2e-3 : 0.05);  // outputs' spread (std): 0.41 and 0.53
+  }
 }
 
 TEST(Anfis, BadTrainingInputIsRejected) {
