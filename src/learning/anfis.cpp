@@ -111,9 +111,18 @@ bool solve_consequents(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Ys, doub
   AtA.setZero(M, M);
   AtA.selfadjointView<Eigen::Lower>().rankUpdate(A.transpose());
   AtA.diagonal().array() += ridge * static_cast<double>(A.rows());
+  const Eigen::MatrixXd AtY = A.transpose() * Ys;
   Eigen::LDLT<Eigen::MatrixXd> ldlt(AtA);
+  if (ldlt.info() == Eigen::Success) {
+    P = ldlt.solve(AtY);
+    if (P.allFinite()) return true;
+  }
+  // Singular (a rule that no sample fires, with ridge 0): retry with a ridge of 1e-10 of the
+  // mean diagonal rather than fail.
+  AtA.diagonal().array() += 1e-10 * std::max(AtA.diagonal().mean(), 1e-300);
+  ldlt.compute(AtA);
   if (ldlt.info() != Eigen::Success) return false;
-  P = ldlt.solve(A.transpose() * Ys);
+  P = ldlt.solve(AtY);
   return P.allFinite();
 }
 
@@ -476,6 +485,7 @@ Anfis train_anfis(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Trai
   double step = opt.step_size, damping = opt.lm_damping;
   std::vector<double> sse_history;
   double sse = sse_of(prem, P);
+  if (!std::isfinite(sse)) throw std::invalid_argument("train_anfis: the consequent least squares failed (raise ridge)");
   rep.stop_reason = "max_epochs";
   for (int epoch = 0; epoch < opt.max_epochs; ++epoch) {
     // State: premises `prem`, consequents P = LS(prem), training SSE `sse`, forward buffers WN/A.
