@@ -568,6 +568,18 @@ Anfis train_anfis(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Trai
             prem = trial;
             P = P_trial;
             sse = trial_sse;
+            // The Gauss–Newton model holds the consequents fixed while the least squares
+            // re-solves them, so accepted steps tend to be short: extend (2x, 4x, ...) while
+            // the error keeps falling.
+            for (double stretch = 2; stretch <= 16; stretch *= 2) {
+              unpack(theta + stretch * delta, opt.shape, trial);
+              const double longer_sse = sse_of(trial, P_trial);
+              if (!(longer_sse < sse)) break;
+              prem = trial;
+              P = P_trial;
+              sse = longer_sse;
+            }
+            sse_of(prem, P);  // the forward buffers of the kept premises
             damping = std::max(damping * 0.1, 1e-12);
             improved = true;
             break;
