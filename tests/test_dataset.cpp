@@ -425,6 +425,10 @@ TEST(DatasetCli, BadInputExits2AndLeavesNoFile) {
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"dataset", "--count", "0", "--out", out}, "--count"},
       {{"dataset", "--count", "-3", "--out", out}, "--count"},
+      {{"dataset", "--count", "2.5", "--out", out}, "--count"},
+      {{"dataset", "--count", "4", "--seed", "-1", "--out", out}, "--seed"},
+      {{"dataset", "--count", "4", "--threads", "x", "--out", out}, "--threads"},
+      {{"dataset", "--count", "4", "--time-limit", "0", "--out", out}, "--time-limit"},
       {{"dataset", "--count", "4", "--shard", "2/2", "--out", out}, "--shard"},
       {{"dataset", "--count", "4", "--shard", "1-2", "--out", out}, "--shard"},
       {{"dataset", "--count", "4", "--shard", "/2", "--out", out}, "--shard"},

@@ -25,19 +25,49 @@ using mpm::planning::Dataset;
 using mpm::planning::DatasetOptions;
 using mpm::planning::DatasetRecord;
 
-constexpr int kNotGiven = std::numeric_limits<int>::min();
-
+// Numbers are taken as text and parsed here, so that "abc", "2.5" or "-1" get our message and
+// exit code 2 like every other bad input (CLI11's own conversion errors have other codes).
 struct DatasetArgs {
-  int count = kNotGiven;
-  std::uint64_t seed = 1;
+  std::string count;  // empty: not given
+  std::string seed = "1";
   std::string out;
   std::string shard = "0/1";
-  int threads = 0;
-  int N = 20;
+  std::string threads = "0";
+  std::string N = "20";
   std::string weights = "time-energy";
-  double time_limit = 60;
+  std::string time_limit = "60";
   Common common;
 };
+
+// A whole decimal integer in [lo, hi].
+long long parse_integer(const std::string& text, const std::string& name, long long lo, long long hi) {
+  size_t used = 0;
+  long long v = 0;
+  try {
+    v = std::stoll(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size())
+    throw InputError(name, "expected an integer, got '" + text + "'");
+  if (v < lo || v > hi)
+    throw InputError(name, "must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + text);
+  return v;
+}
+
+std::uint64_t parse_seed(const std::string& text) {
+  size_t used = 0;
+  unsigned long long v = 0;
+  const bool digits = !text.empty() && std::isdigit(static_cast<unsigned char>(text[0]));
+  try {
+    if (digits) v = std::stoull(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (!digits || used != text.size())
+    throw InputError("--seed", "expected an integer in [0, 2^64 - 1], got '" + text + "'");
+  return v;
+}
 
 struct MergeArgs {
   std::string out;
@@ -123,25 +153,30 @@ std::string counts_text(const nlohmann::json& counts) {
 }
 
 int run_dataset(const DatasetArgs& a) {
-  if (a.count == kNotGiven) throw InputError("--count", "required: the number of records (>= 1)");
-  if (a.count < 1) throw InputError("--count", "must be at least 1, got " + std::to_string(a.count));
-  if (a.out.empty()) throw InputError("--out", "required: the dataset file to write (JSON Lines)");
-  if (a.N < 2 || a.N > 100000) throw InputError("--N", "must lie in [2, 100000], got " + std::to_string(a.N));
-  if (a.threads < 0) throw InputError("--threads", "must be >= 0 (0: every core), got " + std::to_string(a.threads));
-  if (!std::isfinite(a.time_limit) || !(a.time_limit > 0))
-    throw InputError("--time-limit", "must be a positive number of seconds, got " + std::to_string(a.time_limit));
+  if (a.count.empty()) throw InputError("--count", "required: the number of records (>= 1)");
   DatasetOptions o = mpm::planning::default_dataset_options();
-  o.count = a.count;
-  o.seed = a.seed;
-  o.N = a.N;
-  o.threads = a.threads;
+  o.count = static_cast<int>(parse_integer(a.count, "--count", 1, std::numeric_limits<int>::max()));
+  if (a.out.empty()) throw InputError("--out", "required: the dataset file to write (JSON Lines)");
+  o.seed = parse_seed(a.seed);
+  o.N = static_cast<int>(parse_integer(a.N, "--N", 2, 100000));
+  o.threads = static_cast<int>(parse_integer(a.threads, "--threads", 0, 4096));
+  double time_limit = 0;
+  try {
+    size_t used = 0;
+    time_limit = std::stod(a.time_limit, &used);
+    if (used != a.time_limit.size()) time_limit = 0;
+  } catch (const std::exception&) {
+    time_limit = 0;
+  }
+  if (!std::isfinite(time_limit) || !(time_limit > 0))
+    throw InputError("--time-limit", "must be a positive number of seconds, got '" + a.time_limit + "'");
   std::tie(o.shard_index, o.shard_count) = parse_shard(a.shard);
   try {
     o.weights = mpm::planning::dataset_weights(a.weights);
   } catch (const InputError& e) {
     throw InputError("--weights", e.what() + e.input().size() + 2);
   }
-  o.solver.time_limit = a.time_limit;
+  o.solver.time_limit = time_limit;
   check_out_file(a.out);
   const mpm::Model model = resolve_model(a.common);
   const nlohmann::json header = mpm::planning::dataset_header_json(model, o);
@@ -236,16 +271,16 @@ void add_dataset_command(CLI::App& app, std::vector<Command>& out) {
   auto margs = std::make_shared<MergeArgs>();
   CLI::App* ds = app.add_subcommand(
       "dataset", "solve random start/goal pairs into a dataset of optimal trajectories (docs/dataset.md)");
-  ds->add_option("--count", args->count, "number of records of the whole dataset (all shards)");
-  ds->add_option("--seed", args->seed, "seed: record i depends only on (seed, i) (default 1)");
+  ds->add_option("--count", args->count, "number of records of the whole dataset (all shards)")->type_name("INT");
+  ds->add_option("--seed", args->seed, "seed: record i depends only on (seed, i) (default 1)")->type_name("UINT");
   ds->add_option("--out", args->out,
                  "dataset file (JSON Lines), written at the end; FILE.partial holds finished records meanwhile");
   ds->add_option("--shard", args->shard, "K/M: solve the records i with i % M == K (default 0/1)");
-  ds->add_option("--threads", args->threads, "solver threads (default 0: every core)");
-  ds->add_option("--N", args->N, "intervals of each solve (default 20)");
+  ds->add_option("--threads", args->threads, "solver threads (default 0: every core)")->type_name("INT");
+  ds->add_option("--N", args->N, "intervals of each solve (default 20)")->type_name("INT");
   ds->add_option("--weights", args->weights,
                  "time-energy (thesis case 3, default), time, energy, or W_T,W_U (w_t and U = W_U I)");
-  ds->add_option("--time-limit", args->time_limit, "seconds per solve (default 60)");
+  ds->add_option("--time-limit", args->time_limit, "seconds per solve (default 60)")->type_name("SECONDS");
   add_common(ds, args->common);
   ds->require_subcommand(0, 1);
 
