@@ -2,6 +2,8 @@ find_package(benchmark REQUIRED)
 foreach(name kinematics dynamics learning dataset online)
   add_executable(bench_${name} timings-${name}.cpp)
   target_link_libraries(bench_${name} PRIVATE mpm benchmark::benchmark mpm_warnings)
+  # Shipped models (examples/models) are found relative to the source tree.
+  target_compile_definitions(bench_${name} PRIVATE MPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endforeach()
 
 # Solver race of the planner (not Google Benchmark: whole solves of seconds, one JSON report).

@@ -16,6 +16,7 @@
 #include "mpm/io/plan_json.hpp"
 #include "mpm/io/robot_yaml.hpp"
 #include "mpm/kinematics/kinematics.hpp"
+#include "mpm/planning/planner.hpp"
 
 namespace mpm::cli {
 
@@ -108,6 +109,28 @@ inline void write_outputs(const std::string& dir, const std::vector<std::pair<st
     if (!existed) fs::remove(dir, ec);  // only if empty
     throw;
   }
+}
+
+/// The human summary of a plan result (mpm plan, mpm online without --json).
+inline void print_plan_summary(const mpm::planning::PlanResult& r) {
+  std::cout << "status:        " << r.status << (r.message.empty() ? "" : " (" + r.message + ")") << "\n"
+            << "solver:        " << r.solver << ", " << r.discretisation << ", N = "
+            << (r.knots.empty() ? 0 : r.knots.size() - 1) << "\n"
+            << "duration:      " << r.duration << " s" << (r.duration_at_max ? " (capped: every h at h_max)" : "")
+            << "\n"
+            << "objective:     " << r.objective.total << " (time " << r.objective.time << ", energy "
+            << r.objective.energy << ", kinetic " << r.objective.kinetic << ", singularity "
+            << r.objective.singularity << ")\n"
+            << "max violation: " << r.max_violation
+            << (r.worst_violation.empty() ? "" : " (" + r.worst_violation + ")") << "; at the knots "
+            << r.max_violation_knots << "\n"
+            << "solve time:    " << r.solve_time_ms << " ms, " << r.outer_iterations << " outer / "
+            << r.inner_iterations << " inner iterations\n"
+            << "binding:       ";
+  if (r.binding.empty()) std::cout << "none";
+  for (size_t i = 0; i < r.binding.size(); ++i)
+    std::cout << (i ? ", " : "") << r.binding[i].name << " (" << r.binding[i].knots << ")";
+  std::cout << "\n";
 }
 
 /// A subcommand defined outside main.cpp: its parsed CLI11 app and what runs it (the exit code).

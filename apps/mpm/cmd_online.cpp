@@ -1,6 +1,140 @@
 // mpm train, mpm online — the AL-ANFIS online planner (docs/online.md).
+#include <cstdio>
+
 #include "cli_common.hpp"
+#include "mpm/planning/dataset.hpp"
+#include "mpm/planning/online.hpp"
 
 namespace mpm::cli {
-void add_online_commands(CLI::App& /*app*/, std::vector<Command>& /*out*/) {}
+
+namespace {
+
+struct TrainArgs {
+  Common common;
+  std::string data, out;
+  int basis = 8;
+  double radius = 0.5;
+  int epochs = 100;
+  std::string method = "hybrid";
+  double test_fraction = 0.15;
+};
+
+struct OnlineArgs {
+  Common common;
+  std::string model, out;
+  std::vector<double> from, to, base{0, 0, 0};
+  double rate = 1000;
+  int dense = mpm::planning::OnlineOptions{}.dense_samples;
+  double max_time_scale = mpm::planning::OnlineOptions{}.max_time_scale;
+};
+
+int run_train(const TrainArgs& a) {
+  namespace pl = mpm::planning;
+  if (a.out.empty()) throw InputError("--out", "a model file is required");
+  const mpm::Model model = resolve_model(a.common);
+  if (!(a.radius > 0 && a.radius <= 2)) throw InputError("--radius", "expected a clustering radius in (0, 2]");
+  if (a.epochs < 0 || a.epochs > 100000) throw InputError("--epochs", "expected 0 to 100000");
+  pl::OnlineTrainOptions opt;
+  opt.basis_functions = a.basis;
+  opt.test_fraction = a.test_fraction;
+  opt.anfis.clustering.radius = a.radius;
+  opt.anfis.max_epochs = a.epochs;
+  if (a.method == "hybrid")
+    opt.anfis.method = mpm::learning::TrainingMethod::hybrid;
+  else if (a.method == "lm")
+    opt.anfis.method = mpm::learning::TrainingMethod::levenberg_marquardt;
+  else
+    throw InputError("--method", "expected hybrid or lm, got \"" + a.method + "\"");
+  // The model file must be writable before hours of training: probe its folder.
+  {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::path parent = fs::absolute(a.out, ec).parent_path();
+    if (!fs::is_directory(parent, ec)) throw InputError("--out " + a.out, "its folder does not exist");
+    if (fs::is_directory(a.out, ec)) throw InputError("--out " + a.out, "is a folder, expected a file name");
+  }
+  const pl::Dataset data = pl::read_dataset(a.data);
+  pl::OnlineAccuracy acc;
+  const pl::OnlineModel om = pl::train_online_model(model, data, opt, &acc);
+  pl::save_online_model(om, a.out);
+  nlohmann::json j = om.training;
+  j["model"] = a.out;
+  j["anfis_rules"] = om.anfis.rules();
+  j["anfis_parameters"] = om.anfis.parameters();
+  print(j, a.common.json, [&] {
+    std::printf("trained on %d pairs (%d held out): %d rules, %d parameters, %.1f s\n",
+                j["train_pairs"].get<int>(), j["test_pairs"].get<int>(), om.anfis.rules(), om.anfis.parameters(),
+                j["seconds"].get<double>());
+    std::printf("held-out pairs: joint RMSE mean %.4g rad (p95 %.4g, max %.4g), cost ratio mean %.4f (max %.4f)\n",
+                acc.joint_rmse_mean, acc.joint_rmse_p95, acc.joint_rmse_max, acc.cost_ratio_mean, acc.cost_ratio_max);
+    std::printf("  %d scaled, %d out of domain, %d not converged; the basis alone: %.4g rad\n", acc.scaled,
+                acc.out_of_domain, acc.not_converged, acc.projection_rmse_mean);
+    std::printf("model written to %s\n", a.out.c_str());
+  });
+  return 0;
+}
+
+int run_online(const OnlineArgs& a) {
+  namespace pl = mpm::planning;
+  if (!std::isfinite(a.rate) || !(a.rate > 0) || a.rate > 1e6)
+    throw InputError("--rate", "must be a sampling rate in (0, 1e6] Hz");
+  if (a.dense < 0 || a.dense > 1000) throw InputError("--dense", "expected 0 to 1000 samples per interval");
+  if (!(a.max_time_scale >= 1 && a.max_time_scale <= 1e3)) throw InputError("--max-time-scale", "expected 1 to 1000");
+  if (!a.out.empty()) check_out_dir(a.out);
+  const mpm::Model model = resolve_model(a.common);
+  const mpm::Vector5 q0 = joints_arg(a.from, model, "--from"), qT = joints_arg(a.to, model, "--to");
+  const mpm::BasePose base = base_arg(a.base, "--base");
+  const pl::OnlineModel om = pl::load_online_model(a.model);
+  pl::OnlineWorkspace ws(om);
+  pl::OnlineOptions opt;
+  opt.dense_samples = a.dense;
+  opt.max_time_scale = a.max_time_scale;
+  const pl::OnlineResult r = pl::online_plan(model, om, ws, q0, qT, base, opt);
+  const nlohmann::json j = mpm::planning::online_result_to_json(r, a.model);
+  if (!a.out.empty()) {
+    const std::string samples =
+        r.plan.knots.size() >= 2 ? mpm::samples_csv(pl::sample_plan(model, r.plan, a.rate)) : mpm::plan_csv_header();
+    write_outputs(a.out, {{"trajectory.json", j.dump(2) + "\n"}, {"knots.csv", mpm::knots_csv(r.plan)},
+                          {"samples.csv", samples}});
+  }
+  print(j, a.common.json, [&] {
+    print_plan_summary(r.plan);
+    std::printf("online:        predicted T %.4g s, stretched x%.4g%s, residual x%.3g, %s; %.1f us (prediction %.1f us)\n",
+                r.predicted_duration, r.time_scale, r.scaled ? (" by " + r.scaled_by).c_str() : "",
+                r.residual_scale, r.in_domain ? "inside the training domain" : r.domain_message.c_str(), r.total_us,
+                r.predict_us);
+  });
+  return r.plan.status == "converged" ? 0 : 1;
+}
+
+}  // namespace
+
+void add_online_commands(CLI::App& app, std::vector<Command>& out) {
+  auto ta = std::make_shared<TrainArgs>();
+  CLI::App* tr = app.add_subcommand(
+      "train", "train the AL-ANFIS online planner on a dataset of optimal trajectories (mpm dataset)");
+  add_common(tr, ta->common);
+  tr->add_option("--data", ta->data, "dataset file written by mpm dataset")->required();
+  tr->add_option("--out", ta->out, "model file to write (JSON, atomically)")->required();
+  tr->add_option("--basis", ta->basis, "shape functions per joint (default 8)");
+  tr->add_option("--radius", ta->radius, "subtractive-clustering radius (default 0.5): smaller, more rules");
+  tr->add_option("--epochs", ta->epochs, "ANFIS training epochs (default 100; early stopping on validation)");
+  tr->add_option("--method", ta->method, "ANFIS training: hybrid (default) or lm");
+  tr->add_option("--test-fraction", ta->test_fraction, "records held out for the accuracy report (default 0.15)");
+  out.push_back({tr, [ta] { return run_train(*ta); }});
+
+  auto oa = std::make_shared<OnlineArgs>();
+  CLI::App* on = app.add_subcommand("online", "plan start -> goal in microseconds with a trained online model");
+  add_common(on, oa->common);
+  on->add_option("--model", oa->model, "model file written by mpm train")->required();
+  on->add_option("--from", oa->from, "start joints thL thR th1 th2 th3 (rad)")->required()->expected(5);
+  on->add_option("--to", oa->to, "goal joints thL thR th1 th2 th3 (rad), reached at rest")->required()->expected(5);
+  on->add_option("--base", oa->base, "start base pose x y phi (default 0 0 0)")->expected(3);
+  on->add_option("--out", oa->out, "folder for trajectory.json, knots.csv, samples.csv (all or none)");
+  on->add_option("--rate", oa->rate, "samples.csv rate in Hz (default 1000)");
+  on->add_option("--dense", oa->dense, "limit checks per interval besides the knots (default 4)");
+  on->add_option("--max-time-scale", oa->max_time_scale, "largest duration stretch before infeasible (default 20)");
+  out.push_back({on, [oa] { return run_online(*oa); }});
+}
+
 }  // namespace mpm::cli

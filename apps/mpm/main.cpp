@@ -99,27 +99,6 @@ void add_plan_args(CLI::App* sub, PlanArgs& a, const std::string& out_files) {
                                       "; written only after a solve, all or none");
 }
 
-void print_plan_summary(const mpm::planning::PlanResult& r) {
-  std::cout << "status:        " << r.status << (r.message.empty() ? "" : " (" + r.message + ")") << "\n"
-            << "solver:        " << r.solver << ", " << r.discretisation << ", N = "
-            << (r.knots.empty() ? 0 : r.knots.size() - 1) << "\n"
-            << "duration:      " << r.duration << " s" << (r.duration_at_max ? " (capped: every h at h_max)" : "")
-            << "\n"
-            << "objective:     " << r.objective.total << " (time " << r.objective.time << ", energy "
-            << r.objective.energy << ", kinetic " << r.objective.kinetic << ", singularity "
-            << r.objective.singularity << ")\n"
-            << "max violation: " << r.max_violation
-            << (r.worst_violation.empty() ? "" : " (" + r.worst_violation + ")") << "; at the knots "
-            << r.max_violation_knots << "\n"
-            << "solve time:    " << r.solve_time_ms << " ms, " << r.outer_iterations << " outer / "
-            << r.inner_iterations << " inner iterations\n"
-            << "binding:       ";
-  if (r.binding.empty()) std::cout << "none";
-  for (size_t i = 0; i < r.binding.size(); ++i)
-    std::cout << (i ? ", " : "") << r.binding[i].name << " (" << r.binding[i].knots << ")";
-  std::cout << "\n";
-}
-
 // ---- mpm plot --------------------------------------------------------------------------------
 // The figures are drawn by the Python package (python/mpmplan/plot.py, docs/figures.md): this
 // finds the package next to the executable (build tree <build>/python, installed

@@ -64,6 +64,7 @@ __all__ = [
     "inverse_dynamics_derivatives", "jacobian_derivatives", "joint_names", "load_model", "load_result",
     "load_task", "mass_matrix", "model_from_yaml", "pareto", "plan", "profile", "sample_plan", "simulate",
     "solver_names", "task_from_dict", "task_from_yaml", "thesis_case", "as_task",
+    "Dataset", "dataset", "read_dataset", "OnlinePlanner", "online",
 ]
 
 

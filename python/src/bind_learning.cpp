@@ -1,6 +1,72 @@
-// Python bindings: learning (docs/python.md, docs/online.md).
+// Python bindings: the online planner (docs/python.md, docs/online.md).
 #include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mpm/io/error.hpp"
+#include "mpm/io/json.hpp"
+#include "mpm/io/robot_yaml.hpp"
+#include "mpm/model/model.hpp"
+#include "mpm/planning/online.hpp"
+#include "records.hpp"
 
 namespace py = pybind11;
 
-void bind_learning(py::module_& /*m*/) {}
+namespace {
+
+// A loaded model with its workspace: queries reuse the buffers (one query at a time per object).
+struct OnlinePlanner {
+  std::string path;
+  mpm::planning::OnlineModel model;
+  std::unique_ptr<mpm::planning::OnlineWorkspace> ws;
+};
+
+mpm::Vector5 vector5(const std::vector<double>& v, const std::string& name) {
+  if (v.size() != 5) throw mpm::InputError(name, "expected 5 joint angles [thL, thR, th1, th2, th3]");
+  mpm::Vector5 q;
+  for (int i = 0; i < 5; ++i) {
+    if (!std::isfinite(v[i])) throw mpm::InputError(name + "[" + std::to_string(i) + "]", "value must be finite");
+    q[i] = v[i];
+  }
+  return q;
+}
+
+}  // namespace
+
+void bind_learning(py::module_& m) {
+  py::class_<OnlinePlanner>(m, "OnlinePlanner",
+                            "A trained AL-ANFIS online planner (a model file of `mpm train`); see online().")
+      .def(py::init([](const std::string& path) {
+             auto p = std::make_unique<OnlinePlanner>();
+             p->path = path;
+             p->model = mpm::planning::load_online_model(path);
+             p->ws = std::make_unique<mpm::planning::OnlineWorkspace>(p->model);
+             return p;
+           }),
+           py::arg("path"), "Loads a model file written by `mpm train`.")
+      .def_property_readonly("path", [](const OnlinePlanner& p) { return p.path; })
+      .def_property_readonly("robot_digest", [](const OnlinePlanner& p) { return p.model.robot_digest; })
+      .def_property_readonly("N", [](const OnlinePlanner& p) { return p.model.N; })
+      .def_property_readonly("basis_functions", [](const OnlinePlanner& p) { return p.model.basis_functions; })
+      .def_property_readonly("rules", [](const OnlinePlanner& p) { return p.model.anfis.rules(); })
+      .def_property_readonly("training", [](const OnlinePlanner& p) {
+        return py::module_::import("json").attr("loads")(p.model.training.dump());
+      });
+  m.def(
+      "_online",
+      [](OnlinePlanner& p, const mpm::Model& robot, const std::vector<double>& start, const std::vector<double>& goal,
+         const std::vector<double>& base, int dense, double max_time_scale) {
+        if (base.size() != 3) throw mpm::InputError("base", "expected [x, y, phi]");
+        mpm::planning::OnlineOptions opt;
+        opt.dense_samples = dense;
+        opt.max_time_scale = max_time_scale;
+        const mpm::planning::OnlineResult r = mpm::planning::online_plan(
+            robot, p.model, *p.ws, vector5(start, "start"), vector5(goal, "goal"), {base[0], base[1], base[2]}, opt);
+        return mpm_python::record_from_json(mpm::planning::online_result_to_json(r, p.path));
+      },
+      py::arg("planner"), py::arg("robot"), py::arg("start"), py::arg("goal"), py::arg("base"), py::arg("dense"),
+      py::arg("max_time_scale"));
+}

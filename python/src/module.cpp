@@ -26,6 +26,7 @@
 #include "mpm/kinematics/kinematics.hpp"
 #include "mpm/planning/planner.hpp"
 #include "mpm/trajectory/cycloid.hpp"
+#include "records.hpp"
 
 namespace py = pybind11;
 using mpm::InputError;
@@ -38,16 +39,7 @@ using RowMajorMap = Eigen::Map<Eigen::Matrix<double, R, C, (C == 1 ? Eigen::ColM
 
 // ---- results as mpmplan.Record -------------------------------------------------------------
 
-// The CLI's --json text of `j` (its stdout, newline included), wrapped as a Record whose
-// to_json() returns exactly that text.
-py::object record_from_json(const nlohmann::json& j) {
-  return py::module_::import("mpmplan._records").attr("Record").attr("from_json")(j.dump(2) + "\n");
-}
-
-// The same, with some attributes replaced (to_dict/to_json stay the CLI's).
-py::object record_from_json(const nlohmann::json& j, const py::dict& overrides) {
-  return py::module_::import("mpmplan._records").attr("Record").attr("from_json")(j.dump(2) + "\n", overrides);
-}
+using mpm_python::record_from_json;
 
 py::object record_from_arrays(const py::dict& fields) {
   return py::module_::import("mpmplan._records").attr("Record")(fields);

@@ -1,1 +1,836 @@
-// placeholder: being written
+// The AL-ANFIS online planner (planning/online.hpp, docs/online.md).
+#include "mpm/planning/online.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+
+#include <Eigen/Dense>
+
+#include "mpm/io/error.hpp"
+#include "mpm/io/json.hpp"
+#include "mpm/io/plan_json.hpp"
+#include "mpm/kinematics/base.hpp"
+#include "mpm/kinematics/kinematics.hpp"
+#include "mpm/planning/dataset.hpp"
+#include "mpm/planning/transcription.hpp"
+#include "mpm/trajectory/cycloid.hpp"
+
+namespace mpm::planning {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kFeatures = 8;
+
+using Clock = std::chrono::steady_clock;
+double micros(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::micro>(b - a).count();
+}
+
+// One interval of constant jerk j (s units) of length ds from (q, d, a).
+inline void step(double& q, double& d, double& a, double j, double ds) {
+  q += d * ds + a * (ds * ds / 2) + j * (ds * ds * ds / 6);
+  d += a * ds + j * (ds * ds / 2);
+  a += j * ds;
+}
+
+// The linear map from shape positions at the interior knots (and the goal) to the jerks of the
+// discretisation: least squares on the knots 1..N-1 subject to q_N = goal, q'_N = q''_N = 0
+// (everything relative to the start, in s units with ds = 1/N). Returns X (N x (N-1)) and x_goal
+// (N) with jerks = X y + x_goal * (qT - q0).
+void discretisation_map(int N, Eigen::MatrixXd& X, Eigen::VectorXd& x_goal) {
+  const double ds = 1.0 / N;
+  // Impulse responses: position at knots 1..N, rate and acceleration at N, for unit jerk i.
+  Eigen::MatrixXd P(N, N), E(3, N);
+  for (int i = 0; i < N; ++i) {
+    double q = 0, d = 0, a = 0;
+    for (int k = 0; k < N; ++k) {
+      step(q, d, a, k == i ? 1.0 : 0.0, ds);
+      P(k, i) = q;
+    }
+    E(0, i) = q;
+    E(1, i) = d;
+    E(2, i) = a;
+  }
+  // Scale the unknowns so that the system is well conditioned (a unit jerk moves q by ~ds^3).
+  const double scale = 1.0 / (ds * ds * ds);
+  const Eigen::MatrixXd Pi = P.topRows(N - 1) * scale;
+  const Eigen::MatrixXd Es = E * scale;
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(N + 3, N + 3);
+  K.topLeftCorner(N, N) = Pi.transpose() * Pi;
+  K.topLeftCorner(N, N).diagonal().array() += 1e-12 * K.topLeftCorner(N, N).trace() / N;
+  K.topRightCorner(N, 3) = Es.transpose();
+  K.bottomLeftCorner(3, N) = Es;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(N + 3, N);  // columns: y_1..y_{N-1}, goal
+  rhs.topLeftCorner(N, N - 1) = Pi.transpose();
+  rhs(N, N - 1) = 1.0;
+  const Eigen::MatrixXd sol = K.fullPivLu().solve(rhs);
+  X = sol.topLeftCorner(N, N - 1) * scale;
+  x_goal = sol.col(N - 1).head(N) * scale;
+}
+
+// Exact state at knots and `dense` interior points per interval of the jerk sequences (5 x N),
+// s units, relative to the start: columns g = k (dense + 1) + i.
+void dense_states(const Eigen::Matrix<double, 5, Eigen::Dynamic>& jerk, int N, int dense,
+                  Eigen::Matrix<double, 5, Eigen::Dynamic>& q, Eigen::Matrix<double, 5, Eigen::Dynamic>& d,
+                  Eigen::Matrix<double, 5, Eigen::Dynamic>& a) {
+  const double ds = 1.0 / N;
+  for (int j = 0; j < 5; ++j) {
+    double qq = 0, dd = 0, aa = 0;
+    for (int k = 0; k < N; ++k) {
+      const int g0 = k * (dense + 1);
+      q(j, g0) = qq;
+      d(j, g0) = dd;
+      a(j, g0) = aa;
+      const double jj = jerk(j, k);
+      for (int i = 1; i <= dense; ++i) {
+        double q1 = qq, d1 = dd, a1 = aa;
+        step(q1, d1, a1, jj, ds * i / (dense + 1));
+        q(j, g0 + i) = q1;
+        d(j, g0 + i) = d1;
+        a(j, g0 + i) = a1;
+      }
+      step(qq, dd, aa, jj, ds);
+    }
+    const int gN = N * (dense + 1);
+    q(j, gN) = qq;
+    d(j, gN) = dd;
+    a(j, gN) = aa;
+  }
+}
+
+std::string limit_name(const char* limit, int j) { return std::string(limit) + " " + kJointNames[j]; }
+
+// Fraction of a knot interval at time t of a plan, and the interval index.
+struct PlanCursor {
+  const PlanResult& plan;
+  Discretisation d;
+  int k = 0;
+  explicit PlanCursor(const PlanResult& p) : plan(p) {
+    const auto dd = discretisation_from_string(p.discretisation);
+    d = dd ? *dd : Discretisation::piecewise_linear;
+  }
+  Vector5 q_at(double t) {
+    const auto& kn = plan.knots;
+    const int last = static_cast<int>(kn.size()) - 1;
+    if (last <= 0) return kn.empty() ? Vector5::Zero() : kn[0].q;
+    if (t <= kn[0].t) return kn[0].q;
+    if (t >= kn[last].t) return kn[last].q;
+    if (kn[k].t > t) k = 0;
+    while (k + 1 < last && kn[k + 1].t <= t) ++k;
+    const double h = kn[k].h;
+    const double s = h > 0 ? std::clamp((t - kn[k].t) / h, 0.0, 1.0) : 0.0;
+    return interval_state(d, kn[k], kn[k + 1], s).q;
+  }
+};
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+double quantile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double pos = p * (v.size() - 1);
+  const size_t i = static_cast<size_t>(pos);
+  const double f = pos - i;
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+}  // namespace
+
+void shape_functions(double s, int M, Eigen::Ref<Eigen::Matrix<double, 4, Eigen::Dynamic>> out) {
+  const double w = 2 * kPi;
+  out(0, 0) = s - std::sin(w * s) / w;
+  out(1, 0) = 1 - std::cos(w * s);
+  out(2, 0) = w * std::sin(w * s);
+  out(3, 0) = w * w * std::cos(w * s);
+  // g = u^3 with u = s (1 - s): zero with two derivatives at both ends.
+  const double u = s * (1 - s), u1 = 1 - 2 * s, u2 = -2;
+  const double g0 = u * u * u, g1 = 3 * u * u * u1, g2 = 6 * u * u1 * u1 + 3 * u * u * u2,
+               g3 = 6 * u1 * u1 * u1 + 18 * u * u1 * u2;
+  // Legendre P_m(x), x = 2 s - 1, and its x-derivatives by the three-term recursion.
+  const double x = 2 * s - 1;
+  double p[4] = {1, 0, 0, 0}, pm[4] = {0, 0, 0, 0};  // P_m and P_{m-1} with derivatives
+  for (int m = 0; m < M; ++m) {
+    // d/ds = 2 d/dx
+    const double P = p[0], Ps = 2 * p[1], Pss = 4 * p[2], Psss = 8 * p[3];
+    out(0, 1 + m) = g0 * P;
+    out(1, 1 + m) = g1 * P + g0 * Ps;
+    out(2, 1 + m) = g2 * P + 2 * g1 * Ps + g0 * Pss;
+    out(3, 1 + m) = g3 * P + 3 * g2 * Ps + 3 * g1 * Pss + g0 * Psss;
+    double next[4];
+    next[0] = ((2 * m + 1) * x * p[0] - m * pm[0]) / (m + 1);
+    for (int d = 1; d < 4; ++d) next[d] = pm[d] + (2 * m + 1) * p[d - 1];
+    for (int d = 0; d < 4; ++d) {
+      pm[d] = p[d];
+      p[d] = next[d];
+    }
+  }
+}
+
+Vector5 shape_position(const OnlineShape& shape, double s) {
+  const int M = static_cast<int>(shape.coefficients.cols());
+  Eigen::Matrix<double, 4, Eigen::Dynamic> f(4, M + 1);
+  shape_functions(s, M, f);
+  Vector5 q = shape.q_start + (shape.q_goal - shape.q_start) * f(0, 0);
+  for (int m = 0; m < M; ++m) q += shape.coefficients.col(m) * f(0, 1 + m);
+  return q;
+}
+
+OnlineWorkspace::OnlineWorkspace(const OnlineModel& model) : anfis(model.anfis), features(kFeatures) {
+  resize(model.N, model.basis_functions, OnlineOptions{}.dense_samples);
+}
+
+void OnlineWorkspace::resize(int n, int m, int d) {
+  if (n == N && m == M && d == dense) return;
+  if (n != N || m != M) {
+    Eigen::MatrixXd X;
+    Eigen::VectorXd xg;
+    discretisation_map(n, X, xg);
+    // Shape positions at the interior knots: cycloid and basis functions.
+    Eigen::VectorXd c(n - 1);
+    Eigen::MatrixXd B(n - 1, m);
+    Eigen::Matrix<double, 4, Eigen::Dynamic> f(4, m + 1);
+    for (int k = 1; k < n; ++k) {
+      shape_functions(static_cast<double>(k) / n, m, f);
+      c[k - 1] = f(0, 0);
+      B.row(k - 1) = f.row(0).tail(m);
+    }
+    cycloid_jerk = X * c + xg;
+    residual_jerk = X * B;
+  }
+  N = n;
+  M = m;
+  dense = d;
+  jerk_c.resize(5, N);
+  jerk_r.resize(5, N);
+  const int G = N * (dense + 1) + 1;
+  for (auto* a : {&knot_qc, &knot_qr, &knot_dc, &knot_dr, &knot_ac, &knot_ar, &dense_q, &dense_d, &dense_a})
+    a->resize(5, G);
+}
+
+void online_features(const Vector5& q_start, const Vector5& q_goal, Eigen::Ref<Eigen::VectorXd> out) {
+  out[0] = q_goal[0] - q_start[0];
+  out[1] = q_goal[1] - q_start[1];
+  for (int i = 0; i < 3; ++i) {
+    out[2 + i] = q_start[2 + i];
+    out[5 + i] = q_goal[2 + i];
+  }
+}
+
+OnlineShape fit_shape(const PlanResult& plan, int M, int samples) {
+  if (plan.knots.size() < 2 || !(plan.duration > 0))
+    throw InputError("fit_shape", "the plan has no duration");
+  OnlineShape sh;
+  sh.q_start = plan.knots.front().q;
+  sh.q_goal = plan.knots.back().q;
+  sh.duration = plan.duration;
+  PlanCursor cur(plan);
+  Eigen::MatrixXd B(samples, M), R(samples, 5);
+  Eigen::Matrix<double, 4, Eigen::Dynamic> f(4, M + 1);
+  const Vector5 dq = sh.q_goal - sh.q_start;
+  for (int i = 0; i < samples; ++i) {
+    const double s = static_cast<double>(i) / (samples - 1);
+    shape_functions(s, M, f);
+    B.row(i) = f.row(0).tail(M);
+    R.row(i) = (cur.q_at(s * plan.duration) - sh.q_start - dq * f(0, 0)).transpose();
+  }
+  sh.coefficients = B.colPivHouseholderQr().solve(R).transpose();
+  return sh;
+}
+
+OnlineShape predict_shape(const Model& model, const OnlineModel& om, OnlineWorkspace& ws, const Vector5& q_start,
+                          const Vector5& q_goal, double* max_firing) {
+  online_features(q_start, q_goal, ws.features);
+  const Eigen::VectorXd& y = learning::evaluate(om.anfis, ws.anfis, ws.features);
+  if (max_firing) *max_firing = ws.anfis.max_firing;
+  OnlineShape sh;
+  sh.q_start = q_start;
+  sh.q_goal = q_goal;
+  const double t_cyc = cycloid_min_time(model, q_start, q_goal, "start", "goal").duration;
+  sh.duration = t_cyc * std::exp(std::clamp(y[0], -3.0, 3.0));
+  const int M = om.basis_functions;
+  sh.coefficients.resize(5, M);
+  for (int j = 0; j < 5; ++j)
+    for (int m = 0; m < M; ++m) sh.coefficients(j, m) = y[1 + j * M + m];
+  return sh;
+}
+
+double trajectory_cost(const Weights& w, const std::vector<Knot>& knots) {
+  double c = 0;
+  for (const Knot& k : knots) c += (k.tau.dot(w.U.cwiseProduct(k.tau)) + w.w_t + k.qd.dot(w.Q.cwiseProduct(k.qd))) * k.h;
+  return c;
+}
+
+double normalised_joint_rmse(const PlanResult& a, const PlanResult& b, int points) {
+  PlanCursor ca(a), cb(b);
+  double sum = 0;
+  for (int i = 0; i < points; ++i) {
+    const double s = points > 1 ? static_cast<double>(i) / (points - 1) : 0.0;
+    sum += (ca.q_at(s * a.duration) - cb.q_at(s * b.duration)).squaredNorm();
+  }
+  return std::sqrt(sum / (5.0 * points));
+}
+
+namespace {
+
+OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, OnlineWorkspace& ws,
+                                     const OnlineShape& shape, const BasePose& base, const OnlineOptions& options) {
+  const Limits& L = model.limits;
+  OnlineResult res;
+  PlanResult& r = res.plan;
+  r.solver = "al-anfis";
+  r.discretisation = to_string(Discretisation::piecewise_linear);
+  res.predicted_duration = shape.duration;
+  const Vector5 q0 = shape.q_start, dq = shape.q_goal - shape.q_start;
+  const double T = shape.duration;
+  const int dense = std::max(0, options.dense_samples);
+  int N = std::max(om.N, 2);
+  if (T * options.max_time_scale / N < L.h_min) {
+    // so short that even the largest stretch stays below h_min: fewer intervals
+    N = std::max(2, static_cast<int>(std::floor(T * options.max_time_scale / L.h_min)));
+  }
+  if (T / N > L.h_max) N = static_cast<int>(std::ceil(T / L.h_max));
+
+  double beta = 1, lambda = 1;
+  std::string set_by;
+  for (int pass = 0; pass < 3; ++pass) {
+    ws.resize(N, static_cast<int>(shape.coefficients.cols()), dense);
+    const int G = N * (dense + 1) + 1;
+    // Jerks (s units) of the cycloid part and of the residual part, per joint.
+    for (int j = 0; j < 5; ++j) {
+      ws.jerk_c.row(j) = dq[j] * ws.cycloid_jerk.transpose();
+      ws.jerk_r.row(j) = (ws.residual_jerk * shape.coefficients.row(j).transpose()).transpose();
+    }
+    dense_states(ws.jerk_c, N, dense, ws.knot_qc, ws.knot_dc, ws.knot_ac);
+    dense_states(ws.jerk_r, N, dense, ws.knot_qr, ws.knot_dr, ws.knot_ar);
+
+    // beta: the largest residual scale in [0, 1] that keeps every joint inside its limits.
+    beta = 1;
+    std::string joint_problem;
+    for (int g = 0; g < G; ++g)
+      for (int j = 0; j < 5; ++j) {
+        const double qc = q0[j] + ws.knot_qc(j, g), qr = ws.knot_qr(j, g);
+        if (qc > L.q_max[j] + 1e-9 || qc < L.q_min[j] - 1e-9) {
+          joint_problem = limit_name(qc > L.q_max[j] ? "q_max" : "q_min", j);
+          continue;
+        }
+        if (qr > 0 && qc + beta * qr > L.q_max[j]) beta = std::max(0.0, (L.q_max[j] - qc) / qr);
+        if (qr < 0 && qc + beta * qr < L.q_min[j]) beta = std::max(0.0, (L.q_min[j] - qc) / qr);
+      }
+    ws.dense_q = ws.knot_qc + beta * ws.knot_qr;
+    ws.dense_d = ws.knot_dc + beta * ws.knot_dr;
+    ws.dense_a = ws.knot_ac + beta * ws.knot_ar;
+
+    // lambda >= the kinematic bound: qd = D / (lambda T), qdd = A / (lambda T)^2, jerk / (lambda T)^3.
+    lambda = 1;
+    set_by.clear();
+    auto raise = [&](double need, const std::string& why) {
+      if (need > lambda * (1 + 1e-12)) {
+        lambda = need;
+        set_by = why;
+      }
+    };
+    for (int j = 0; j < 5; ++j) {
+      const double dmax = ws.dense_d.row(j).cwiseAbs().maxCoeff();
+      double dvertex = 0;  // qd is quadratic within an interval: its interior extremum
+      const double ds = 1.0 / N;
+      for (int k = 0; k < N; ++k) {
+        const double jk = ws.jerk_c(j, k) * 1 + beta * ws.jerk_r(j, k);
+        const int g0 = k * (dense + 1);
+        if (jk != 0) {
+          const double sig = -ws.dense_a(j, g0) / jk;
+          if (sig > 0 && sig < ds)
+            dvertex = std::max(dvertex, std::abs(ws.dense_d(j, g0) + ws.dense_a(j, g0) * sig + jk * sig * sig / 2));
+        }
+      }
+      const double amax = ws.dense_a.row(j).cwiseAbs().maxCoeff();
+      const double jmax = (ws.jerk_c.row(j) + beta * ws.jerk_r.row(j)).cwiseAbs().maxCoeff();
+      raise(std::max(dmax, dvertex) / (T * L.qd_max[j]), limit_name("qd_max", j));
+      raise(std::sqrt(amax / (T * T * L.qdd_max[j])), limit_name("qdd_max", j));
+      raise(std::cbrt(jmax / (T * T * T * L.qddd_max[j])), limit_name("qddd_max", j));
+    }
+    raise(L.h_min * N / T, "h_min");
+    if (lambda > options.max_time_scale) {
+      r.status = "infeasible";
+      char buf[200];
+      std::snprintf(buf, sizeof buf, "%s needs the duration stretched %.4g x, beyond max_time_scale %.4g",
+                    set_by.c_str(), lambda, options.max_time_scale);
+      r.message = buf;
+      break;
+    }
+
+    // Torque on the dense grid, with a small margin so that points between the samples hold too.
+    auto torque_ok = [&](double lam, std::string* which) {
+      const double Tl = lam * T;
+      for (int g = 0; g < G; ++g) {
+        const Vector5 q = q0 + ws.dense_q.col(g);
+        const Vector5 qd = ws.dense_d.col(g) / Tl, qdd = ws.dense_a.col(g) / (Tl * Tl);
+        const Vector5& tau = inverse_dynamics(model, ws.dynamics, q, qd, qdd);
+        for (int j = 0; j < 5; ++j) {
+          const double margin = 1e-3 * (L.tau_max[j] - L.tau_min[j]);
+          if (tau[j] > L.tau_max[j] - margin || tau[j] < L.tau_min[j] + margin) {
+            if (which) *which = limit_name(tau[j] > L.tau_max[j] - margin ? "tau_max" : "tau_min", j);
+            return false;
+          }
+        }
+      }
+      return true;
+    };
+    std::string tau_limit;
+    if (!torque_ok(lambda, &tau_limit)) {
+      double lo = lambda, hi = lambda;
+      bool found = false;
+      while (hi < options.max_time_scale) {
+        hi = std::min(hi * 1.25, options.max_time_scale);
+        if (torque_ok(hi, nullptr)) {
+          found = true;
+          break;
+        }
+        lo = hi;
+      }
+      if (!found) {
+        r.status = "infeasible";
+        r.message = tau_limit + " cannot be met by stretching the duration up to " +
+                    std::to_string(options.max_time_scale) + " x the prediction";
+        lambda = hi;
+      } else {
+        for (int it = 0; it < 12 && hi - lo > 1e-4 * hi; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          (torque_ok(mid, nullptr) ? hi : lo) = mid;
+        }
+        lambda = hi;
+        set_by = tau_limit;
+      }
+    }
+    if (!joint_problem.empty() && r.status.empty()) {
+      r.status = "infeasible";
+      r.message = joint_problem + ": the cycloid between start and goal leaves the joint limits";
+    }
+    if (lambda * T / N <= L.h_max * (1 + 1e-12) || !r.status.empty()) break;
+    N = static_cast<int>(std::ceil(lambda * T / L.h_max));  // more intervals, then again
+  }
+  res.residual_scale = beta;
+  res.time_scale = lambda;
+  res.scaled = lambda > 1 + 1e-12;
+  res.scaled_by = res.scaled ? set_by : "";
+
+  // The knots (physical units) and what they need.
+  const int G = N * (dense + 1) + 1;
+  const double Tl = lambda * T, h = Tl / N;
+  r.knots.resize(N + 1);
+  BasePose pose = base;
+  for (int k = 0; k <= N; ++k) {
+    Knot& kn = r.knots[k];
+    const int g = k * (dense + 1);
+    kn.t = k == N ? Tl : k * h;
+    kn.h = k < N ? h : 0.0;
+    kn.q = q0 + ws.dense_q.col(g);
+    kn.qd = ws.dense_d.col(g) / Tl;
+    kn.qdd = ws.dense_a.col(g) / (Tl * Tl);
+    if (k == N) {  // exact by construction up to rounding: state it exactly
+      kn.q = shape.q_goal;
+      kn.qd.setZero();
+      kn.qdd.setZero();
+    }
+    kn.tau = inverse_dynamics(model, ws.dynamics, kn.q, kn.qd, kn.qdd);
+    kn.base = pose;
+    if (forward_kinematics(model, ws.kinematics, kn.base, kn.q) == FkFailure::none) kn.pose = ws.kinematics.pose;
+    else kn.pose.setConstant(std::numeric_limits<double>::quiet_NaN());
+    if (k < N) {
+      const Eigen::Vector2d jerk((ws.jerk_c(0, k) + beta * ws.jerk_r(0, k)) / (Tl * Tl * Tl),
+                                 (ws.jerk_c(1, k) + beta * ws.jerk_r(1, k)) / (Tl * Tl * Tl));
+      pose = integrate_base_polynomial(model, pose, kn.qd.head<2>(), kn.qdd.head<2>(), jerk, h);
+    }
+  }
+  r.duration = Tl;
+  r.objective.time = om.weights.w_t * Tl;
+  for (const Knot& kn : r.knots) {
+    r.objective.energy += kn.tau.dot(om.weights.U.cwiseProduct(kn.tau)) * kn.h;
+    r.objective.kinetic += kn.qd.dot(om.weights.Q.cwiseProduct(kn.qd)) * kn.h;
+  }
+  r.objective.total = r.objective.time + r.objective.energy + r.objective.kinetic;
+  r.duration_at_max = h >= L.h_max * (1 - 1e-9);
+
+  // Violations on the grid (physical units), as the planner reports them.
+  auto note = [&](double v, const std::string& what, bool at_knot) {
+    if (v > r.max_violation) {
+      r.max_violation = v;
+      r.worst_violation = what;
+    }
+    if (at_knot) r.max_violation_knots = std::max(r.max_violation_knots, v);
+  };
+  for (int g = 0; g < G; ++g) {
+    const bool at_knot = g % (dense + 1) == 0;
+    const Vector5 q = q0 + ws.dense_q.col(g), qd = ws.dense_d.col(g) / Tl, qdd = ws.dense_a.col(g) / (Tl * Tl);
+    const Vector5& tau = inverse_dynamics(model, ws.dynamics, q, qd, qdd);
+    for (int j = 0; j < 5; ++j) {
+      note(q[j] - L.q_max[j], limit_name("q_max", j), at_knot);
+      note(L.q_min[j] - q[j], limit_name("q_min", j), at_knot);
+      note(std::abs(qd[j]) - L.qd_max[j], limit_name("qd_max", j), at_knot);
+      note(std::abs(qdd[j]) - L.qdd_max[j], limit_name("qdd_max", j), at_knot);
+      note(tau[j] - L.tau_max[j], limit_name("tau_max", j), at_knot);
+      note(L.tau_min[j] - tau[j], limit_name("tau_min", j), at_knot);
+    }
+  }
+  for (int k = 0; k < N; ++k)
+    for (int j = 0; j < 5; ++j)
+      note(std::abs(ws.jerk_c(j, k) + beta * ws.jerk_r(j, k)) / (Tl * Tl * Tl) - L.qddd_max[j], limit_name("qddd_max", j),
+           true);
+  note(L.h_min - h, "h_min", true);
+  note(h - L.h_max, "h_max", true);
+  const int gN = N * (dense + 1);
+  const Vector5 q_end = q0 + ws.dense_q.col(gN);
+  note((q_end - shape.q_goal).cwiseAbs().maxCoeff(), "goal.q", true);
+  note(ws.dense_d.col(gN).cwiseAbs().maxCoeff() / Tl, "goal qd", true);
+  if (r.status.empty()) {
+    // Relative slack as the planner's tolerance (docs/online.md): round-off, not a violation.
+    if (r.max_violation <= 1e-9) {
+      r.status = "converged";
+    } else {
+      r.status = "infeasible";
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s violated by %.3g after the safety pass", r.worst_violation.c_str(),
+                    r.max_violation);
+      r.message = buf;
+    }
+  }
+  if (res.scaled) r.binding.push_back({res.scaled_by, 1});
+  return res;
+}
+
+}  // namespace
+
+OnlineResult realise_shape(const Model& model, const OnlineModel& om, OnlineWorkspace& ws, const OnlineShape& shape,
+                           const BasePose& base, const OnlineOptions& options) {
+  try {
+    return realise_shape_unchecked(model, om, ws, shape, base, options);
+  } catch (const InputError& e) {  // inverse dynamics at a configuration the Delta cannot assemble
+    OnlineResult res;
+    res.plan.status = "infeasible";
+    res.plan.message = std::string("the predicted path leaves the workspace: ") + e.what();
+    res.plan.solver = "al-anfis";
+    res.plan.discretisation = to_string(Discretisation::piecewise_linear);
+    res.predicted_duration = shape.duration;
+    return res;
+  }
+}
+
+OnlineResult online_plan(const Model& model, const OnlineModel& om, OnlineWorkspace& ws, const Vector5& q_start,
+                         const Vector5& q_goal, const BasePose& base, const OnlineOptions& options) {
+  const auto t0 = Clock::now();
+  if (om.robot_digest != model_digest(model))
+    throw InputError("online model", "trained for the robot with digest " + om.robot_digest + ", not this one (" +
+                                         model_digest(model) + "): train one for this robot (mpm train)");
+  check_joint_limits(model, q_start, "start");
+  check_joint_limits(model, q_goal, "goal");
+  if (!std::isfinite(base.x) || !std::isfinite(base.y) || !std::isfinite(base.phi))
+    throw InputError("base", "value must be finite");
+  for (const auto& [q, name] : {std::pair{q_start, "start"}, std::pair{q_goal, "goal"}})
+    if (forward_kinematics(model, ws.kinematics, BasePose{}, q) != FkFailure::none)
+      throw InputError(name, "the Delta cannot assemble at these joint angles");
+
+  OnlineResult res;
+  // Holding torque at either end: no trajectory can change it.
+  for (const auto& [q, name] : {std::pair{q_start, "the start (start) at rest"}, std::pair{q_goal, "the goal (goal) at rest"}}) {
+    const Vector5& tau = inverse_dynamics(model, ws.dynamics, q, Vector5::Zero(), Vector5::Zero());
+    for (int j = 0; j < 5; ++j)
+      if (tau[j] > model.limits.tau_max[j] + 1e-9 || tau[j] < model.limits.tau_min[j] - 1e-9) {
+        char buf[200];
+        std::snprintf(buf, sizeof buf, "%s needs tau %s = %.6g N m, outside the limits [%.6g, %.6g]", name,
+                      kJointNames[j], tau[j], model.limits.tau_min[j], model.limits.tau_max[j]);
+        res.plan.status = "infeasible";
+        res.plan.message = buf;
+        res.plan.solver = "al-anfis";
+        res.plan.discretisation = to_string(Discretisation::piecewise_linear);
+        return res;
+      }
+  }
+
+  double firing = 0;
+  OnlineShape shape;
+  if ((q_goal - q_start).cwiseAbs().maxCoeff() == 0) {
+    shape.q_start = q_start;
+    shape.q_goal = q_goal;
+    shape.duration = om.N * model.limits.h_min;  // nothing to do: stay put for the shortest plan
+    shape.coefficients.setZero(5, om.basis_functions);
+    firing = 1;
+  } else {
+    shape = predict_shape(model, om, ws, q_start, q_goal, &firing);
+  }
+  const auto t1 = Clock::now();
+  OnlineOptions opt = options;
+  res = realise_shape(model, om, ws, shape, base, opt);
+  const auto t2 = Clock::now();
+
+  if (!learning::in_domain(om.anfis, ws.features)) {
+    res.in_domain = false;
+    std::string which;
+    for (int i = 0; i < om.anfis.inputs(); ++i)
+      if (ws.features[i] < om.anfis.domain_min[i] || ws.features[i] > om.anfis.domain_max[i]) {
+        if (!which.empty()) which += ", ";
+        which += om.anfis.input_names.size() > static_cast<size_t>(i) ? om.anfis.input_names[i] : std::to_string(i);
+      }
+    res.domain_message = "outside the training box in " + which + ": the answer is safe but may be far from optimal";
+  } else if (firing < om.min_firing) {
+    res.in_domain = false;
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "far from every training pair (strongest rule fires %.3g < %.3g): the answer is safe but may be "
+                  "far from optimal",
+                  firing, om.min_firing);
+    res.domain_message = buf;
+  }
+  res.predict_us = micros(t0, t1);
+  res.total_us = micros(t0, t2);
+  res.plan.solve_time_ms = res.total_us / 1000;
+  return res;
+}
+
+nlohmann::json online_result_to_json(const OnlineResult& r, const std::string& model_path) {
+  nlohmann::json j = plan_result_to_json(r.plan);
+  j["online"] = {{"model", model_path},
+                 {"in_domain", r.in_domain},
+                 {"domain_message", r.domain_message},
+                 {"predicted_duration", r.predicted_duration},
+                 {"time_scale", r.time_scale},
+                 {"scaled", r.scaled},
+                 {"scaled_by", r.scaled_by},
+                 {"residual_scale", r.residual_scale},
+                 {"predict_us", r.predict_us},
+                 {"total_us", r.total_us}};
+  return j;
+}
+
+nlohmann::json online_accuracy_to_json(const OnlineAccuracy& a) {
+  return {{"pairs", a.pairs},
+          {"joint_rmse_mean", a.joint_rmse_mean},
+          {"joint_rmse_p95", a.joint_rmse_p95},
+          {"joint_rmse_max", a.joint_rmse_max},
+          {"cost_ratio_mean", a.cost_ratio_mean},
+          {"cost_ratio_p95", a.cost_ratio_p95},
+          {"cost_ratio_max", a.cost_ratio_max},
+          {"projection_rmse_mean", a.projection_rmse_mean},
+          {"scaled", a.scaled},
+          {"out_of_domain", a.out_of_domain},
+          {"not_converged", a.not_converged}};
+}
+
+OnlineAccuracy evaluate_online_model(const Model& model, const OnlineModel& om, const Dataset& data,
+                                     const std::vector<int>& records) {
+  OnlineAccuracy acc;
+  OnlineWorkspace ws(om);
+  std::vector<double> rmse, ratio;
+  double proj = 0;
+  for (int i : records) {
+    const DatasetRecord& rec = data.records.at(i);
+    if (rec.status != "converged") continue;
+    const OnlineResult on = online_plan(model, om, ws, rec.start, rec.goal);
+    ++acc.pairs;
+    if (on.plan.status != "converged") ++acc.not_converged;
+    if (on.scaled) ++acc.scaled;
+    if (!on.in_domain) ++acc.out_of_domain;
+    rmse.push_back(normalised_joint_rmse(on.plan, rec.result));
+    ratio.push_back(trajectory_cost(om.weights, on.plan.knots) / trajectory_cost(om.weights, rec.result.knots));
+    const OnlineResult fitted = realise_shape(model, om, ws, fit_shape(rec.result, om.basis_functions));
+    proj += normalised_joint_rmse(fitted.plan, rec.result);
+  }
+  if (acc.pairs == 0) return acc;
+  acc.joint_rmse_mean = std::accumulate(rmse.begin(), rmse.end(), 0.0) / acc.pairs;
+  acc.joint_rmse_p95 = quantile(rmse, 0.95);
+  acc.joint_rmse_max = *std::max_element(rmse.begin(), rmse.end());
+  acc.cost_ratio_mean = std::accumulate(ratio.begin(), ratio.end(), 0.0) / acc.pairs;
+  acc.cost_ratio_p95 = quantile(ratio, 0.95);
+  acc.cost_ratio_max = *std::max_element(ratio.begin(), ratio.end());
+  acc.projection_rmse_mean = proj / acc.pairs;
+  return acc;
+}
+
+OnlineModel train_online_model(const Model& model, const Dataset& data, const OnlineTrainOptions& options,
+                               OnlineAccuracy* test_accuracy, std::vector<int>* test_records) {
+  if (data.robot_digest != model_digest(model))
+    throw InputError("--data", "the dataset was made for the robot with digest " + data.robot_digest +
+                                   ", not this one (" + model_digest(model) + ")");
+  if (data.options.discretisation != Discretisation::piecewise_linear)
+    throw InputError("--data", "the online planner learns piecewise-linear (jerk-limited) plans only");
+  const int M = options.basis_functions;
+  if (M < 1 || M > 20) throw InputError("--basis", "expected 1 to 20 basis functions, got " + std::to_string(M));
+  if (!(options.test_fraction >= 0 && options.test_fraction < 0.9))
+    throw InputError("--test-fraction", "expected a value in [0, 0.9)");
+  std::vector<int> train, test;
+  for (int i = 0; i < static_cast<int>(data.records.size()); ++i) {
+    const DatasetRecord& rec = data.records[i];
+    if (rec.status != "converged" || rec.result.knots.size() < 2) continue;
+    const double u = static_cast<double>(splitmix64(static_cast<std::uint64_t>(rec.index) ^ 0x6f6e6c696e65ull) >> 11) *
+                     0x1.0p-53;
+    (u < options.test_fraction ? test : train).push_back(i);
+  }
+  if (train.size() < 20)
+    throw InputError("--data", "only " + std::to_string(train.size()) +
+                                   " converged training records (need at least 20): generate a larger dataset");
+  const int n = static_cast<int>(train.size());
+  Eigen::MatrixXd X(n, kFeatures), Y(n, 1 + 5 * M);
+  for (int r = 0; r < n; ++r) {
+    const DatasetRecord& rec = data.records[train[r]];
+    Eigen::VectorXd f(kFeatures);
+    online_features(rec.start, rec.goal, f);
+    X.row(r) = f.transpose();
+    const OnlineShape sh = fit_shape(rec.result, M);
+    const double t_cyc = cycloid_min_time(model, rec.start, rec.goal).duration;
+    Y(r, 0) = std::log(rec.result.duration / t_cyc);
+    for (int j = 0; j < 5; ++j)
+      for (int m = 0; m < M; ++m) Y(r, 1 + j * M + m) = sh.coefficients(j, m);
+  }
+  learning::TrainOptions to = options.anfis;
+  to.test_fraction = 0;
+  learning::TrainReport rep;
+  OnlineModel om;
+  om.robot_digest = data.robot_digest;
+  om.weights = data.options.weights;
+  om.N = data.options.N;
+  om.basis_functions = M;
+  om.anfis = learning::train_anfis(X, Y, to, &rep);
+  om.anfis.input_names = {"dthL", "dthR", "th1_start", "th2_start", "th3_start", "th1_goal", "th2_goal", "th3_goal"};
+  om.anfis.output_names.clear();
+  om.anfis.output_names.push_back("log_duration_ratio");
+  for (int j = 0; j < 5; ++j)
+    for (int m = 0; m < M; ++m) om.anfis.output_names.push_back(std::string("a_") + kJointNames[j] + "_" + std::to_string(m));
+  // Out-of-domain threshold: a quarter of the 1 % quantile of the strongest firing on the
+  // training pairs.
+  {
+    learning::AnfisWorkspace aw(om.anfis);
+    std::vector<double> fire(n);
+    for (int r = 0; r < n; ++r) {
+      learning::evaluate(om.anfis, aw, X.row(r).transpose());
+      fire[r] = aw.max_firing;
+    }
+    om.min_firing = 0.25 * quantile(fire, 0.01);
+  }
+  OnlineAccuracy acc = evaluate_online_model(model, om, data, test);
+  om.training = {{"records", static_cast<int>(data.records.size())},
+                 {"train_pairs", n},
+                 {"test_pairs", static_cast<int>(test.size())},
+                 {"basis_functions", M},
+                 {"rules", rep.rules},
+                 {"epochs", rep.epochs},
+                 {"best_epoch", rep.best_epoch},
+                 {"stop_reason", rep.stop_reason},
+                 {"train_rmse", rep.train_rmse},
+                 {"validation_rmse", rep.validation_rmse},
+                 {"seconds", rep.seconds},
+                 {"test_accuracy", online_accuracy_to_json(acc)}};
+  if (test_accuracy) *test_accuracy = acc;
+  if (test_records) *test_records = test;
+  return om;
+}
+
+// ----------------------------------------------------------------------------- JSON
+
+namespace {
+
+const nlohmann::json& field(const nlohmann::json& j, const char* key, const std::string& source) {
+  if (!j.is_object()) throw InputError(source, "expected a JSON object");
+  auto it = j.find(key);
+  if (it == j.end()) throw InputError(source + ": " + key, "missing");
+  return *it;
+}
+double number(const nlohmann::json& j, const char* key, const std::string& source) {
+  const auto& v = field(j, key, source);
+  if (!v.is_number()) throw InputError(source + ": " + key, "expected a number");
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) throw InputError(source + ": " + key, "value must be finite");
+  return d;
+}
+Vector5 vector5(const nlohmann::json& j, const char* key, const std::string& source) {
+  const auto& v = field(j, key, source);
+  if (!v.is_array() || v.size() != 5) throw InputError(source + ": " + key, "expected a list of 5 numbers");
+  Vector5 out;
+  for (int i = 0; i < 5; ++i) {
+    if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
+      throw InputError(source + ": " + key + "[" + std::to_string(i) + "]", "expected a finite number");
+    out[i] = v[i].get<double>();
+  }
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json online_model_to_json(const OnlineModel& om) {
+  return {{"format", "mpmplan-online"},
+          {"version", 1},
+          {"robot_digest", om.robot_digest},
+          {"weights", {{"U", json_vector(om.weights.U)}, {"w_t", om.weights.w_t}, {"Q", json_vector(om.weights.Q)},
+                       {"delta", om.weights.delta}}},
+          {"N", om.N},
+          {"basis_functions", om.basis_functions},
+          {"min_firing", om.min_firing},
+          {"training", om.training},
+          {"anfis", learning::anfis_to_json(om.anfis)}};
+}
+
+OnlineModel online_model_from_json(const nlohmann::json& j, const std::string& source) {
+  if (!j.is_object()) throw InputError(source, "expected a JSON object (an mpmplan online model)");
+  const auto& fmt = field(j, "format", source);
+  if (!fmt.is_string() || fmt.get<std::string>() != "mpmplan-online")
+    throw InputError(source + ": format", "expected \"mpmplan-online\" (a model written by mpm train)");
+  if (number(j, "version", source) != 1) throw InputError(source + ": version", "expected 1");
+  static const char* const known[] = {"format", "version", "robot_digest", "weights", "N",
+                                      "basis_functions", "min_firing", "training", "anfis"};
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (std::find_if(std::begin(known), std::end(known), [&](const char* k) { return it.key() == k; }) ==
+        std::end(known))
+      throw InputError(source + ": " + it.key(), "unknown key");
+  OnlineModel om;
+  const auto& dig = field(j, "robot_digest", source);
+  if (!dig.is_string()) throw InputError(source + ": robot_digest", "expected a string");
+  om.robot_digest = dig.get<std::string>();
+  const auto& w = field(j, "weights", source);
+  const std::string ws = source + ": weights";
+  om.weights.U = vector5(w, "U", ws);
+  om.weights.w_t = number(w, "w_t", ws);
+  om.weights.Q = vector5(w, "Q", ws);
+  om.weights.delta = number(w, "delta", ws);
+  const double N = number(j, "N", source), M = number(j, "basis_functions", source);
+  if (N != std::floor(N) || N < 2 || N > 10000) throw InputError(source + ": N", "expected an integer in [2, 10000]");
+  if (M != std::floor(M) || M < 1 || M > 20)
+    throw InputError(source + ": basis_functions", "expected an integer in [1, 20]");
+  om.N = static_cast<int>(N);
+  om.basis_functions = static_cast<int>(M);
+  om.min_firing = number(j, "min_firing", source);
+  om.training = field(j, "training", source);
+  om.anfis = learning::anfis_from_json(field(j, "anfis", source), source + ": anfis");
+  if (om.anfis.inputs() != kFeatures || om.anfis.outputs() != 1 + 5 * om.basis_functions)
+    throw InputError(source + ": anfis", "expected 8 inputs and " + std::to_string(1 + 5 * om.basis_functions) +
+                                             " outputs, got " + std::to_string(om.anfis.inputs()) + " and " +
+                                             std::to_string(om.anfis.outputs()));
+  return om;
+}
+
+void save_online_model(const OnlineModel& om, const std::string& path) {
+  write_file_atomic(path, online_model_to_json(om).dump() + "\n");
+}
+
+OnlineModel load_online_model(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "cannot open the model file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ss.str());
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path, std::string("not valid JSON (truncated or damaged?): ") + e.what());
+  }
+  return online_model_from_json(j, path);
+}
+
+}  // namespace mpm::planning

@@ -1,0 +1,34 @@
+"""The AL-ANFIS online planner: `mpm online --model M --from ... --to ... --json` in Python.
+
+    import mpmplan
+    planner = mpmplan.OnlinePlanner("examples/models/online_default.json")
+    r = mpmplan.online(planner, [0, 0, 1.0, 1.1, 1.2], [1.5, -0.5, 1.3, 0.9, 1.0])
+    r.status, r.duration, r.knots.q, r.online.time_scale, r.online.in_domain
+
+See docs/online.md.
+"""
+import os
+
+from . import _core
+from ._core import OnlinePlanner
+
+
+def _robot(robot):
+    if robot is None:
+        return _core.default_model()
+    if isinstance(robot, _core.Model):
+        return robot
+    return _core.load_model(os.fspath(robot))
+
+
+def online(planner, start, goal, *, robot=None, base=(0.0, 0.0, 0.0), dense=4, max_time_scale=20.0):
+    """Plans start -> goal (joints [thL, thR, th1, th2, th3], goal reached at rest) with a trained
+    online model: an OnlinePlanner or a model-file path. robot: a Model or robot-file path (default:
+    the embedded robot; it must be the one the model was trained for). Returns the Record of
+    `mpm online --json`: the plan result of SPEC §7 plus `online` (in_domain, domain_message,
+    predicted_duration, time_scale, scaled, scaled_by, residual_scale, predict_us, total_us).
+    Bad input raises InputError."""
+    if not isinstance(planner, OnlinePlanner):
+        planner = OnlinePlanner(os.fspath(planner))
+    return _core._online(planner, _robot(robot), [float(v) for v in start], [float(v) for v in goal],
+                         [float(v) for v in base], int(dense), float(max_time_scale))

@@ -1,0 +1,396 @@
+// The AL-ANFIS online planner (planning/online.hpp): the shape family, its discretisation (goal
+// reached exactly), the safety pass (limits on a dense grid, minimal stretch), the shipped model's
+// accuracy against offline optima on pairs it was not trained on, out-of-domain queries, the
+// model file and the CLI.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numeric>
+#include <random>
+
+#include "cli_runner.hpp"
+#include "mpm/dynamics/dynamics.hpp"
+#include "mpm/io/error.hpp"
+#include "mpm/io/json.hpp"
+#include "mpm/io/plan_json.hpp"
+#include "mpm/planning/online.hpp"
+#include "mpm/planning/planner.hpp"
+#include "mpm/planning/transcription.hpp"
+#include "mpm/trajectory/cycloid.hpp"
+
+namespace {
+
+using namespace mpm;
+using namespace mpm::planning;
+using mpm_test::run_mpm;
+
+const Model& robot() { return default_model(); }
+
+const std::string kShippedModel = std::string(MPM_SOURCE_DIR) + "/examples/models/online_default.json";
+
+// A model without an ANFIS: enough for realise_shape.
+OnlineModel bare_model(int N = 20, int M = 8) {
+  OnlineModel om;
+  om.robot_digest = model_digest(robot());
+  om.weights = thesis_case(ThesisCase::time_energy).weights;
+  om.N = N;
+  om.basis_functions = M;
+  return om;
+}
+
+// Random pair within the limits (as the dataset draws them): wheels in [-2, 2], Delta joints
+// 0.05 inside their limits; pairs the Delta cannot assemble or hold are redrawn.
+std::pair<Vector5, Vector5> random_pair(std::mt19937_64& rng) {
+  const Limits& L = robot().limits;
+  DynamicsData dyn;
+  for (;;) {
+    Vector5 a, b;
+    for (int i = 0; i < 5; ++i) {
+      const double lo = i < 2 ? -2.0 : L.q_min[i] + 0.05, hi = i < 2 ? 2.0 : L.q_max[i] - 0.05;
+      a[i] = lo + (hi - lo) * std::uniform_real_distribution<double>(0, 1)(rng);
+      b[i] = lo + (hi - lo) * std::uniform_real_distribution<double>(0, 1)(rng);
+    }
+    bool ok = true;
+    for (const Vector5& q : {a, b}) {
+      try {
+        const Vector5 tau = inverse_dynamics(robot(), dyn, q, Vector5::Zero(), Vector5::Zero());
+        ok = ok && (tau.array() <= L.tau_max.array()).all() && (tau.array() >= L.tau_min.array()).all();
+      } catch (const InputError&) {
+        ok = false;
+      }
+    }
+    if (ok) return {a, b};
+  }
+}
+
+// Independent re-check of a result from its knots alone: the contract's interpolation
+// (interval_state) at `per` points per interval, inverse dynamics recomputed.
+double recheck_violation(const PlanResult& r, int per = 40) {
+  const Limits& L = robot().limits;
+  DynamicsData dyn;
+  double worst = 0;
+  for (size_t k = 0; k + 1 < r.knots.size(); ++k) {
+    const Knot &a = r.knots[k], &b = r.knots[k + 1];
+    worst = std::max({worst, L.h_min - a.h, a.h - L.h_max, std::abs(b.t - a.t - a.h)});
+    for (int i = 0; i <= per; ++i) {
+      const IntervalState s = interval_state(Discretisation::piecewise_linear, a, b, static_cast<double>(i) / per);
+      const Vector5 tau = inverse_dynamics(robot(), dyn, s.q, s.qd, s.qdd);
+      for (int j = 0; j < 5; ++j) {
+        worst = std::max({worst, s.q[j] - L.q_max[j], L.q_min[j] - s.q[j], std::abs(s.qd[j]) - L.qd_max[j],
+                          std::abs(s.qdd[j]) - L.qdd_max[j], std::abs(s.qddd[j]) - L.qddd_max[j],
+                          tau[j] - L.tau_max[j], L.tau_min[j] - tau[j]});
+      }
+    }
+  }
+  return worst;
+}
+
+// --------------------------------------------------------------------------- shape functions
+
+TEST(OnlineShape, DerivativesMatchFiniteDifferencesAndVanishAtTheEnds) {
+  const int M = 8;
+  Eigen::Matrix<double, 4, Eigen::Dynamic> f(4, M + 1), fp(4, M + 1), fm(4, M + 1);
+  const double h = 1e-5;
+  for (double s : {0.13, 0.37, 0.5, 0.81}) {
+    shape_functions(s, M, f);
+    shape_functions(s + h, M, fp);
+    shape_functions(s - h, M, fm);
+    for (int d = 0; d < 3; ++d)
+      for (int c = 0; c <= M; ++c)
+        EXPECT_NEAR((fp(d, c) - fm(d, c)) / (2 * h), f(d + 1, c), 1e-5 * (1 + std::abs(f(d + 1, c))))
+            << "derivative " << d + 1 << " of function " << c << " at s = " << s;
+  }
+  for (double s : {0.0, 1.0}) {
+    shape_functions(s, M, f);
+    EXPECT_NEAR(f(0, 0), s, 1e-15);  // the cycloid goes from 0 to 1
+    EXPECT_NEAR(f(1, 0), 0, 1e-15);
+    EXPECT_NEAR(f(2, 0), 0, 1e-12);
+    for (int m = 0; m < M; ++m)
+      for (int d = 0; d < 3; ++d) EXPECT_NEAR(f(d, 1 + m), 0, 1e-14) << "b_" << m << " derivative " << d;
+  }
+  // The b_m are linearly independent (a least-squares fit is well posed): Gram matrix on a grid.
+  Eigen::MatrixXd B(200, M);
+  for (int i = 0; i < 200; ++i) {
+    shape_functions((i + 0.5) / 200, M, f);
+    B.row(i) = f.row(0).tail(M);
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(B);
+  EXPECT_GT(svd.singularValues().minCoeff() / svd.singularValues().maxCoeff(), 1e-3);
+}
+
+// --------------------------------------------------------------------------- realise_shape
+
+TEST(OnlineRealise, ReachesTheGoalExactlyAndHoldsEveryLimitDensely) {
+  std::mt19937_64 rng(11);
+  OnlineModel om = bare_model();
+  OnlineWorkspace ws(om);
+  int scaled = 0, damped = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    auto [a, b] = random_pair(rng);
+    OnlineShape sh;
+    sh.q_start = a;
+    sh.q_goal = b;
+    // Anything from far too fast to leisurely, with a random residual.
+    sh.duration = cycloid_min_time(robot(), a, b).duration * std::exp(std::uniform_real_distribution<double>(-1, 1)(rng));
+    sh.coefficients = Eigen::MatrixXd::Random(5, 8) * 4.0;  // up to ~0.3 rad: some leave the limits
+    const OnlineResult r = realise_shape(robot(), om, ws, sh);
+    ASSERT_EQ(r.plan.status, "converged") << r.plan.message;
+    ASSERT_GE(r.plan.knots.size(), 21u);
+    const Knot& end = r.plan.knots.back();
+    EXPECT_EQ(end.q, b);
+    // The last interval, integrated from its start knot, lands on the goal at rest.
+    const Knot& pre = r.plan.knots[r.plan.knots.size() - 2];
+    const IntervalState s1 = interval_state(Discretisation::piecewise_linear, pre, end, 1.0);
+    EXPECT_LE((s1.q - b).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LE(s1.qd.cwiseAbs().maxCoeff(), 1e-9);
+    // Knots are consistent with each other (position continuity under the contract's interpolation).
+    for (size_t k = 0; k + 1 < r.plan.knots.size(); ++k) {
+      const IntervalState s = interval_state(Discretisation::piecewise_linear, r.plan.knots[k], r.plan.knots[k + 1], 1.0);
+      EXPECT_LE((s.q - r.plan.knots[k + 1].q).cwiseAbs().maxCoeff(), 1e-9) << "knot " << k;
+      EXPECT_LE((s.qd - r.plan.knots[k + 1].qd).cwiseAbs().maxCoeff(), 1e-9) << "knot " << k;
+    }
+    EXPECT_EQ(r.plan.knots.front().q, a);
+    EXPECT_LE(recheck_violation(r.plan), 1e-9) << "trial " << trial;
+    EXPECT_NEAR(r.plan.duration, r.time_scale * sh.duration, 1e-12 * r.plan.duration);
+    scaled += r.scaled;
+    damped += r.residual_scale < 1;
+  }
+  // The sample covers both halves of the safety pass.
+  EXPECT_GT(scaled, 10);
+  EXPECT_GT(damped, 0);
+}
+
+TEST(OnlineRealise, StretchIsMinimal) {
+  // A shape that is too fast: the result's stretch lambda is within 1 % of the smallest that holds.
+  std::mt19937_64 rng(5);
+  OnlineModel om = bare_model();
+  OnlineWorkspace ws(om);
+  for (int trial = 0; trial < 10; ++trial) {
+    auto [a, b] = random_pair(rng);
+    OnlineShape sh;
+    sh.q_start = a;
+    sh.q_goal = b;
+    sh.duration = 0.5 * cycloid_min_time(robot(), a, b).duration;
+    sh.coefficients.setZero(5, 8);
+    const OnlineResult r = realise_shape(robot(), om, ws, sh);
+    ASSERT_TRUE(r.scaled);
+    EXPECT_FALSE(r.scaled_by.empty());
+    EXPECT_LE(recheck_violation(r.plan), 1e-9);
+    // The same knots 1 % faster (rates / 0.99, accelerations / 0.99^2): some limit breaks.
+    PlanResult f = r.plan;
+    for (Knot& k : f.knots) {
+      k.t *= 0.99;
+      k.h *= 0.99;
+      k.qd /= 0.99;
+      k.qdd /= 0.99 * 0.99;
+    }
+    EXPECT_GT(recheck_violation(f), 0) << "lambda " << r.time_scale << " set by " << r.scaled_by;
+  }
+}
+
+TEST(OnlineRealise, FittedOfflinePlansAreReproducedByTheBasis) {
+  // fit_shape + realise_shape of offline optima: the basis's own accuracy floor.
+  std::mt19937_64 rng(21);
+  OnlineModel om = bare_model();
+  OnlineWorkspace ws(om);
+  double worst = 0;
+  for (int trial = 0; trial < 5; ++trial) {
+    auto [a, b] = random_pair(rng);
+    Task t = thesis_case(ThesisCase::time_energy, 20);
+    t.start_q = a;
+    t.goal.q = b;
+    const PlanResult off = plan(robot(), t);
+    if (off.status != "converged") continue;
+    const OnlineShape sh = fit_shape(off, 8);
+    EXPECT_NEAR(sh.duration, off.duration, 1e-12);
+    const OnlineResult on = realise_shape(robot(), om, ws, sh);
+    worst = std::max(worst, normalised_joint_rmse(on.plan, off));
+  }
+  EXPECT_LT(worst, 6e-3);  // the basis's floor, well below the 0.01 rad target
+}
+
+TEST(OnlineRealise, JointRmseAndCostHelpers) {
+  std::mt19937_64 rng(3);
+  OnlineModel om = bare_model();
+  OnlineWorkspace ws(om);
+  auto [a, b] = random_pair(rng);
+  OnlineShape sh;
+  sh.q_start = a;
+  sh.q_goal = b;
+  sh.duration = 2 * cycloid_min_time(robot(), a, b).duration;
+  sh.coefficients.setZero(5, 8);
+  const OnlineResult r = realise_shape(robot(), om, ws, sh);
+  EXPECT_EQ(normalised_joint_rmse(r.plan, r.plan), 0.0);
+  // A copy moved by 0.01 rad in one joint: RMSE = 0.01 / sqrt(5).
+  PlanResult moved = r.plan;
+  for (Knot& k : moved.knots) k.q[3] += 0.01;
+  EXPECT_NEAR(normalised_joint_rmse(r.plan, moved), 0.01 / std::sqrt(5.0), 1e-12);
+  EXPECT_NEAR(trajectory_cost(om.weights, r.plan.knots), r.plan.objective.total, 1e-12 * r.plan.objective.total);
+}
+
+// --------------------------------------------------------------------------- the shipped model
+
+const OnlineModel& shipped() {
+  static const OnlineModel om = load_online_model(kShippedModel);
+  return om;
+}
+
+TEST(OnlineModelFile, ShippedModelIsForTheDefaultRobot) {
+  EXPECT_EQ(shipped().robot_digest, model_digest(robot()));
+  EXPECT_EQ(shipped().anfis.inputs(), 8);
+  EXPECT_EQ(shipped().anfis.outputs(), 1 + 5 * shipped().basis_functions);
+  EXPECT_GT(shipped().anfis.rules(), 1);
+}
+
+TEST(OnlineAccuracyHeldOut, JointRmseAndCostAgainstTheOfflineOptimum) {
+  // Pairs drawn here, with a generator the dataset does not use: not seen in training.
+  const OnlineModel& om = shipped();
+  OnlineWorkspace ws(om);
+  std::mt19937_64 rng(987654321);
+  std::vector<double> rmse, ratio;
+  int compared = 0;
+  while (compared < 25) {
+    auto [a, b] = random_pair(rng);
+    Task t = thesis_case(ThesisCase::time_energy, om.N);
+    t.start_q = a;
+    t.goal.q = b;
+    const PlanResult off = plan(robot(), t);
+    if (off.status != "converged") continue;
+    const OnlineResult on = online_plan(robot(), om, ws, a, b);
+    ASSERT_EQ(on.plan.status, "converged") << on.plan.message;
+    EXPECT_EQ(on.plan.knots.back().q, b);
+    EXPECT_LE(recheck_violation(on.plan), 1e-9);
+    rmse.push_back(normalised_joint_rmse(on.plan, off));
+    ratio.push_back(trajectory_cost(om.weights, on.plan.knots) / trajectory_cost(om.weights, off.knots));
+    ++compared;
+  }
+  const double rmse_mean = std::accumulate(rmse.begin(), rmse.end(), 0.0) / compared;
+  const double ratio_mean = std::accumulate(ratio.begin(), ratio.end(), 0.0) / compared;
+  std::printf("held-out pairs: joint RMSE mean %.4g max %.4g rad; cost ratio mean %.4f max %.4f\n", rmse_mean,
+              *std::max_element(rmse.begin(), rmse.end()), ratio_mean, *std::max_element(ratio.begin(), ratio.end()));
+  EXPECT_LE(rmse_mean, 0.01);
+  EXPECT_LE(ratio_mean, 1.05);
+  // An answer is a feasible trajectory of the same problem: it cannot beat the optimum by more
+  // than the offline solver's tolerance.
+  EXPECT_GE(*std::min_element(ratio.begin(), ratio.end()), 0.995);
+}
+
+TEST(OnlineDomain, QueryOutsideTheTrainingBoxIsFlaggedAndStillSafe) {
+  const OnlineModel& om = shipped();
+  OnlineWorkspace ws(om);
+  Vector5 a, b;
+  a << 0, 0, 1.0, 1.1, 1.2;
+  b << 6, -6, 1.2, 1.0, 1.1;  // wheel displacements far beyond the dataset's +-4 rad
+  const OnlineResult r = online_plan(robot(), om, ws, a, b);
+  EXPECT_FALSE(r.in_domain);
+  EXPECT_NE(r.domain_message.find("dthL"), std::string::npos) << r.domain_message;
+  EXPECT_EQ(r.plan.status, "converged") << r.plan.message;
+  EXPECT_EQ(r.plan.knots.back().q, b);
+  EXPECT_LE(recheck_violation(r.plan), 1e-9);
+  // A pair well inside the domain is not flagged.
+  a << 0, 0, 1.0, 1.1, 1.2;
+  b << 1, 0.5, 1.2, 1.0, 1.1;
+  EXPECT_TRUE(online_plan(robot(), om, ws, a, b).in_domain);
+}
+
+TEST(OnlineModelFile, RoundTripAndDeterminism) {
+  const OnlineModel& om = shipped();
+  const std::string path = mpm_test::fresh_path("model") .string() + ".json";
+  save_online_model(om, path);
+  const OnlineModel back = load_online_model(path);
+  OnlineWorkspace w1(om), w2(back);
+  Vector5 a, b;
+  a << 0.3, -0.2, 1.0, 1.3, 0.9;
+  b << -1.0, 1.2, 1.4, 0.9, 1.2;
+  const OnlineResult r1 = online_plan(robot(), om, w1, a, b), r2 = online_plan(robot(), back, w2, a, b),
+                     r3 = online_plan(robot(), om, w1, a, b);
+  ASSERT_EQ(r1.plan.knots.size(), r2.plan.knots.size());
+  for (size_t k = 0; k < r1.plan.knots.size(); ++k) {
+    EXPECT_EQ(r1.plan.knots[k].q, r2.plan.knots[k].q);
+    EXPECT_EQ(r1.plan.knots[k].tau, r3.plan.knots[k].tau);
+  }
+}
+
+TEST(OnlineModelFile, BadFilesAndOtherRobotsAreRefused) {
+  const OnlineModel& om = shipped();
+  nlohmann::json j = online_model_to_json(om);
+  auto expect_error = [](const nlohmann::json& bad, const std::string& key) {
+    try {
+      online_model_from_json(bad, "m.json");
+      ADD_FAILURE() << "accepted a model with a bad " << key;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  };
+  nlohmann::json bad = j;
+  bad.erase("N");
+  expect_error(bad, "N");
+  bad = j;
+  bad["format"] = "mpmplan-anfis";
+  expect_error(bad, "format");
+  bad = j;
+  bad["basis_functions"] = 3;
+  expect_error(bad, "anfis");
+  bad = j;
+  bad["weights"]["U"] = {1, 2};
+  expect_error(bad, "weights: U");
+  bad = j;
+  bad["extra"] = 1;
+  expect_error(bad, "extra");
+  // Truncated file.
+  const std::string path = mpm_test::fresh_path("trunc").string() + ".json";
+  const std::string text = j.dump();
+  {
+    std::ofstream(path) << text.substr(0, text.size() / 2);
+  }
+  EXPECT_THROW(load_online_model(path), InputError);
+  // A robot with another link length.
+  Model other = robot();
+  other.geometry.a *= 1.01;
+  OnlineWorkspace ws(om);
+  Vector5 a, b;
+  a << 0, 0, 1.0, 1.1, 1.2;
+  b << 1, 0.5, 1.2, 1.0, 1.1;
+  EXPECT_THROW(online_plan(other, om, ws, a, b), InputError);
+}
+
+// --------------------------------------------------------------------------- CLI
+
+TEST(OnlineCli, AnswersInThePlanResultContract) {
+  const std::vector<std::string> args = {"online", "--model", kShippedModel, "--from", "0", "0", "1.0", "1.1", "1.2",
+                                         "--to", "1.5", "-0.5", "1.3", "0.9", "1.0", "--json"};
+  const nlohmann::json j = mpm_test::run_json(args);
+  ASSERT_TRUE(j.contains("knots"));
+  EXPECT_EQ(j["status"], "converged");
+  EXPECT_EQ(j["solver"], "al-anfis");
+  for (const char* k : {"duration", "objective", "max_violation", "knots"}) EXPECT_TRUE(j.contains(k)) << k;
+  for (const char* k : {"in_domain", "predicted_duration", "time_scale", "scaled", "residual_scale", "predict_us"})
+    EXPECT_TRUE(j["online"].contains(k)) << k;
+  const PlanResult r = plan_result_from_json(j, "stdout");
+  EXPECT_NEAR(r.knots.back().q[0], 1.5, 1e-15);
+  EXPECT_NEAR(r.knots.back().q[4], 1.0, 1e-15);
+  EXPECT_LE(recheck_violation(r), 1e-9);
+}
+
+TEST(OnlineCli, BadInputIsRefused) {
+  const std::vector<std::string> to = {"--to", "1.5", "-0.5", "1.3", "0.9", "1.0"};
+  auto with = [&](std::vector<std::string> a) {
+    a.insert(a.end(), to.begin(), to.end());
+    return a;
+  };
+  mpm_test::expect_failure(with({"online", "--model", "/nonexistent/m.json", "--from", "0", "0", "1", "1", "1"}),
+                           {"/nonexistent/m.json"});
+  mpm_test::expect_failure(with({"online", "--model", kShippedModel, "--from", "0", "0", "1", "nan", "1"}),
+                           {"--from"});
+  mpm_test::expect_failure(with({"online", "--model", kShippedModel, "--from", "0", "0", "1", "3", "1"}),
+                           {"--from"});
+  const mpm_test::CliRun r = run_mpm(with({"online", "--model", kShippedModel, "--from", "0", "0", "1", "1", "1",
+                                 "--out", "/proc/forbidden"}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  mpm_test::expect_failure({"train", "--data", "/nonexistent.jsonl", "--out", mpm_test::fresh_path("m").string()},
+                           {"/nonexistent.jsonl"});
+}
+
+}  // namespace
