@@ -36,7 +36,7 @@ void write_text(const std::string& path, const std::string& text) {
 }
 
 TEST(Nefik, FeaturesSatisfyTheLimbClosureAtTheClosedFormAngle) {
-  // The closure K - rho cos th - z sin th = 0 holds at each limb's IK angle; and limb i's
+  // The features describe each limb's closure at its IK angle; and limb i's
   // features at p equal limb 0's at p rotated by -(phi_i - phi_0) (the limbs are one limb, turned).
   const Model& model = default_model();
   Eigen::MatrixXd P, T;
@@ -44,9 +44,11 @@ TEST(Nefik, FeaturesSatisfyTheLimbClosureAtTheClosedFormAngle) {
   for (int k = 0; k < P.rows(); ++k) {
     const Vector3 p = P.row(k).transpose();
     for (int i = 0; i < 3; ++i) {
+      // Features (rho, z, s = R sin beta): at the working root th = alpha - beta,
+      // rho sin th - z cos th = -R sin beta = -s.
       const Eigen::Vector3d f = nefik_features(model, i, p);
       const double th = T(k, i);
-      EXPECT_NEAR(f[2] - f[0] * std::cos(th) - f[1] * std::sin(th), 0.0, 1e-12);
+      EXPECT_NEAR(f[0] * std::sin(th) - f[1] * std::cos(th), -f[2], 1e-12);
       const double phi = Model::limb_angle(i) - Model::limb_angle(0);
       const Vector3 q(std::cos(phi) * p.x() + std::sin(phi) * p.y(), -std::sin(phi) * p.x() + std::cos(phi) * p.y(),
                       p.z());
@@ -79,8 +81,9 @@ TEST(Nefik, HeldOutTenThousandPositionsMeetTheTarget) {
   // The target (issue 8): RMSE <= 1e-4 rad; met by the refined answer.
   EXPECT_LE(ev.rmse_refined, 1e-4);
   EXPECT_LE(ev.max_error_refined, 1e-3);
-  // The pure ANFIS meets the thesis's bound (RMSE < 1e-3) on its own.
-  EXPECT_LT(ev.rmse_anfis, 1e-3);
+  // The pure ANFIS, without refinement, meets the target as well.
+  EXPECT_LE(ev.rmse_anfis, 1e-4);
+  EXPECT_LT(ev.max_error_anfis, 1e-2);
   EXPECT_LE(ev.rmse_refined, ev.rmse_anfis);
   // Its answers close the loop: FK of the learned angles is the queried position.
   EXPECT_LT(ev.max_fk_error, 1e-5);
@@ -191,7 +194,7 @@ TEST(Nefik, ShippedModelMeetsTheTarget) {
   const NefikModel m = load_nefik(path, default_model());
   const NefikEvaluation ev = evaluate_nefik(default_model(), m, 10000, 31337);
   EXPECT_LE(ev.rmse_refined, 1e-4);
-  EXPECT_LT(ev.rmse_anfis, 1e-3);
+  EXPECT_LE(ev.rmse_anfis, 1e-4);
 }
 
 TEST(NefikCli, TrainEvalIkPrintJson) {

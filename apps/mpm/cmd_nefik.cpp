@@ -17,6 +17,7 @@ struct NefikArgs {
   bool seed_given = false;
   int refine_steps = -1;
   double radius = 0;
+  double margin = -1;
   int epochs = 0;
   std::vector<double> position;
 };
@@ -33,6 +34,7 @@ nlohmann::json report_json(const learning::NefikReport& r, const NefikModel& m) 
           {"validation_rmse", json_number(r.anfis.validation_rmse)},
           {"test_rmse", json_number(r.anfis.test_rmse)},
           {"refine_steps", m.refine_steps},
+          {"margin", m.margin},
           {"robot_digest", m.robot_digest},
           {"seconds", r.seconds}};
 }
@@ -44,6 +46,7 @@ int run_train(const NefikArgs& a) {
   if (a.samples >= 0) o.samples = a.samples;
   if (a.seed_given) o.seed = o.anfis.seed = a.seed;
   if (a.refine_steps >= 0) o.refine_steps = a.refine_steps;
+  if (a.margin != -1) o.margin = a.margin;  // checked by train_nefik
   if (a.radius != 0) {
     if (!(a.radius > 0) || !(a.radius <= 2)) throw InputError("--radius", "must lie in (0, 2]");
     o.anfis.clustering.radius = a.radius;
@@ -140,6 +143,7 @@ void add_nefik_command(CLI::App& app, std::vector<Command>& out) {
   train->add_option("--seed", args->seed, "sampling and split seed (default 1)")
       ->each([args](const std::string&) { args->seed_given = true; });
   train->add_option("--refine-steps", args->refine_steps, "Newton steps stored in the model (default 2)");
+  train->add_option("--margin", args->margin, "widening of the joint limits for the training samples, rad (default 0.1)");
   train->add_option("--radius", args->radius, "subtractive clustering radius (default 0.15)");
   train->add_option("--epochs", args->epochs, "maximum LM epochs (default 60)");
   add_common(train, args->common);

@@ -1,6 +1,7 @@
 // NeFIK: learned inverse kinematics of the Delta (include/mpm/learning/nefik.hpp, docs/nefik.md).
 #include "mpm/learning/nefik.hpp"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -52,6 +53,7 @@ NefikTrainOptions default_nefik_train_options() {
   o.anfis.clustering.radius = 0.15;
   o.anfis.max_epochs = 60;
   o.anfis.patience = 10;
+  o.anfis.lm_damping = 0.1;  // 1e-3 overshoots here (early stops at 5e-4 rad for some seeds)
   o.anfis.validation_fraction = 0.15;
   o.anfis.test_fraction = 0.15;
   o.anfis.seed = 1;
@@ -60,7 +62,9 @@ NefikTrainOptions default_nefik_train_options() {
 
 NefikWorkspace::NefikWorkspace(const NefikModel& nefik) : anfis(nefik.anfis) {}
 
-Eigen::Vector3d nefik_features(const Model& model, int limb, const Vector3& p) {
+namespace {
+// (rho, z, K) of the limb closure K - rho cos th - z sin th = 0 at platform position p.
+Eigen::Vector3d limb_closure(const Model& model, int limb, const Vector3& p) {
   const Geometry& g = model.geometry;
   const Vector3 dir = limb_direction(limb);
   const double rho = p.dot(dir) + g.u - g.e;
@@ -70,8 +74,20 @@ Eigen::Vector3d nefik_features(const Model& model, int limb, const Vector3& p) {
   return {rho, z, K};
 }
 
+// sqrt(R^2 - K^2) = R sin(beta), R = |(rho, z)|: the IK's acos(K/R) has an infinite slope where
+// beta -> 0 (the limb stretched or folded), asin of this feature over R does not.
+inline double sine_feature(const Eigen::Vector3d& c) {
+  return std::sqrt(std::max(0.0, c[0] * c[0] + c[1] * c[1] - c[2] * c[2]));
+}
+}  // namespace
+
+Eigen::Vector3d nefik_features(const Model& model, int limb, const Vector3& p) {
+  const Eigen::Vector3d c = limb_closure(model, limb, p);
+  return {c[0], c[1], sine_feature(c)};
+}
+
 void sample_nefik_positions(const Model& model, int count, std::uint64_t seed, Eigen::MatrixXd& positions,
-                            Eigen::MatrixXd& angles) {
+                            Eigen::MatrixXd& angles, double margin) {
   positions.resize(count, 3);
   angles.resize(count, 3);
   std::mt19937_64 rng(seed);
@@ -83,15 +99,26 @@ void sample_nefik_positions(const Model& model, int count, std::uint64_t seed, E
     if (++tries > 100 * count + 1000)
       throw InputError("nefik sampling", "fewer than 1 % of the joint triples within the limits assemble");
     Vector3 th;
-    for (int i = 0; i < 3; ++i) th[i] = lo[2 + i] + (hi[2 + i] - lo[2 + i]) * unit(rng);
+    for (int i = 0; i < 3; ++i) th[i] = lo[2 + i] - margin + (hi[2 + i] - lo[2 + i] + 2 * margin) * unit(rng);
     const DeltaFkResult fk = delta_fk(model, th);
     if (!fk.ok) continue;
     // Label with the closed-form IK (the reference NeFIK is compared with); FK of a triple on
-    // the other branch would give a label that IK does not return.
-    const DeltaIkResult ik = delta_ik(model, fk.platform);
-    if (!ik.reachable || (ik.theta - th).cwiseAbs().maxCoeff() > 1e-9) continue;
+    // the other branch would give a label that IK does not return. Beyond the limits (margin)
+    // delta_ik refuses, so there the label is each limb's working root.
+    bool consistent = true;
+    if (margin > 0) {
+      for (int i = 0; i < 3 && consistent; ++i) {
+        std::array<double, 2> roots{};
+        consistent = limb_ik(model, i, fk.platform, roots) && std::abs(roots[0] - th[i]) <= 1e-9;
+      }
+    } else {
+      const DeltaIkResult ik = delta_ik(model, fk.platform);
+      consistent = ik.reachable && (ik.theta - th).cwiseAbs().maxCoeff() <= 1e-9;
+      if (consistent) th = ik.theta;
+    }
+    if (!consistent) continue;
     positions.row(k) = fk.platform.transpose();
-    angles.row(k) = ik.theta.transpose();
+    angles.row(k) = th.transpose();
     ++k;
   }
 }
@@ -99,10 +126,11 @@ void sample_nefik_positions(const Model& model, int count, std::uint64_t seed, E
 NefikModel train_nefik(const Model& model, const NefikTrainOptions& options, NefikReport* report) {
   const auto t0 = std::chrono::steady_clock::now();
   if (options.samples < 50) throw InputError("--samples", "at least 50 positions are needed");
+  if (!(options.margin >= 0) || !(options.margin <= 0.5)) throw InputError("--margin", "must lie in [0, 0.5] rad");
   if (options.refine_steps < 0 || options.refine_steps > kMaxRefineSteps)
     throw InputError("--refine-steps", "must lie in 0.." + std::to_string(kMaxRefineSteps));
   Eigen::MatrixXd positions, angles;
-  sample_nefik_positions(model, options.samples, options.seed, positions, angles);
+  sample_nefik_positions(model, options.samples, options.seed, positions, angles, options.margin);
   // Every limb's sample trains the one limb ANFIS: 3x the data.
   const int n = options.samples;
   Eigen::MatrixXd X(3 * n, 3), Y(3 * n, 1);
@@ -116,13 +144,14 @@ NefikModel train_nefik(const Model& model, const NefikTrainOptions& options, Nef
   nefik.refine_steps = options.refine_steps;
   nefik.train_samples = n;
   nefik.seed = options.seed;
+  nefik.margin = options.margin;
   TrainReport tr;
   try {
     nefik.anfis = train_anfis(X, Y, options.anfis, &tr);
   } catch (const std::invalid_argument& e) {
     throw InputError("nefik training", e.what());
   }
-  nefik.anfis.input_names = {"rho", "z", "K"};
+  nefik.anfis.input_names = {"rho", "z", "s"};
   nefik.anfis.output_names = {"theta"};
   if (report) {
     report->samples = n;
@@ -138,9 +167,10 @@ Vector3 nefik_ik(const Model& model, const NefikModel& nefik, NefikWorkspace& ws
   if (steps < 0) steps = nefik.refine_steps;
   Vector3 theta;
   for (int i = 0; i < 3; ++i) {
-    ws.features = nefik_features(model, i, platform);
+    ws.closure = limb_closure(model, i, platform);
+    ws.features << ws.closure[0], ws.closure[1], sine_feature(ws.closure);
     const double guess = evaluate(nefik.anfis, ws.anfis, ws.features)[0];
-    theta[i] = steps > 0 ? newton_refine(guess, ws.features, steps) : guess;
+    theta[i] = steps > 0 ? newton_refine(guess, ws.closure, steps) : guess;
   }
   return theta;
 }
@@ -190,7 +220,7 @@ NefikEvaluation evaluate_nefik(const Model& model, const NefikModel& nefik, int 
 
   // Timings: each method over all points, repeated so that the run lasts long enough to time;
   // the sum of the answers is kept so that the compiler cannot drop the calls.
-  const int repeats = std::max(1, 200000 / samples);
+  const int repeats = std::max(1, 50000 / samples);
   double sink = 0;
   auto time_it = [&](auto&& query) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -212,7 +242,8 @@ nlohmann::json nefik_to_json(const NefikModel& nefik) {
           {"refine_steps", nefik.refine_steps},
           {"train_samples", nefik.train_samples},
           {"seed", nefik.seed},
-          {"features", {"rho", "z", "K"}},
+          {"margin", nefik.margin},
+          {"features", {"rho", "z", "s"}},
           {"anfis", anfis_to_json(nefik.anfis)}};
 }
 
@@ -240,9 +271,10 @@ NefikModel nefik_from_json(const nlohmann::json& j, const std::string& source) {
   if (j.contains("train_samples") && j.at("train_samples").is_number_integer())
     m.train_samples = j.at("train_samples").get<int>();
   if (j.contains("seed") && j.at("seed").is_number_unsigned()) m.seed = j.at("seed").get<std::uint64_t>();
+  if (j.contains("margin") && j.at("margin").is_number()) m.margin = j.at("margin").get<double>();
   m.anfis = anfis_from_json(need("anfis"), source + ": anfis");
   if (m.anfis.inputs() != 3 || m.anfis.outputs() != 1)
-    throw InputError(source + ": anfis", "a NeFIK ANFIS has 3 inputs (rho, z, K) and 1 output");
+    throw InputError(source + ": anfis", "a NeFIK ANFIS has 3 inputs (rho, z, s) and 1 output");
   return m;
 }
 
