@@ -78,7 +78,7 @@ const Anfis& planner_sized_anfis() {
     Y = (X * W).array().sin();
     TrainOptions o;
     o.cluster_outputs = false;
-    o.clustering.radius = 0.9;
+    o.clustering.radius = 0.5;
     o.clustering.max_clusters = 40;
     o.max_epochs = 2;
     return train_anfis(X, Y, o);
