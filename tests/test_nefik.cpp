@@ -2,7 +2,9 @@
 // answers, the feature geometry, JSON round trips, refusal of other robots and bad files, CLI.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <random>
 
@@ -10,6 +12,37 @@
 #include "mpm/io/error.hpp"
 #include "mpm/kinematics/delta.hpp"
 #include "mpm/learning/nefik.hpp"
+
+// Counting malloc (glibc lets the executable replace it): Eigen's heap goes through malloc, not
+// operator new, so this is what tells whether nefik_ik allocates.
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_mallocs{0};
+}  // namespace
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+void* malloc(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t m) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
+  return __libc_calloc(n, m);
+}
+void* realloc(void* p, std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
+  return __libc_realloc(p, n);
+}
+void* memalign(std::size_t a, std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
+  return __libc_memalign(a, n);
+}
+void free(void* p) { __libc_free(p); }
+}
 
 namespace {
 
@@ -107,6 +140,33 @@ TEST(Nefik, NewtonStepsOnlyImproveTheGuessAndFkClosesTheLoop) {
   EXPECT_LT(se[2], se[1]);
   EXPECT_LE(se[3], se[2] * (1 + 1e-6) + 1e-24);
   EXPECT_LT(std::sqrt(se[3] / (3.0 * P.rows())), 1e-8);
+}
+
+TEST(Nefik, QueriesAllocateNothing) {
+  const Model& model = default_model();
+  const NefikModel& m = trained();
+  NefikWorkspace ws(m);
+  Eigen::MatrixXd P, T;
+  sample_nefik_positions(model, 100, 17, P, T);
+  std::vector<Vector3> pts;
+  for (int k = 0; k < P.rows(); ++k) pts.push_back(P.row(k).transpose());
+  double sink = nefik_ik(model, m, ws, pts[0])[0];  // warm-up
+  // Control: the counter sees an Eigen heap allocation.
+  g_mallocs = 0;
+  g_counting = true;
+  {
+    Eigen::VectorXd v(1000);
+    asm volatile("" : : "g"(v.data()) : "memory");  // keeps the allocation from being elided
+    sink += static_cast<double>(v.size());
+  }
+  g_counting = false;
+  EXPECT_GT(g_mallocs.load(), 0);
+  g_mallocs = 0;
+  g_counting = true;
+  for (const Vector3& p : pts) sink += nefik_ik(model, m, ws, p)[0] + nefik_ik(model, m, ws, p, 0)[1];
+  g_counting = false;
+  EXPECT_EQ(g_mallocs.load(), 0);
+  EXPECT_TRUE(std::isfinite(sink));
 }
 
 TEST(Nefik, TrainingIsDeterministicForASeed) {
