@@ -292,6 +292,7 @@ TEST(NefikCli, BadInputsFailWithAMessage) {
   expect_failure({"nefik", "eval", "--model", fresh_path("absent.json").string()}, {"mpm: error:"});
   expect_failure({"nefik", "train", "--out", fresh_path("few.json").string(), "--samples", "3"},
                  {"mpm: error:", "--samples"});
+  expect_failure({"nefik", "train", "--out", (fresh_path("no-such-folder") / "m.json").string()}, {"--out"});
   const std::string good = fresh_path("nefik-cli-good.json").string();
   save_nefik(trained(), good);
   expect_failure({"nefik", "ik", "--model", good, "--position", "0", "nan", "0.2"}, {"--position"});
