@@ -68,7 +68,8 @@ struct NefikWorkspace {
 };
 
 /// Samples the workspace (seeded), trains the ANFIS and returns the model for `model`.
-/// Throws mpm::InputError for bad options (samples < 50, refine_steps outside 0..10).
+/// Throws mpm::InputError for bad options (samples < 50, margin outside [0, 0.5], refine_steps
+/// outside 0..10) or when training fails.
 NefikModel train_nefik(const Model& model, const NefikTrainOptions& options, NefikReport* report = nullptr);
 
 /// The ANFIS inputs (rho, z, s) of limb `limb` at platform position p (see the file comment).
