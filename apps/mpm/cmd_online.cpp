@@ -13,8 +13,8 @@ struct TrainArgs {
   Common common;
   std::string data, out;
   int basis = 8;
-  double radius = 0.5;
-  int epochs = 100;
+  double radius = mpm::planning::OnlineTrainOptions{}.anfis.clustering.radius;
+  int epochs = mpm::planning::OnlineTrainOptions{}.anfis.max_epochs;
   std::string method = "hybrid";
   double test_fraction = 0.15;
 };
@@ -117,8 +117,8 @@ void add_online_commands(CLI::App& app, std::vector<Command>& out) {
   tr->add_option("--data", ta->data, "dataset file written by mpm dataset")->required();
   tr->add_option("--out", ta->out, "model file to write (JSON, atomically)")->required();
   tr->add_option("--basis", ta->basis, "shape functions per joint (default 8)");
-  tr->add_option("--radius", ta->radius, "subtractive-clustering radius (default 0.5): smaller, more rules");
-  tr->add_option("--epochs", ta->epochs, "ANFIS training epochs (default 100; early stopping on validation)");
+  tr->add_option("--radius", ta->radius, "subtractive-clustering radius in the unit box of the features (default 0.8): smaller, more rules");
+  tr->add_option("--epochs", ta->epochs, "most ANFIS training epochs (default 1000; early stopping on validation)");
   tr->add_option("--method", ta->method, "ANFIS training: hybrid (default) or lm");
   tr->add_option("--test-fraction", ta->test_fraction, "records held out for the accuracy report (default 0.15)");
   out.push_back({tr, [ta] { return run_train(*ta); }});

@@ -257,11 +257,16 @@ OnlineShape predict_shape(const Model& model, const OnlineModel& om, OnlineWorks
   sh.q_start = q_start;
   sh.q_goal = q_goal;
   const double t_cyc = cycloid_min_time(model, q_start, q_goal, "start", "goal").duration;
-  sh.duration = t_cyc * std::exp(std::clamp(y[0], -3.0, 3.0));
+  // Outputs clamped to the training range widened by 10 %: no wild extrapolation.
+  auto out = [&](int i) {
+    const double off = om.anfis.output_offset[i], sc = om.anfis.output_scale[i];
+    return std::clamp(y[i], off - 0.1 * std::abs(sc), off + 1.1 * std::abs(sc));
+  };
+  sh.duration = t_cyc * std::exp(out(0));
   const int M = om.basis_functions;
   sh.coefficients.resize(5, M);
   for (int j = 0; j < 5; ++j)
-    for (int m = 0; m < M; ++m) sh.coefficients(j, m) = y[1 + j * M + m];
+    for (int m = 0; m < M; ++m) sh.coefficients(j, m) = out(1 + j * M + m);
   return sh;
 }
 
@@ -283,6 +288,8 @@ double normalised_joint_rmse(const PlanResult& a, const PlanResult& b, int point
 
 namespace {
 
+bool torque_bound(const std::string& limit) { return limit.rfind("tau_", 0) == 0 || limit.rfind("the workspace", 0) == 0; }
+
 OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, OnlineWorkspace& ws,
                                      const OnlineShape& shape, const BasePose& base, const OnlineOptions& options) {
   const Limits& L = model.limits;
@@ -294,130 +301,193 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   const Vector5 q0 = shape.q_start, dq = shape.q_goal - shape.q_start;
   const double T = shape.duration;
   const int dense = std::max(0, options.dense_samples);
-  int N = std::max(om.N, 2);
-  if (T * options.max_time_scale / N < L.h_min) {
+  int N0 = std::max(om.N, 2);
+  if (T * options.max_time_scale / N0 < L.h_min) {
     // so short that even the largest stretch stays below h_min: fewer intervals
-    N = std::max(2, static_cast<int>(std::floor(T * options.max_time_scale / L.h_min)));
+    N0 = std::max(2, static_cast<int>(std::floor(T * options.max_time_scale / L.h_min)));
   }
-  if (T / N > L.h_max) N = static_cast<int>(std::ceil(T / L.h_max));
+  if (T / N0 > L.h_max) N0 = static_cast<int>(std::ceil(T / L.h_max));
 
+  // One attempt at a residual cap: beta (joint limits), then lambda (rates, accelerations,
+  // jerks, torques), with more intervals when the stretch needs them. Fills ws and r.status.
   double beta = 1, lambda = 1;
+  int N = N0;
   std::string set_by;
-  for (int pass = 0; pass < 3; ++pass) {
-    ws.resize(N, static_cast<int>(shape.coefficients.cols()), dense);
-    const int G = N * (dense + 1) + 1;
-    // Jerks (s units) of the cycloid part and of the residual part, per joint.
-    for (int j = 0; j < 5; ++j) {
-      ws.jerk_c.row(j) = dq[j] * ws.cycloid_jerk.transpose();
-      ws.jerk_r.row(j) = (ws.residual_jerk * shape.coefficients.row(j).transpose()).transpose();
-    }
-    dense_states(ws.jerk_c, N, dense, ws.knot_qc, ws.knot_dc, ws.knot_ac);
-    dense_states(ws.jerk_r, N, dense, ws.knot_qr, ws.knot_dr, ws.knot_ar);
-
-    // beta: the largest residual scale in [0, 1] that keeps every joint inside its limits.
-    beta = 1;
-    std::string joint_problem;
-    for (int g = 0; g < G; ++g)
+  auto attempt = [&](double beta_cap) {
+    N = N0;
+    r.status.clear();
+    r.message.clear();
+    for (int pass = 0; pass < 5; ++pass) {
+      ws.resize(N, static_cast<int>(shape.coefficients.cols()), dense);
+      const int G = N * (dense + 1) + 1;
+      // Jerks (s units) of the cycloid part and of the residual part, per joint.
       for (int j = 0; j < 5; ++j) {
-        const double qc = q0[j] + ws.knot_qc(j, g), qr = ws.knot_qr(j, g);
-        if (qc > L.q_max[j] + 1e-9 || qc < L.q_min[j] - 1e-9) {
-          joint_problem = limit_name(qc > L.q_max[j] ? "q_max" : "q_min", j);
-          continue;
-        }
-        if (qr > 0 && qc + beta * qr > L.q_max[j]) beta = std::max(0.0, (L.q_max[j] - qc) / qr);
-        if (qr < 0 && qc + beta * qr < L.q_min[j]) beta = std::max(0.0, (L.q_min[j] - qc) / qr);
+        ws.jerk_c.row(j) = dq[j] * ws.cycloid_jerk.transpose();
+        ws.jerk_r.row(j) = (ws.residual_jerk * shape.coefficients.row(j).transpose()).transpose();
       }
-    ws.dense_q = ws.knot_qc + beta * ws.knot_qr;
-    ws.dense_d = ws.knot_dc + beta * ws.knot_dr;
-    ws.dense_a = ws.knot_ac + beta * ws.knot_ar;
+      dense_states(ws.jerk_c, N, dense, ws.knot_qc, ws.knot_dc, ws.knot_ac);
+      dense_states(ws.jerk_r, N, dense, ws.knot_qr, ws.knot_dr, ws.knot_ar);
 
-    // lambda >= the kinematic bound: qd = D / (lambda T), qdd = A / (lambda T)^2, jerk / (lambda T)^3.
-    lambda = 1;
-    set_by.clear();
-    auto raise = [&](double need, const std::string& why) {
-      if (need > lambda * (1 + 1e-12)) {
-        lambda = need;
-        set_by = why;
-      }
-    };
-    for (int j = 0; j < 5; ++j) {
-      const double dmax = ws.dense_d.row(j).cwiseAbs().maxCoeff();
-      double dvertex = 0;  // qd is quadratic within an interval: its interior extremum
-      const double ds = 1.0 / N;
-      for (int k = 0; k < N; ++k) {
-        const double jk = ws.jerk_c(j, k) * 1 + beta * ws.jerk_r(j, k);
-        const int g0 = k * (dense + 1);
-        if (jk != 0) {
-          const double sig = -ws.dense_a(j, g0) / jk;
-          if (sig > 0 && sig < ds)
-            dvertex = std::max(dvertex, std::abs(ws.dense_d(j, g0) + ws.dense_a(j, g0) * sig + jk * sig * sig / 2));
-        }
-      }
-      const double amax = ws.dense_a.row(j).cwiseAbs().maxCoeff();
-      const double jmax = (ws.jerk_c.row(j) + beta * ws.jerk_r.row(j)).cwiseAbs().maxCoeff();
-      raise(std::max(dmax, dvertex) / (T * L.qd_max[j]), limit_name("qd_max", j));
-      raise(std::sqrt(amax / (T * T * L.qdd_max[j])), limit_name("qdd_max", j));
-      raise(std::cbrt(jmax / (T * T * T * L.qddd_max[j])), limit_name("qddd_max", j));
-    }
-    raise(L.h_min * N / T, "h_min");
-    if (lambda > options.max_time_scale) {
-      r.status = "infeasible";
-      char buf[200];
-      std::snprintf(buf, sizeof buf, "%s needs the duration stretched %.4g x, beyond max_time_scale %.4g",
-                    set_by.c_str(), lambda, options.max_time_scale);
-      r.message = buf;
-      break;
-    }
-
-    // Torque on the dense grid, with a small margin so that points between the samples hold too.
-    auto torque_ok = [&](double lam, std::string* which) {
-      const double Tl = lam * T;
-      for (int g = 0; g < G; ++g) {
-        const Vector5 q = q0 + ws.dense_q.col(g);
-        const Vector5 qd = ws.dense_d.col(g) / Tl, qdd = ws.dense_a.col(g) / (Tl * Tl);
-        const Vector5& tau = inverse_dynamics(model, ws.dynamics, q, qd, qdd);
+      // beta: the largest residual scale in [0, 1] that keeps every joint inside its limits.
+      beta = beta_cap;
+      std::string joint_problem;
+      for (int g = 0; g < G; ++g)
         for (int j = 0; j < 5; ++j) {
-          const double margin = 1e-3 * (L.tau_max[j] - L.tau_min[j]);
-          if (tau[j] > L.tau_max[j] - margin || tau[j] < L.tau_min[j] + margin) {
-            if (which) *which = limit_name(tau[j] > L.tau_max[j] - margin ? "tau_max" : "tau_min", j);
-            return false;
+          const double qc = q0[j] + ws.knot_qc(j, g), qr = ws.knot_qr(j, g);
+          if (qc > L.q_max[j] + 1e-9 || qc < L.q_min[j] - 1e-9) {
+            joint_problem = limit_name(qc > L.q_max[j] ? "q_max" : "q_min", j);
+            continue;
+          }
+          if (qr > 0 && qc + beta * qr > L.q_max[j]) beta = std::max(0.0, (L.q_max[j] - qc) / qr);
+          if (qr < 0 && qc + beta * qr < L.q_min[j]) beta = std::max(0.0, (L.q_min[j] - qc) / qr);
+        }
+      // Between grid points: each interval's position is a cubic in its local time; where its
+      // rate vanishes inside the interval the position peaks. Tighten beta there too (the peak
+      // moves a little with beta: three rounds).
+      for (int round = 0; round < 3; ++round)
+        for (int k = 0; k < N; ++k)
+          for (int j = 0; j < 5; ++j) {
+            const int g0 = k * (dense + 1);
+            auto part = [&](const Eigen::Matrix<double, 5, Eigen::Dynamic>& q, const Eigen::Matrix<double, 5, Eigen::Dynamic>& d,
+                            const Eigen::Matrix<double, 5, Eigen::Dynamic>& a, const Eigen::Matrix<double, 5, Eigen::Dynamic>& jk,
+                            double sig) {
+              return q(j, g0) + d(j, g0) * sig + a(j, g0) * sig * sig / 2 + jk(j, k) * sig * sig * sig / 6;
+            };
+            const double D = ws.knot_dc(j, g0) + beta * ws.knot_dr(j, g0), A = ws.knot_ac(j, g0) + beta * ws.knot_ar(j, g0),
+                         Jk = ws.jerk_c(j, k) + beta * ws.jerk_r(j, k), ds = 1.0 / N;
+            double roots[2];
+            int nr = 0;
+            if (std::abs(Jk) > 1e-300) {  // D + A s + Jk s^2 / 2 = 0
+              const double disc = A * A - 2 * Jk * D;
+              if (disc >= 0) {
+                roots[nr++] = (-A + std::sqrt(disc)) / Jk;
+                roots[nr++] = (-A - std::sqrt(disc)) / Jk;
+              }
+            } else if (std::abs(A) > 1e-300) {
+              roots[nr++] = -D / A;
+            }
+            for (int i = 0; i < nr; ++i) {
+              const double sig = roots[i];
+              if (!(sig > 0 && sig < ds)) continue;
+              const double qc = q0[j] + part(ws.knot_qc, ws.knot_dc, ws.knot_ac, ws.jerk_c, sig);
+              const double qr = part(ws.knot_qr, ws.knot_dr, ws.knot_ar, ws.jerk_r, sig);
+              if (qr > 0 && qc + beta * qr > L.q_max[j]) beta = std::max(0.0, (L.q_max[j] - qc) / qr);
+              if (qr < 0 && qc + beta * qr < L.q_min[j]) beta = std::max(0.0, (L.q_min[j] - qc) / qr);
+            }
+          }
+      ws.dense_q = ws.knot_qc + beta * ws.knot_qr;
+      ws.dense_d = ws.knot_dc + beta * ws.knot_dr;
+      ws.dense_a = ws.knot_ac + beta * ws.knot_ar;
+
+      // lambda >= the kinematic bound: qd = D / (lambda T), qdd = A / (lambda T)^2, jerk / (lambda T)^3.
+      lambda = 1;
+      set_by.clear();
+      auto raise = [&](double need, const std::string& why) {
+        if (need > lambda * (1 + 1e-12)) {
+          lambda = need;
+          set_by = why;
+        }
+      };
+      for (int j = 0; j < 5; ++j) {
+        const double dmax = ws.dense_d.row(j).cwiseAbs().maxCoeff();
+        double dvertex = 0;  // qd is quadratic within an interval: its interior extremum
+        const double ds = 1.0 / N;
+        for (int k = 0; k < N; ++k) {
+          const double jk = ws.jerk_c(j, k) * 1 + beta * ws.jerk_r(j, k);
+          const int g0 = k * (dense + 1);
+          if (jk != 0) {
+            const double sig = -ws.dense_a(j, g0) / jk;
+            if (sig > 0 && sig < ds)
+              dvertex = std::max(dvertex, std::abs(ws.dense_d(j, g0) + ws.dense_a(j, g0) * sig + jk * sig * sig / 2));
           }
         }
+        const double amax = ws.dense_a.row(j).cwiseAbs().maxCoeff();
+        const double jmax = (ws.jerk_c.row(j) + beta * ws.jerk_r.row(j)).cwiseAbs().maxCoeff();
+        raise(std::max(dmax, dvertex) / (T * L.qd_max[j]), limit_name("qd_max", j));
+        raise(std::sqrt(amax / (T * T * L.qdd_max[j])), limit_name("qdd_max", j));
+        raise(std::cbrt(jmax / (T * T * T * L.qddd_max[j])), limit_name("qddd_max", j));
       }
-      return true;
-    };
-    std::string tau_limit;
-    if (!torque_ok(lambda, &tau_limit)) {
-      double lo = lambda, hi = lambda;
-      bool found = false;
-      while (hi < options.max_time_scale) {
-        hi = std::min(hi * 1.25, options.max_time_scale);
-        if (torque_ok(hi, nullptr)) {
-          found = true;
-          break;
-        }
-        lo = hi;
-      }
-      if (!found) {
+      raise(L.h_min * N / T, "h_min");
+      if (lambda > options.max_time_scale) {
         r.status = "infeasible";
-        r.message = tau_limit + " cannot be met by stretching the duration up to " +
-                    std::to_string(options.max_time_scale) + " x the prediction";
-        lambda = hi;
-      } else {
-        for (int it = 0; it < 12 && hi - lo > 1e-4 * hi; ++it) {
-          const double mid = 0.5 * (lo + hi);
-          (torque_ok(mid, nullptr) ? hi : lo) = mid;
+        char buf[200];
+        std::snprintf(buf, sizeof buf, "%s needs the duration stretched %.4g x, beyond max_time_scale %.4g",
+                      set_by.c_str(), lambda, options.max_time_scale);
+        r.message = buf;
+        break;
+      }
+
+      // Torque on the dense grid, with a small margin so that points between the samples hold too.
+      auto torque_ok = [&](double lam, std::string* which) {
+        const double Tl = lam * T;
+        for (int g = 0; g < G; ++g) {
+          const Vector5 q = q0 + ws.dense_q.col(g);
+          const Vector5 qd = ws.dense_d.col(g) / Tl, qdd = ws.dense_a.col(g) / (Tl * Tl);
+          Vector5 tau;
+          try {
+            tau = inverse_dynamics(model, ws.dynamics, q, qd, qdd);
+          } catch (const InputError&) {  // the path leaves the workspace
+            if (which) *which = "the workspace (the Delta cannot assemble)";
+            return false;
+          }
+          for (int j = 0; j < 5; ++j) {
+            const double margin = 1e-3 * (L.tau_max[j] - L.tau_min[j]);
+            if (tau[j] > L.tau_max[j] - margin || tau[j] < L.tau_min[j] + margin) {
+              if (which) *which = limit_name(tau[j] > L.tau_max[j] - margin ? "tau_max" : "tau_min", j);
+              return false;
+            }
+          }
         }
-        lambda = hi;
-        set_by = tau_limit;
+        return true;
+      };
+      std::string tau_limit;
+      if (!torque_ok(lambda, &tau_limit)) {
+        double lo = lambda, hi = lambda;
+        bool found = false;
+        while (hi < options.max_time_scale) {
+          hi = std::min(hi * 1.25, options.max_time_scale);
+          if (torque_ok(hi, nullptr)) {
+            found = true;
+            break;
+          }
+          lo = hi;
+        }
+        if (!found) {
+          r.status = "infeasible";
+          r.message = tau_limit + " cannot be met by stretching the duration up to " +
+                      std::to_string(options.max_time_scale) + " x the prediction";
+          lambda = hi;
+        } else {
+          for (int it = 0; it < 12 && hi - lo > 1e-4 * hi; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (torque_ok(mid, nullptr) ? hi : lo) = mid;
+          }
+          lambda = hi;
+          set_by = tau_limit;
+        }
+      }
+      if (!joint_problem.empty() && r.status.empty()) {
+        r.status = "infeasible";
+        r.message = joint_problem + ": the cycloid between start and goal leaves the joint limits";
+      }
+      if (lambda * T / N <= L.h_max * (1 + 1e-12) || !r.status.empty()) break;
+      N = static_cast<int>(std::ceil(lambda * T / L.h_max));  // more intervals, then again
+    }
+  };
+  attempt(1.0);
+  // A path error can put the Delta where gravity alone nearly saturates a torque: no stretch then
+  // helps much. Blending towards the cycloid path (beta smaller) may: keep the shortest duration.
+  if (!r.status.empty() || (torque_bound(set_by) && lambda > 1.5)) {
+    double best_duration = r.status.empty() ? lambda * T : std::numeric_limits<double>::infinity();
+    double best_beta = beta, first_beta = beta;
+    for (double cap : {0.5 * first_beta, 0.25 * first_beta, 0.0}) {
+      attempt(cap);
+      if (r.status.empty() && lambda * T < best_duration * (1 - 1e-9)) {
+        best_duration = lambda * T;
+        best_beta = beta;
       }
     }
-    if (!joint_problem.empty() && r.status.empty()) {
-      r.status = "infeasible";
-      r.message = joint_problem + ": the cycloid between start and goal leaves the joint limits";
-    }
-    if (lambda * T / N <= L.h_max * (1 + 1e-12) || !r.status.empty()) break;
-    N = static_cast<int>(std::ceil(lambda * T / L.h_max));  // more intervals, then again
+    attempt(best_beta);  // refill the workspace with the chosen answer
   }
   res.residual_scale = beta;
   res.time_scale = lambda;

@@ -137,6 +137,8 @@ struct OnlineTrainOptions {
   learning::TrainOptions anfis = [] {
     learning::TrainOptions o;
     o.cluster_outputs = false;
+    o.clustering.radius = 0.8;  // 7 rules on the default 1000 pairs (docs/online.md)
+    o.max_epochs = 1000;        // early stopping ends it (about 800 epochs, 1.5 s)
     return o;
   }();
 };
