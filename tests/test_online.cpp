@@ -197,7 +197,8 @@ TEST(OnlineRealise, StretchIsMinimal) {
 }
 
 TEST(OnlineRealise, FittedOfflinePlansAreReproducedByTheBasis) {
-  // fit_shape + realise_shape of offline optima: the basis's own accuracy floor.
+  // fit_shape + realise_shape of offline optima: the floor of the basis and of the projection
+  // onto the limits (which moves a shape that rides them), without any learning.
   std::mt19937_64 rng(21);
   OnlineModel om = bare_model();
   OnlineWorkspace ws(om);
@@ -214,7 +215,7 @@ TEST(OnlineRealise, FittedOfflinePlansAreReproducedByTheBasis) {
     const OnlineResult on = realise_shape(robot(), om, ws, sh);
     worst = std::max(worst, normalised_joint_rmse(on.plan, off));
   }
-  EXPECT_LT(worst, 6e-3);  // the basis's floor, well below the 0.01 rad target
+  EXPECT_LT(worst, 1e-2);  // basis and projection together stay below the 0.01 rad target
 }
 
 TEST(OnlineRealise, JointRmseAndCostHelpers) {
@@ -234,6 +235,13 @@ TEST(OnlineRealise, JointRmseAndCostHelpers) {
   for (Knot& k : moved.knots) k.q[3] += 0.01;
   EXPECT_NEAR(normalised_joint_rmse(r.plan, moved), 0.01 / std::sqrt(5.0), 1e-12);
   EXPECT_NEAR(trajectory_cost(om.weights, r.plan.knots), r.plan.objective.total, 1e-12 * r.plan.objective.total);
+  // The integral of the same cost: for a constant integrand (no torque weight) it is w_t T.
+  Weights time_only = om.weights;
+  time_only.U.setZero();
+  EXPECT_NEAR(trajectory_cost_integral(robot(), time_only, r.plan), time_only.w_t * r.plan.duration, 1e-9);
+  // With torques it agrees with the knot sum to the order of the rectangle rule's error.
+  const double ci = trajectory_cost_integral(robot(), om.weights, r.plan), ck = trajectory_cost(om.weights, r.plan.knots);
+  EXPECT_NEAR(ci, ck, 0.05 * ck);
 }
 
 // --------------------------------------------------------------------------- the shipped model
@@ -272,9 +280,9 @@ TEST(OnlineAccuracyHeldOut, LearnedAnswersBeatTheUntrainedBaselineAgainstTheOffl
     ASSERT_EQ(on.plan.status, "converged") << on.plan.message;
     EXPECT_EQ(on.plan.knots.back().q, b);
     EXPECT_LE(recheck_violation(on.plan), 1e-9);
-    const double c_off = trajectory_cost(om.weights, off.knots);
+    const double c_off = trajectory_cost_integral(robot(), om.weights, off);
     rmse.push_back(normalised_joint_rmse(on.plan, off));
-    ratio.push_back(trajectory_cost(om.weights, on.plan.knots) / c_off);
+    ratio.push_back(trajectory_cost_integral(robot(), om.weights, on.plan) / c_off);
     OnlineShape cyc;
     cyc.q_start = a;
     cyc.q_goal = b;
@@ -283,7 +291,7 @@ TEST(OnlineAccuracyHeldOut, LearnedAnswersBeatTheUntrainedBaselineAgainstTheOffl
     const OnlineResult base = realise_shape(robot(), om, ws, cyc);
     ASSERT_EQ(base.plan.status, "converged") << base.plan.message;
     base_rmse.push_back(normalised_joint_rmse(base.plan, off));
-    base_ratio.push_back(trajectory_cost(om.weights, base.plan.knots) / c_off);
+    base_ratio.push_back(trajectory_cost_integral(robot(), om.weights, base.plan) / c_off);
     ++compared;
   }
   auto mean = [](const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / v.size(); };
@@ -291,8 +299,9 @@ TEST(OnlineAccuracyHeldOut, LearnedAnswersBeatTheUntrainedBaselineAgainstTheOffl
               mean(rmse), mean(base_rmse), mean(ratio), mean(base_ratio));
   EXPECT_LT(mean(rmse), 0.6 * mean(base_rmse));
   EXPECT_LT(mean(ratio), mean(base_ratio));
-  // A valid answer of the same problem cannot beat the optimum by more than its tolerance.
-  EXPECT_GE(*std::min_element(ratio.begin(), ratio.end()), 0.99);
+  // A valid answer of the same problem cannot beat the optimum by much (the integral is not
+  // exactly the objective the planner minimised: a few per cent of slack).
+  EXPECT_GE(*std::min_element(ratio.begin(), ratio.end()), 0.97);
 }
 
 TEST(OnlineDomain, QueryOutsideTheTrainingBoxIsFlaggedAndStillSafe) {

@@ -145,6 +145,140 @@ double quantile(std::vector<double> v, double p) {
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
+
+// Rows of the per-joint projection (docs/online.md), in scaled jerks x_i = jerk_i ds^3 (ds = 1/N)
+// so that positions are O(x): jerk k (N rows), acceleration at knots 1..N-1, rate at knots 1..N-1
+// and at every interval's midpoint (N), position at knots 1..N-1, then q_N, q'_N, q''_N.
+void build_projection(int N, OnlineWorkspace::Projection& p) {
+  const double ds = 1.0 / N, s3 = ds * ds * ds;
+  const int rows = 5 * N;
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(rows, N);
+  for (int i = 0; i < N; ++i) {
+    double q = 0, d = 0, a = 0;
+    const int rA = N, rD = 2 * N - 1, rDm = 3 * N - 2, rQ = 4 * N - 2, rE = 5 * N - 3;
+    for (int k = 0; k < N; ++k) {
+      const double j = k == i ? 1.0 / s3 : 0.0;  // x_i = 1
+      double qm = q, dm = d, am = a;
+      step(qm, dm, am, j, ds / 2);
+      C(rDm + k, i) = dm;
+      step(q, d, a, j, ds);
+      if (k + 1 < N) {
+        C(rA + k, i) = a;
+        C(rD + k, i) = d;
+        C(rQ + k, i) = q;
+      }
+    }
+    C(i, i) = 1.0 / s3;
+    C(rE, i) = q;
+    C(rE + 1, i) = d;
+    C(rE + 2, i) = a;
+  }
+  p.row_norm = C.rowwise().norm();
+  p.C = p.row_norm.cwiseInverse().asDiagonal() * C;
+  const Eigen::MatrixXd P = C.middleRows(4 * N - 2, N - 1);
+  p.H = P.transpose() * P;
+  p.H.diagonal().array() += 1e-8 * p.H.trace() / N;
+  const double rho = 0.1 * p.H.trace() / N;
+  p.rho = Eigen::VectorXd::Constant(rows, rho);
+  p.rho.tail(3).setConstant(1e3 * rho);
+  const double sigma = 1e-6 * rho;
+  Eigen::MatrixXd K = p.H + p.C.transpose() * p.rho.asDiagonal() * p.C;
+  K.diagonal().array() += sigma;
+  p.K.compute(K);
+  p.goal_rows = C.bottomRows(3);
+  p.goal_correction = p.goal_rows.transpose() * (p.goal_rows * p.goal_rows.transpose()).inverse();
+  for (auto* v : {&p.l, &p.u, &p.z, &p.y, &p.zn, &p.zt}) v->resize(rows);
+  for (auto* v : {&p.x, &p.x0, &p.xt, &p.rhs}) v->resize(N);
+}
+
+// Smallest and largest position (relative to the start) of a jerk sequence from rest, exact:
+// each interval's cubic checked at its ends and where its rate vanishes.
+void position_extremes(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& jerk, int N, double& lo,
+                       double& hi) {
+  const double ds = 1.0 / N;
+  double q = 0, d = 0, a = 0;
+  lo = hi = 0;
+  for (int k = 0; k < N; ++k) {
+    const double j = jerk[k];
+    double roots[2];
+    int nr = 0;
+    if (std::abs(j) > 1e-300) {
+      const double disc = a * a - 2 * j * d;
+      if (disc >= 0) {
+        roots[nr++] = (-a + std::sqrt(disc)) / j;
+        roots[nr++] = (-a - std::sqrt(disc)) / j;
+      }
+    } else if (std::abs(a) > 1e-300) {
+      roots[nr++] = -d / a;
+    }
+    for (int i = 0; i < nr; ++i)
+      if (roots[i] > 0 && roots[i] < ds) {
+        const double t = roots[i], qt = q + d * t + a * t * t / 2 + j * t * t * t / 6;
+        lo = std::min(lo, qt);
+        hi = std::max(hi, qt);
+      }
+    step(q, d, a, j, ds);
+    lo = std::min(lo, q);
+    hi = std::max(hi, q);
+  }
+}
+
+// Projects one joint's jerks (s units, T the duration) onto its limits: minimises the change of
+// the interior knot positions subject to |jerk| <= j T^3, |qdd| <= a T^2, |qd| <= v T at the knots
+// and midpoints, the position limits, and the goal exactly. ADMM (the OSQP iteration, fixed rho,
+// relaxation 1.6) from the unprojected jerks; the goal rows are re-imposed exactly at the end.
+// Returns false when the rows cannot all be met (the stretch then repairs what is left).
+bool project_joint(OnlineWorkspace::Projection& p, Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> jerk, int N, double T, double v_max,
+                   double a_max, double j_max, double lo, double hi, double delta, int iterations) {
+  const double ds = 1.0 / N, s3 = ds * ds * ds;
+  const int rA = N, rD = 2 * N - 1, rDm = 3 * N - 2, rQ = 4 * N - 2, rE = 5 * N - 3;
+  auto bound = [&](int r0, int count, double lower, double upper) {
+    for (int r = r0; r < r0 + count; ++r) {
+      p.l[r] = lower / p.row_norm[r];
+      p.u[r] = upper / p.row_norm[r];
+    }
+  };
+  bound(0, N, -j_max * T * T * T, j_max * T * T * T);
+  bound(rA, N - 1, -a_max * T * T, a_max * T * T);
+  bound(rD, N - 1, -v_max * T, v_max * T);
+  bound(rDm, N, -v_max * T, v_max * T);
+  bound(rQ, N - 1, lo, hi);
+  bound(rE, 1, delta, delta);
+  bound(rE + 1, 2, 0, 0);
+  p.x0 = jerk.transpose() * s3;
+  p.zt.noalias() = p.C * p.x0;
+  const double tol = 1e-9;
+  if (((p.zt - p.u).array() <= tol * p.u.cwiseAbs().array().max(1e-12)).all() &&
+      ((p.l - p.zt).array() <= tol * p.l.cwiseAbs().array().max(1e-12)).all())
+    return true;  // nothing to project
+  p.x = p.x0;
+  p.z = p.zt.cwiseMax(p.l).cwiseMin(p.u);
+  p.y.setZero();
+  const double alpha = 1.6, sigma = 1e-6 * p.rho[0];
+  bool converged = false;
+  for (int it = 0; it < iterations && !converged; ++it) {
+    p.zn = p.rho.cwiseProduct(p.z) - p.y;
+    p.rhs.noalias() = sigma * p.x + p.H * p.x0;
+    p.rhs.noalias() += p.C.transpose() * p.zn;
+    p.xt = p.K.solve(p.rhs);
+    p.zt.noalias() = p.C * p.xt;
+    p.x = alpha * p.xt + (1 - alpha) * p.x;
+    p.zt = alpha * p.zt + (1 - alpha) * p.z;
+    p.zn = (p.zt + p.y.cwiseQuotient(p.rho)).cwiseMax(p.l).cwiseMin(p.u);
+    p.y += p.rho.cwiseProduct(p.zt - p.zn);
+    p.z = p.zn;
+    if (it % 10 == 9) {
+      p.zt.noalias() = p.C * p.x;
+      const double primal = (p.zt - p.z).cwiseAbs().maxCoeff();
+      converged = primal <= 1e-7 * std::max(1.0, p.z.cwiseAbs().maxCoeff());
+    }
+  }
+  // The goal rows exactly (a small change: the stretch repairs what it disturbs).
+  Eigen::Vector3d e(delta, 0, 0);
+  p.x += p.goal_correction * (e - p.goal_rows * p.x);
+  jerk = p.x.transpose() / s3;
+  return converged;
+}
 }  // namespace
 
 void shape_functions(double s, int M, Eigen::Ref<Eigen::Matrix<double, 4, Eigen::Dynamic>> out) {
@@ -207,12 +341,14 @@ void OnlineWorkspace::resize(int n, int m, int d) {
     }
     cycloid_jerk = X * c + xg;
     residual_jerk = X * B;
+    build_projection(n, projection);
   }
   N = n;
   M = m;
   dense = d;
   jerk_c.resize(5, N);
   jerk_r.resize(5, N);
+  jerk.resize(5, N);
   const int G = N * (dense + 1) + 1;
   for (auto* a : {&knot_qc, &knot_qr, &knot_dc, &knot_dr, &knot_ac, &knot_ar, &dense_q, &dense_d, &dense_a})
     a->resize(5, G);
@@ -273,6 +409,18 @@ OnlineShape predict_shape(const Model& model, const OnlineModel& om, OnlineWorks
 double trajectory_cost(const Weights& w, const std::vector<Knot>& knots) {
   double c = 0;
   for (const Knot& k : knots) c += (k.tau.dot(w.U.cwiseProduct(k.tau)) + w.w_t + k.qd.dot(w.Q.cwiseProduct(k.qd))) * k.h;
+  return c;
+}
+
+double trajectory_cost_integral(const Model& model, const Weights& w, const PlanResult& plan, double rate) {
+  if (plan.knots.size() < 2) return 0;
+  const std::vector<Knot> s = sample_plan(model, plan, rate);
+  auto f = [&](const Knot& k) { return k.tau.dot(w.U.cwiseProduct(k.tau)) + w.w_t + k.qd.dot(w.Q.cwiseProduct(k.qd)); };
+  double c = 0;
+  for (size_t i = 0; i + 1 < s.size(); ++i) c += 0.5 * (f(s[i]) + f(s[i + 1])) * (s[i + 1].t - s[i].t);
+  // The samples stop at the last multiple of 1/rate: the rest up to the goal knot.
+  const Knot& end = plan.knots.back();
+  if (end.t > s.back().t) c += 0.5 * (f(s.back()) + f(end)) * (end.t - s.back().t);
   return c;
 }
 
@@ -375,9 +523,31 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
               if (qr < 0 && qc + beta * qr < L.q_min[j]) beta = std::max(0.0, (L.q_min[j] - qc) / qr);
             }
           }
-      ws.dense_q = ws.knot_qc + beta * ws.knot_qr;
-      ws.dense_d = ws.knot_dc + beta * ws.knot_dr;
-      ws.dense_a = ws.knot_ac + beta * ws.knot_ar;
+      ws.jerk = ws.jerk_c + beta * ws.jerk_r;
+      if (options.project) {
+        // Each joint onto its own kinematic and position limits at the predicted duration.
+        // Positions are bounded at the knots; where a peak between knots still passes a limit,
+        // the bound is tightened by the excess and the joint projected again.
+        for (int j = 0; j < 5; ++j) {
+          const double lo0 = L.q_min[j] - q0[j], hi0 = L.q_max[j] - q0[j];
+          double lo = lo0 + 1e-4, hi = hi0 - 1e-4;
+          for (int rep = 0; rep < 4; ++rep) {
+            ws.jerk.row(j) = ws.jerk_c.row(j) + beta * ws.jerk_r.row(j);
+            project_joint(ws.projection, ws.jerk.row(j), N, T, L.qd_max[j], L.qdd_max[j], L.qddd_max[j], lo, hi,
+                          dq[j], options.projection_iterations);
+            double qmin, qmax;
+            position_extremes(ws.jerk.row(j), N, qmin, qmax);
+            if (qmax <= hi0 && qmin >= lo0) break;
+            if (qmax > hi0) hi -= qmax - hi0 + 1e-4;
+            if (qmin < lo0) lo += lo0 - qmin + 1e-4;
+          }
+        }
+        dense_states(ws.jerk, N, dense, ws.dense_q, ws.dense_d, ws.dense_a);
+      } else {
+        ws.dense_q = ws.knot_qc + beta * ws.knot_qr;
+        ws.dense_d = ws.knot_dc + beta * ws.knot_dr;
+        ws.dense_a = ws.knot_ac + beta * ws.knot_ar;
+      }
 
       // lambda >= the kinematic bound: qd = D / (lambda T), qdd = A / (lambda T)^2, jerk / (lambda T)^3.
       lambda = 1;
@@ -393,7 +563,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
         double dvertex = 0;  // qd is quadratic within an interval: its interior extremum
         const double ds = 1.0 / N;
         for (int k = 0; k < N; ++k) {
-          const double jk = ws.jerk_c(j, k) * 1 + beta * ws.jerk_r(j, k);
+          const double jk = ws.jerk(j, k);
           const int g0 = k * (dense + 1);
           if (jk != 0) {
             const double sig = -ws.dense_a(j, g0) / jk;
@@ -402,7 +572,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
           }
         }
         const double amax = ws.dense_a.row(j).cwiseAbs().maxCoeff();
-        const double jmax = (ws.jerk_c.row(j) + beta * ws.jerk_r.row(j)).cwiseAbs().maxCoeff();
+        const double jmax = ws.jerk.row(j).cwiseAbs().maxCoeff();
         raise(std::max(dmax, dvertex) / (T * L.qd_max[j]), limit_name("qd_max", j));
         raise(std::sqrt(amax / (T * T * L.qdd_max[j])), limit_name("qdd_max", j));
         raise(std::cbrt(jmax / (T * T * T * L.qddd_max[j])), limit_name("qddd_max", j));
@@ -517,8 +687,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
     if (forward_kinematics(model, ws.kinematics, kn.base, kn.q) == FkFailure::none) kn.pose = ws.kinematics.pose;
     else kn.pose.setConstant(std::numeric_limits<double>::quiet_NaN());
     if (k < N) {
-      const Eigen::Vector2d jerk((ws.jerk_c(0, k) + beta * ws.jerk_r(0, k)) / (Tl * Tl * Tl),
-                                 (ws.jerk_c(1, k) + beta * ws.jerk_r(1, k)) / (Tl * Tl * Tl));
+      const Eigen::Vector2d jerk(ws.jerk(0, k) / (Tl * Tl * Tl), ws.jerk(1, k) / (Tl * Tl * Tl));
       pose = integrate_base_polynomial(model, pose, kn.qd.head<2>(), kn.qdd.head<2>(), jerk, h);
     }
   }
@@ -554,7 +723,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   }
   for (int k = 0; k < N; ++k)
     for (int j = 0; j < 5; ++j)
-      note(std::abs(ws.jerk_c(j, k) + beta * ws.jerk_r(j, k)) / (Tl * Tl * Tl) - L.qddd_max[j], limit_name("qddd_max", j),
+      note(std::abs(ws.jerk(j, k)) / (Tl * Tl * Tl) - L.qddd_max[j], limit_name("qddd_max", j),
            true);
   note(L.h_min - h, "h_min", true);
   note(h - L.h_max, "h_max", true);
@@ -689,6 +858,7 @@ nlohmann::json online_accuracy_to_json(const OnlineAccuracy& a) {
           {"cost_ratio_mean", a.cost_ratio_mean},
           {"cost_ratio_p95", a.cost_ratio_p95},
           {"cost_ratio_max", a.cost_ratio_max},
+          {"knot_cost_ratio_mean", a.knot_cost_ratio_mean},
           {"projection_rmse_mean", a.projection_rmse_mean},
           {"scaled", a.scaled},
           {"out_of_domain", a.out_of_domain},
@@ -700,7 +870,7 @@ OnlineAccuracy evaluate_online_model(const Model& model, const OnlineModel& om, 
   OnlineAccuracy acc;
   OnlineWorkspace ws(om);
   std::vector<double> rmse, ratio;
-  double proj = 0;
+  double proj = 0, knot_ratio = 0;
   for (int i : records) {
     const DatasetRecord& rec = data.records.at(i);
     if (rec.status != "converged") continue;
@@ -710,7 +880,9 @@ OnlineAccuracy evaluate_online_model(const Model& model, const OnlineModel& om, 
     if (on.scaled) ++acc.scaled;
     if (!on.in_domain) ++acc.out_of_domain;
     rmse.push_back(normalised_joint_rmse(on.plan, rec.result));
-    ratio.push_back(trajectory_cost(om.weights, on.plan.knots) / trajectory_cost(om.weights, rec.result.knots));
+    ratio.push_back(trajectory_cost_integral(model, om.weights, on.plan) /
+                    trajectory_cost_integral(model, om.weights, rec.result));
+    knot_ratio += trajectory_cost(om.weights, on.plan.knots) / trajectory_cost(om.weights, rec.result.knots);
     const OnlineResult fitted = realise_shape(model, om, ws, fit_shape(rec.result, om.basis_functions));
     proj += normalised_joint_rmse(fitted.plan, rec.result);
   }
@@ -722,6 +894,7 @@ OnlineAccuracy evaluate_online_model(const Model& model, const OnlineModel& om, 
   acc.cost_ratio_p95 = quantile(ratio, 0.95);
   acc.cost_ratio_max = *std::max_element(ratio.begin(), ratio.end());
   acc.projection_rmse_mean = proj / acc.pairs;
+  acc.knot_cost_ratio_mean = knot_ratio / acc.pairs;
   return acc;
 }
 

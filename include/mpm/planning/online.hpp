@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Cholesky>
+
 #include "mpm/dynamics/dynamics.hpp"
 #include "mpm/learning/anfis.hpp"
 #include "mpm/model/data.hpp"
@@ -71,6 +73,20 @@ struct OnlineWorkspace {
   // (s units) of both parts; dense torque-check states.
   Eigen::Matrix<double, 5, Eigen::Dynamic> jerk_c, jerk_r, knot_qc, knot_qr, knot_dc, knot_dr, knot_ac, knot_ar;
   Eigen::Matrix<double, 5, Eigen::Dynamic> dense_q, dense_d, dense_a;
+  Eigen::Matrix<double, 5, Eigen::Dynamic> jerk;  ///< the answer's jerks (s units), after projection
+  /// The per-joint projection onto the kinematic limits (a small QP solved by ADMM, see
+  /// docs/online.md): rows of jerk, acceleration, rate, position and the goal in scaled jerks
+  /// x = jerk / N^3, each row normalised; the ADMM matrix factored once per N.
+  struct Projection {
+    Eigen::MatrixXd C;                 ///< 5N x N, unit rows
+    Eigen::VectorXd row_norm;          ///< the norms the rows were divided by
+    Eigen::MatrixXd H;                 ///< position-fit Hessian (interior knots)
+    Eigen::VectorXd rho;               ///< ADMM penalty per row (equalities larger)
+    Eigen::LLT<Eigen::MatrixXd> K;     ///< H + sigma I + C^T diag(rho) C
+    Eigen::MatrixXd goal_correction;   ///< N x 3: E^T (E E^T)^-1 for the three goal rows
+    Eigen::MatrixXd goal_rows;         ///< 3 x N
+    Eigen::VectorXd l, u, z, y, zn, x, x0, xt, zt, rhs;  ///< per-joint scratch
+  } projection;
   void resize(int N, int M, int dense);
 };
 
@@ -90,6 +106,10 @@ OnlineShape predict_shape(const Model& model, const OnlineModel& om, OnlineWorks
 struct OnlineOptions {
   int dense_samples = 4;       ///< torque and limit checks per interval besides the knots
   double max_time_scale = 20;  ///< give up (status infeasible) beyond this stretch
+  /// Project each joint's jerks onto its rate, acceleration, jerk and position limits at the
+  /// predicted duration before any stretch (false: stretch only, as in the thesis's scaling).
+  bool project = true;
+  int projection_iterations = 200;  ///< ADMM iterations per joint at most
 };
 
 /// The answer in the plan result contract, plus what the safety pass did.
@@ -125,6 +145,13 @@ OnlineResult online_plan(const Model& model, const OnlineModel& om, OnlineWorksp
 /// sum_k [tau_k^T U tau_k + w_t + qd_k^T Q qd_k] h_k.
 double trajectory_cost(const Weights& weights, const std::vector<Knot>& knots);
 
+/// The same cost as a time integral, sum over a `rate` Hz sampling of the exact interpolation
+/// (sample_plan) by the trapezoidal rule: what the robot spends, independent of where the knots
+/// are. The knot sum above is the planner's transcription of it; an optimiser with free h_k can
+/// place short intervals where torques are high and lower the knot sum below the integral.
+double trajectory_cost_integral(const Model& model, const Weights& weights, const PlanResult& plan,
+                                double rate = 2000);
+
 /// Joint RMSE between two trajectories compared at `points` equally spaced normalised times
 /// (the thesis's 21 points), each interpolated exactly from its own knots.
 double normalised_joint_rmse(const PlanResult& a, const PlanResult& b, int points = 21);
@@ -147,7 +174,9 @@ struct OnlineTrainOptions {
 struct OnlineAccuracy {
   int pairs = 0;
   double joint_rmse_mean = 0, joint_rmse_p95 = 0, joint_rmse_max = 0;  ///< normalised_joint_rmse, rad
-  double cost_ratio_mean = 0, cost_ratio_p95 = 0, cost_ratio_max = 0;  ///< online cost / offline cost
+  /// online cost / offline cost, both by trajectory_cost_integral
+  double cost_ratio_mean = 0, cost_ratio_p95 = 0, cost_ratio_max = 0;
+  double knot_cost_ratio_mean = 0;  ///< the same by the knot sum (trajectory_cost)
   double projection_rmse_mean = 0;  ///< the basis's own floor: the realised fit_shape vs offline
   int scaled = 0;                   ///< answers that needed stretching
   int out_of_domain = 0;
