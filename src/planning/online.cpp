@@ -26,6 +26,9 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kFeatures = 8;
+// The projection aims 0.5 % inside the kinematic limits, so that ADMM's inexactness and the exact
+// goal correction rarely leave anything for the stretch (each stretch trial re-checks torques).
+constexpr double kInside = 0.995;
 
 using Clock = std::chrono::steady_clock;
 double micros(Clock::time_point a, Clock::time_point b) {
@@ -270,7 +273,7 @@ bool project_joint(OnlineWorkspace::Projection& p, Eigen::Ref<Eigen::RowVectorXd
     if (it % 10 == 9) {
       p.zt.noalias() = p.C * p.x;
       const double primal = (p.zt - p.z).cwiseAbs().maxCoeff();
-      converged = primal <= 1e-7 * std::max(1.0, p.z.cwiseAbs().maxCoeff());
+      converged = primal <= 1e-6 * std::max(1.0, p.z.cwiseAbs().maxCoeff());
     }
   }
   // The goal rows exactly (a small change: the stretch repairs what it disturbs).
@@ -533,7 +536,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
           double lo = lo0 + 1e-4, hi = hi0 - 1e-4;
           for (int rep = 0; rep < 4; ++rep) {
             ws.jerk.row(j) = ws.jerk_c.row(j) + beta * ws.jerk_r.row(j);
-            project_joint(ws.projection, ws.jerk.row(j), N, T, L.qd_max[j], L.qdd_max[j], L.qddd_max[j], lo, hi,
+            project_joint(ws.projection, ws.jerk.row(j), N, T, kInside * L.qd_max[j], kInside * L.qdd_max[j], kInside * L.qddd_max[j], lo, hi,
                           dq[j], options.projection_iterations);
             double qmin, qmax;
             position_extremes(ws.jerk.row(j), N, qmin, qmax);

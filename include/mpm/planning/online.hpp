@@ -109,7 +109,7 @@ struct OnlineOptions {
   /// Project each joint's jerks onto its rate, acceleration, jerk and position limits at the
   /// predicted duration before any stretch (false: stretch only, as in the thesis's scaling).
   bool project = true;
-  int projection_iterations = 200;  ///< ADMM iterations per joint at most
+  int projection_iterations = 50;  ///< ADMM iterations per joint at most
 };
 
 /// The answer in the plan result contract, plus what the safety pass did.
