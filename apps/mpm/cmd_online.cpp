@@ -11,7 +11,8 @@ namespace {
 
 struct TrainArgs {
   Common common;
-  std::string data, out;
+  std::vector<std::string> data;
+  std::string out;
   int basis = 8;
   double radius = mpm::planning::OnlineTrainOptions{}.anfis.clustering.radius;
   int epochs = mpm::planning::OnlineTrainOptions{}.anfis.max_epochs;
@@ -53,7 +54,19 @@ int run_train(const TrainArgs& a) {
     if (!fs::is_directory(parent, ec)) throw InputError("--out " + a.out, "its folder does not exist");
     if (fs::is_directory(a.out, ec)) throw InputError("--out " + a.out, "is a folder, expected a file name");
   }
-  const pl::Dataset data = pl::read_dataset(a.data);
+  // Several files (e.g. runs with different seeds) train one model: same robot, N and weights.
+  pl::Dataset data = pl::read_dataset(a.data.at(0));
+  for (size_t i = 1; i < a.data.size(); ++i) {
+    const pl::Dataset more = pl::read_dataset(a.data[i]);
+    const auto& o = more.options;
+    if (more.robot_digest != data.robot_digest)
+      throw InputError(a.data[i], "made for another robot than " + a.data[0] + " (robot_digest differs)");
+    if (o.N != data.options.N || o.discretisation != data.options.discretisation ||
+        o.weights.U != data.options.weights.U || o.weights.w_t != data.options.weights.w_t ||
+        o.weights.Q != data.options.weights.Q || o.weights.delta != data.options.weights.delta)
+      throw InputError(a.data[i], "its N, discretisation or weights differ from " + a.data[0] + "'s");
+    data.records.insert(data.records.end(), more.records.begin(), more.records.end());
+  }
   pl::OnlineAccuracy acc;
   const pl::OnlineModel om = pl::train_online_model(model, data, opt, &acc);
   pl::save_online_model(om, a.out);
@@ -114,7 +127,7 @@ void add_online_commands(CLI::App& app, std::vector<Command>& out) {
   CLI::App* tr = app.add_subcommand(
       "train", "train the AL-ANFIS online planner on a dataset of optimal trajectories (mpm dataset)");
   add_common(tr, ta->common);
-  tr->add_option("--data", ta->data, "dataset file written by mpm dataset")->required();
+  tr->add_option("--data", ta->data, "dataset file(s) written by mpm dataset (same robot, N and weights)")->required();
   tr->add_option("--out", ta->out, "model file to write (JSON, atomically)")->required();
   tr->add_option("--basis", ta->basis, "shape functions per joint (default 8)");
   tr->add_option("--radius", ta->radius, "subtractive-clustering radius in the unit box of the features (default 0.8): smaller, more rules");
