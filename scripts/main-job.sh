@@ -102,6 +102,10 @@ for c in "${CASES[@]}"; do
     plan "examples/tasks/thesis_$c.yaml" --out "$OUT/plan_$c"
 done
 solve "Pareto front, 5 points" "" pareto examples/tasks/thesis_time_energy.yaml --points 5 --out "$OUT/pareto"
+# The AL-ANFIS online planner on case 3's pair (docs/online.md): its answer, in microseconds,
+# next to the offline plans in the report (a plan_* folder).
+solve "online planner (AL-ANFIS) on case 3's pair" "$OUT/plan_online_time_energy/trajectory.json" \
+  online --model examples/models/online_default.json --from $START --to $TARGET --out "$OUT/plan_online_time_energy"
 result simulate_line.json "controller, linear locus" simulate --scenario line
 result simulate_parabola.json "controller, parabola-like locus" simulate --scenario parabola
 result condition_0.001.json "controller, self-motion 0.001 rad/s (condition number)" \
@@ -139,6 +143,8 @@ for c in "${CASES[@]}"; do
     echo "(no figures of plan_$c: it did not converge and holds no trajectory)" >> "$LOG"
   fi
 done
+plot "$OUT/plan_online_time_energy/trajectory.json" plan_online_time_energy --task examples/tasks/thesis_time_energy.yaml \
+  || fail "the figures of the online answer"
 plot "$OUT/pareto/pareto.json" pareto || fail "the figures of the Pareto front"
 plot "$OUT/profile.json" profile || fail "the figures of the profile"
 for f in simulate_line simulate_parabola condition_0.001 condition_0.0001; do
