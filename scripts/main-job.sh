@@ -29,7 +29,7 @@ declare -A CASE_TITLE=([min_time]="case 1, minimum time" [min_energy]="case 2, m
                        [time_energy]="case 3, time and energy 1:1")
 
 STEP=0
-TOTAL=20
+TOTAL=21
 begin() {  # begin DESCRIPTION: the step's line on the terminal, its header in the log
   STEP=$((STEP + 1))
   printf '[%2d/%d] %s ... ' "$STEP" "$TOTAL" "$1"
