@@ -212,7 +212,15 @@ PlanResult plan(const Model& model, const Task& task, const PlanOptions& options
     auto tdata = tr.problem.terminal->create_data();
     res.us = us0;
     res.xs.assign(task.N + 1, Eigen::VectorXd());
-    optim::rollout(tr.problem, res.us, res.xs, datas, *tdata);
+    const bool rolled_out = optim::rollout(tr.problem, res.us, res.xs, datas, *tdata);
+    if (!rolled_out) {
+      // The warm start itself leaves the workspace or goes non-finite: no trajectory to report.
+      r.status = "infeasible";
+      r.message = "infeasible before solving: " + fixed_violation;
+      r.solver = "none (infeasible task)";
+      r.discretisation = to_string(task.discretisation);
+      return r;
+    }
     res.status = optim::Status::infeasible;
     res.message = "infeasible before solving: " + fixed_violation;
     res.worst_constraint = fixed_violation;
@@ -248,6 +256,20 @@ PlanResult plan(const Model& model, const Task& task, const PlanOptions& options
     r.status = "numerical_error";
     if (r.message.empty()) r.message = "the solver returned no trajectory";
     return r;
+  }
+  // A solver that stopped inside a rollout (e.g. on a NaN) may hand back states it never filled:
+  // never turn those into knots.
+  for (int k = 0; k <= task.N; ++k) {
+    const bool bad_x = res.xs[k].size() != tr.layout.nx || !res.xs[k].allFinite();
+    const bool bad_u = k < task.N && (res.us[k].size() != us0[k].size() || !res.us[k].allFinite());
+    if (bad_x || bad_u) {
+      const std::string prev = r.status;
+      r.status = "numerical_error";
+      r.message = "the solver (status " + prev + ") returned an incomplete or non-finite " +
+                  (bad_x ? "state" : "control") + " at knot " + std::to_string(k) +
+                  (r.message.empty() ? "" : "; " + r.message);
+      return r;
+    }
   }
   r.knots = knots_from_solution(tr, res.xs, res.us);
   r.duration = r.knots.back().t;
