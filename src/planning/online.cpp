@@ -541,6 +541,10 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
             double qmin, qmax;
             position_extremes(ws.jerk.row(j), N, qmin, qmax);
             if (qmax <= hi0 && qmin >= lo0) break;
+            if (rep == 3) {  // still a peak past a limit: keep this joint unprojected (beta holds it)
+              ws.jerk.row(j) = ws.jerk_c.row(j) + beta * ws.jerk_r.row(j);
+              break;
+            }
             if (qmax > hi0) hi -= qmax - hi0 + 1e-4;
             if (qmin < lo0) lo += lo0 - qmin + 1e-4;
           }
