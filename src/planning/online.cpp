@@ -194,6 +194,22 @@ void build_projection(int N, OnlineWorkspace::Projection& p) {
   for (auto* v : {&p.x, &p.x0, &p.xt, &p.rhs}) v->resize(N);
 }
 
+// Times t where the rate d + a t + j t^2 / 2 of a constant-jerk interval vanishes (the position's
+// interior extrema); returns how many (0 to 2), not restricted to the interval.
+int rate_zeros(double d, double a, double j, double roots[2]) {
+  int n = 0;
+  if (std::abs(j) > 1e-300) {
+    const double disc = a * a - 2 * j * d;
+    if (disc >= 0) {
+      roots[n++] = (-a + std::sqrt(disc)) / j;
+      roots[n++] = (-a - std::sqrt(disc)) / j;
+    }
+  } else if (std::abs(a) > 1e-300) {
+    roots[n++] = -d / a;
+  }
+  return n;
+}
+
 // Smallest and largest position (relative to the start) of a jerk sequence from rest, exact:
 // each interval's cubic checked at its ends and where its rate vanishes.
 void position_extremes(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& jerk, int N, double& lo,
@@ -204,16 +220,7 @@ void position_extremes(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::Inne
   for (int k = 0; k < N; ++k) {
     const double j = jerk[k];
     double roots[2];
-    int nr = 0;
-    if (std::abs(j) > 1e-300) {
-      const double disc = a * a - 2 * j * d;
-      if (disc >= 0) {
-        roots[nr++] = (-a + std::sqrt(disc)) / j;
-        roots[nr++] = (-a - std::sqrt(disc)) / j;
-      }
-    } else if (std::abs(a) > 1e-300) {
-      roots[nr++] = -d / a;
-    }
+    const int nr = rate_zeros(d, a, j, roots);
     for (int i = 0; i < nr; ++i)
       if (roots[i] > 0 && roots[i] < ds) {
         const double t = roots[i], qt = q + d * t + a * t * t / 2 + j * t * t * t / 6;
@@ -507,16 +514,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
             const double D = ws.knot_dc(j, g0) + beta * ws.knot_dr(j, g0), A = ws.knot_ac(j, g0) + beta * ws.knot_ar(j, g0),
                          Jk = ws.jerk_c(j, k) + beta * ws.jerk_r(j, k), ds = 1.0 / N;
             double roots[2];
-            int nr = 0;
-            if (std::abs(Jk) > 1e-300) {  // D + A s + Jk s^2 / 2 = 0
-              const double disc = A * A - 2 * Jk * D;
-              if (disc >= 0) {
-                roots[nr++] = (-A + std::sqrt(disc)) / Jk;
-                roots[nr++] = (-A - std::sqrt(disc)) / Jk;
-              }
-            } else if (std::abs(A) > 1e-300) {
-              roots[nr++] = -D / A;
-            }
+            const int nr = rate_zeros(D, A, Jk, roots);
             for (int i = 0; i < nr; ++i) {
               const double sig = roots[i];
               if (!(sig > 0 && sig < ds)) continue;
