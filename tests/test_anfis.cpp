@@ -21,22 +21,10 @@
 #include "mpm/io/error.hpp"
 #include "mpm/learning/anfis.hpp"
 
-// The counting operator new/delete pair is malloc/free underneath; GCC 12 flags the replaced
-// delete's free() at every inlined std::allocator site (false positive).
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#include "count_allocations.hpp"
 
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_counting.load()) ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+using mpm_test::g_allocations;
+using mpm_test::g_counting;
 
 namespace {
 

@@ -11,29 +11,11 @@
 #include "mpm/kinematics/kinematics.hpp"
 #include "mpm/kinematics/redundancy.hpp"
 
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_counting.load()) ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "count_allocations.hpp"
 
 namespace {
 
-struct CountAllocations {
-  CountAllocations() {
-    g_allocations = 0;
-    g_counting = true;
-  }
-  ~CountAllocations() { g_counting = false; }
-  long count() const { return g_allocations.load(); }
-};
+using mpm_test::CountAllocations;
 
 TEST(NoMalloc, KinematicsDynamicsAndControllerDoNotAllocate) {
   const mpm::Model& model = mpm::default_model();
