@@ -16,7 +16,9 @@ foreach(src ${MPM_TEST_SOURCES})
 endforeach()
 
 # The installed package works for a downstream project: install into a scratch prefix, then
-# configure, build and run tests/downstream against it.
+# configure, build and run tests/downstream against it. Not in the sanitizer build: the downstream
+# project would have to link the sanitizer runtimes too, and it tests packaging, not memory.
+if(NOT MPM_SANITIZE)
 add_test(NAME install_downstream
   COMMAND ${CMAKE_COMMAND}
     -DMPM_BINARY_DIR=${CMAKE_BINARY_DIR}
@@ -24,6 +26,7 @@ add_test(NAME install_downstream
     -DMPM_WORK_DIR=${CMAKE_BINARY_DIR}/downstream-test
     -P ${CMAKE_CURRENT_SOURCE_DIR}/downstream/run_downstream_test.cmake)
 set_tests_properties(install_downstream PROPERTIES TIMEOUT 900)
+endif()
 
 # The viewer page in headless Chromium (Debian's chromium): no JS errors, a non-blank screenshot,
 # the platform shown at #t=... equal to the trajectory's (tests/viewer/check_viewer_page.py).

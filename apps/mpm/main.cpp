@@ -395,9 +395,13 @@ int main(int argc, char** argv) {
         names += (names.empty() ? "" : ", ") + sub->get_name();
       std::cerr << "mpm: error: unknown subcommand or argument '" << app.remaining().front()
                 << "' (subcommands: " << names << "; run with --help for more information)\n";
-      return static_cast<int>(CLI::ExitCodes::ExtrasError);
+      return 2;
     }
-    return app.exit(e);
+    // --help and --version are successes, printed by CLI11 as usual.
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
+    // Every other parse error is bad input: the one convention of the CLI (docs/cli.md).
+    std::cerr << "mpm: error: " << e.what() << " (run with --help for more information)\n";
+    return 2;
   }
 
   try {

@@ -23,7 +23,6 @@ using planning::Discretisation;
 using planning::Knot;
 using planning::PlanResult;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const char* const kJoint[5] = {"thL", "thR", "th1", "th2", "th3"};
 
 Discretisation discretisation_of(const PlanResult& plan, const std::string& source) {

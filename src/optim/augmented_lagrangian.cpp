@@ -484,6 +484,7 @@ struct AlSolver::Impl {
       if (out_of_time()) return InnerExit::time;
       ++inner_total;
       bool accepted = false;
+      int finite_trials = 0;  // a trial point far out may overflow; every one of them may not
       for (int attempt = 0; attempt < 12 && !accepted; ++attempt) {
         double slope = 0;  // the AL's directional derivative along the step
         model_from_current();
@@ -505,6 +506,7 @@ struct AlSolver::Impl {
         }
         for (double alpha = 1; alpha > 1e-3; alpha *= 0.5) {
           if (!forward(alpha)) continue;
+          ++finite_trials;
           const double trial = merit(us_try, dat_try, *tdat_try);
           if (trial - current <= 1e-4 * alpha * slope) {
             double best_trial = trial;
@@ -530,9 +532,9 @@ struct AlSolver::Impl {
           }
         }
         if (!accepted) mu = std::max(mu * 10, 1e-6);
-        if (mu > 1e12) return InnerExit::stalled;
+        if (mu > 1e12) break;
       }
-      if (!accepted) return InnerExit::stalled;
+      if (!accepted) return finite_trials == 0 ? InnerExit::numerical : InnerExit::stalled;
     }
   }
 

@@ -141,6 +141,12 @@ SolverResults solve_nlopt(const Problem& problem, const std::vector<VectorXd>& u
     outcome = std::string("FAILURE (") + e.what() + ")";
     ending = Ending::roundoff;
   }
+  // AUGLAG's inner L-BFGS can turn our forced stop into a plain FAILURE: a non-finite value seen
+  // at any evaluated point ends the solve as a numerical error, whatever NLopt called it.
+  if (ctx.nonfinite && ending != Ending::nonfinite) {
+    outcome += " after a non-finite value at an evaluated point";
+    ending = Ending::nonfinite;
+  }
 
   std::vector<VectorXd> us = us_init;
   view.unpack(z.data(), us);

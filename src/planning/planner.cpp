@@ -257,6 +257,12 @@ PlanResult plan(const Model& model, const Task& task, const PlanOptions& options
     if (r.message.empty()) r.message = "the solver returned no trajectory";
     return r;
   }
+  // A NaN or an infinity met during the solve: whatever iterate the solver kept is not handed
+  // back as a trajectory (issue 9; docs/cli-errors.md).
+  if (res.status == optim::Status::numerical_error) {
+    if (r.message.empty()) r.message = "non-finite values during the solve";
+    return r;
+  }
   // A solver that stopped inside a rollout (e.g. on a NaN) may hand back states it never filled:
   // never turn those into knots.
   for (int k = 0; k <= task.N; ++k) {

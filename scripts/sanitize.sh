@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Builds the whole C++ project with clang, AddressSanitizer and UndefinedBehaviorSanitizer into
+# build-asan/ (with the libFuzzer targets) and runs the C++ test suite there; any sanitizer
+# finding fails the test that hit it. The Python package is left out: its extension module
+# would need the sanitizer runtime preloaded into the Python interpreter. docs/reliability.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cmake -S . -B build-asan -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Sanitize \
+  -DCMAKE_CXX_FLAGS_SANITIZE="-O1 -gline-tables-only" \
+  -DMPM_SANITIZE=ON -DMPM_BUILD_FUZZERS=ON -DMPM_BUILD_PYTHON=OFF -DMPM_BUILD_BENCHMARKS=OFF \
+  -DMPM_WARNINGS_AS_ERRORS=ON
+cmake --build build-asan -j"$(nproc)"
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+cd build-asan && ctest --output-on-failure -j"$(nproc)" "$@"
