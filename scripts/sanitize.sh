@@ -9,7 +9,9 @@ cmake -S . -B build-asan -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Sanitiz
   -DCMAKE_CXX_FLAGS_SANITIZE="-O1 -gline-tables-only" \
   -DMPM_SANITIZE=ON -DMPM_BUILD_FUZZERS=ON -DMPM_BUILD_PYTHON=OFF -DMPM_BUILD_BENCHMARKS=OFF \
   -DMPM_WARNINGS_AS_ERRORS=ON
-cmake --build build-asan -j"$(nproc)"
-export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1
+# Also at build time: gtest_discover_tests runs each test binary to list its tests.
+export ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1
+export LSAN_OPTIONS=suppressions=$PWD/tests/sanitizers/lsan.supp:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+cmake --build build-asan -j"$(nproc)"
 cd build-asan && ctest --output-on-failure -j"$(nproc)" "$@"

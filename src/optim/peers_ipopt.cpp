@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <mutex>
 #include <string>
 
 #include "mpm/optim/peers.hpp"
@@ -244,8 +245,20 @@ class LogJournal final : public Ipopt::Journal {
 
 }  // namespace
 
+// Debian's IPOPT factorises with the sequential MUMPS, which keeps global state: two solves at
+// once abort the whole process (MPI_ABORT in DMUMPS_LOAD_MEM_UPDATE, found by
+// tests/test_determinism.cpp). IPOPT solves are therefore one at a time in a process; the time
+// limit counts from when a solve gets its turn.
+namespace {
+std::mutex& ipopt_mutex() {
+  static std::mutex m;
+  return m;
+}
+}  // namespace
+
 SolverResults solve_ipopt(const Problem& problem, const std::vector<VectorXd>& us_init,
                           const SolverSettings& settings, IpoptForm form) {
+  const std::lock_guard<std::mutex> one_at_a_time(ipopt_mutex());
   const auto t0 = Clock::now();
   problem.check();
   const int N = problem.horizon();
