@@ -27,9 +27,15 @@ struct Common {
   bool json = false;
 };
 
+// For file and folder options whose empty value means "not given" (the default robot, task, no
+// files): an explicit empty string (e.g. an unset shell variable) is bad input, not the default.
+inline std::string non_empty(const std::string& s) {
+  return s.empty() ? "expected a file name, got an empty string" : std::string();
+}
+
 inline void add_common(CLI::App* sub, Common& c, bool uses_robot = true) {
   if (uses_robot)
-    sub->add_option("--robot", c.robot, "robot YAML file (default: the embedded thesis robot)");
+    sub->add_option("--robot", c.robot, "robot YAML file (default: the embedded thesis robot)")->check(non_empty);
   sub->add_flag("--json", c.json, "print exactly one JSON object on stdout");
 }
 
@@ -80,10 +86,12 @@ inline void check_out_dir(const std::string& dir) {
   std::error_code ec;
   fs::path p = fs::absolute(dir, ec);
   if (ec) throw InputError("--out " + dir, ec.message());
+  // exists() sets ec for errors other than "not found" (a name too long, a loop of links).
   if (fs::exists(p, ec)) {
     if (!fs::is_directory(p, ec)) throw InputError("--out " + dir, "exists and is not a folder");
     return;
   }
+  if (ec) throw InputError("--out " + dir, ec.message());
   for (fs::path a = p.parent_path(); !a.empty(); a = a.parent_path()) {
     if (fs::exists(a, ec)) {
       if (!fs::is_directory(a, ec))
@@ -98,15 +106,26 @@ inline void check_out_dir(const std::string& dir) {
 inline void write_outputs(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  const bool existed = fs::is_directory(dir, ec);
-  if (!existed && !fs::create_directories(dir, ec) && !fs::is_directory(dir))
-    throw InputError("--out " + dir, "cannot create the folder: " + ec.message());
+  // The folders this call creates, deepest first: removed again (each only if empty) on failure.
+  std::vector<fs::path> created;
+  for (fs::path a = fs::absolute(dir, ec); !ec && !a.empty() && !fs::exists(a, ec) && !ec; a = a.parent_path()) {
+    created.push_back(a);
+    if (a == a.parent_path()) break;
+  }
+  auto remove_created = [&] {
+    for (const fs::path& a : created) fs::remove(a, ec);
+  };
+  if (!created.empty() && !fs::create_directories(dir, ec) && !fs::is_directory(dir, ec)) {
+    const std::string reason = ec ? ec.message() : "not created";
+    remove_created();
+    throw InputError("--out " + dir, "cannot create the folder: " + reason);
+  }
   std::vector<std::pair<std::string, std::string>> paths;
   for (const auto& [name, text] : files) paths.emplace_back((fs::path(dir) / name).string(), text);
   try {
     mpm::write_files_atomic(paths);
   } catch (...) {
-    if (!existed) fs::remove(dir, ec);  // only if empty
+    remove_created();
     throw;
   }
 }

@@ -158,7 +158,7 @@ int run_dataset(const DatasetArgs& a) {
   o.count = static_cast<int>(parse_integer(a.count, "--count", 1, std::numeric_limits<int>::max()));
   if (a.out.empty()) throw InputError("--out", "required: the dataset file to write (JSON Lines)");
   o.seed = parse_seed(a.seed);
-  o.N = static_cast<int>(parse_integer(a.N, "--N", 2, 100000));
+  o.N = static_cast<int>(parse_integer(a.N, "--N", 2, 2000));
   o.threads = static_cast<int>(parse_integer(a.threads, "--threads", 0, 4096));
   double time_limit = 0;
   try {

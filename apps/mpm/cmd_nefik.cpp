@@ -39,7 +39,9 @@ nlohmann::json report_json(const learning::NefikReport& r, const NefikModel& m) 
           {"seconds", r.seconds}};
 }
 
-int run_train(const NefikArgs& a) {
+// NefikArgs's -1 and 0 defaults stand for "not given" only: a value given on the command line
+// (`sub.count`) is always used, so that --samples -1 or --radius 0 is checked, not the default.
+int run_train(const NefikArgs& a, const CLI::App& sub) {
   const Model model = resolve_model(a.common);
   if (a.out.empty()) throw InputError("--out", "required");
   {
@@ -51,15 +53,15 @@ int run_train(const NefikArgs& a) {
     if (fs::is_directory(a.out, ec)) throw InputError("--out " + a.out, "is a folder, not a file");
   }
   learning::NefikTrainOptions o = learning::default_nefik_train_options();
-  if (a.samples >= 0) o.samples = a.samples;
+  if (sub.count("--samples") > 0) o.samples = a.samples;
   if (a.seed_given) o.seed = o.anfis.seed = a.seed;
-  if (a.refine_steps >= 0) o.refine_steps = a.refine_steps;
-  if (a.margin != -1) o.margin = a.margin;  // checked by train_nefik
-  if (a.radius != 0) {
+  if (sub.count("--refine-steps") > 0) o.refine_steps = a.refine_steps;
+  if (sub.count("--margin") > 0) o.margin = a.margin;  // checked by train_nefik
+  if (sub.count("--radius") > 0) {
     if (!(a.radius > 0) || !(a.radius <= 2)) throw InputError("--radius", "must lie in (0, 2]");
     o.anfis.clustering.radius = a.radius;
   }
-  if (a.epochs != 0) {
+  if (sub.count("--epochs") > 0) {
     if (a.epochs < 1) throw InputError("--epochs", "must be at least 1");
     o.anfis.max_epochs = a.epochs;
   }
@@ -79,11 +81,11 @@ int run_train(const NefikArgs& a) {
   return 0;
 }
 
-int run_eval(const NefikArgs& a) {
+int run_eval(const NefikArgs& a, const CLI::App& sub) {
   const Model model = resolve_model(a.common);
   if (a.model_path.empty()) throw InputError("--model", "required");
   const NefikModel m = learning::load_nefik(a.model_path, model);
-  const int samples = a.samples >= 0 ? a.samples : 10000;
+  const int samples = sub.count("--samples") > 0 ? a.samples : 10000;
   if (samples < 1) throw InputError("--samples", "must be at least 1");
   // A seed away from training's default, so that the default evaluation is held out.
   const std::uint64_t seed = a.seed_given ? a.seed : 20261217;
@@ -113,11 +115,13 @@ int run_eval(const NefikArgs& a) {
   return 0;
 }
 
-int run_ik(const NefikArgs& a) {
+int run_ik(const NefikArgs& a, const CLI::App& sub) {
   const Model model = resolve_model(a.common);
   if (a.model_path.empty()) throw InputError("--model", "required");
   require_finite(a.position, "--position");
-  if (a.refine_steps > 10) throw InputError("--refine-steps", "must lie in 0..10");
+  const bool refine_given = sub.count("--refine-steps") > 0;
+  if (refine_given && (a.refine_steps < 0 || a.refine_steps > 10))
+    throw InputError("--refine-steps", "must lie in 0..10");
   const NefikModel m = learning::load_nefik(a.model_path, model);
   const Vector3 p(a.position[0], a.position[1], a.position[2]);
   learning::NefikWorkspace ws(m);
@@ -138,6 +142,11 @@ int run_ik(const NefikArgs& a) {
   return 0;
 }
 
+// CLI11 would wrap "-1" round to 2^64 - 1 for the unsigned seed.
+std::string non_negative_seed(const std::string& s) {
+  return !s.empty() && s[0] == '-' ? "expected an integer in [0, 2^64 - 1], got '" + s + "'" : std::string();
+}
+
 }  // namespace
 
 void add_nefik_command(CLI::App& app, std::vector<Command>& out) {
@@ -149,6 +158,7 @@ void add_nefik_command(CLI::App& app, std::vector<Command>& out) {
   train->add_option("--out", args->out, "model file to write (JSON)")->required();
   train->add_option("--samples", args->samples, "platform positions (default 4000)");
   train->add_option("--seed", args->seed, "sampling and split seed (default 1)")
+      ->check(non_negative_seed)
       ->each([args](const std::string&) { args->seed_given = true; });
   train->add_option("--refine-steps", args->refine_steps, "Newton steps stored in the model (default 2)");
   train->add_option("--margin", args->margin, "widening of the joint limits for the training samples, rad (default 0.1)");
@@ -160,6 +170,7 @@ void add_nefik_command(CLI::App& app, std::vector<Command>& out) {
   eval->add_option("--model", args->model_path, "NeFIK model file")->required();
   eval->add_option("--samples", args->samples, "held-out positions (default 10000)");
   eval->add_option("--seed", args->seed, "held-out sampling seed (default 20261217)")
+      ->check(non_negative_seed)
       ->each([args](const std::string&) { args->seed_given = true; });
   add_common(eval, args->common);
 
@@ -169,10 +180,10 @@ void add_nefik_command(CLI::App& app, std::vector<Command>& out) {
   ik->add_option("--refine-steps", args->refine_steps, "Newton steps (default: the model's)");
   add_common(ik, args->common);
 
-  out.push_back({nf, [args, train, eval] {
-                   if (*train) return run_train(*args);
-                   if (*eval) return run_eval(*args);
-                   return run_ik(*args);
+  out.push_back({nf, [args, train, eval, ik] {
+                   if (*train) return run_train(*args, *train);
+                   if (*eval) return run_eval(*args, *eval);
+                   return run_ik(*args, *ik);
                  }});
 }
 

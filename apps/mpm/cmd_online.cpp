@@ -98,6 +98,10 @@ int run_online(const OnlineArgs& a) {
   const mpm::Vector5 q0 = joints_arg(a.from, model, "--from"), qT = joints_arg(a.to, model, "--to");
   const mpm::BasePose base = base_arg(a.base, "--base");
   const pl::OnlineModel om = pl::load_online_model(a.model);
+  // Named by its file here: online_plan's own check can only say "online model".
+  if (om.robot_digest != mpm::model_digest(model))
+    throw InputError(a.model, "trained for the robot with digest " + om.robot_digest + ", not this one (" +
+                                  mpm::model_digest(model) + "): train one for this robot (mpm train)");
   pl::OnlineWorkspace ws(om);
   pl::OnlineOptions opt;
   opt.dense_samples = a.dense;
@@ -143,7 +147,8 @@ void add_online_commands(CLI::App& app, std::vector<Command>& out) {
   on->add_option("--from", oa->from, "start joints thL thR th1 th2 th3 (rad)")->required()->expected(5);
   on->add_option("--to", oa->to, "goal joints thL thR th1 th2 th3 (rad), reached at rest")->required()->expected(5);
   on->add_option("--base", oa->base, "start base pose x y phi (default 0 0 0)")->expected(3);
-  on->add_option("--out", oa->out, "folder for trajectory.json, knots.csv, samples.csv (all or none)");
+  on->add_option("--out", oa->out, "folder for trajectory.json, knots.csv, samples.csv (all or none)")
+      ->check(non_empty);
   on->add_option("--rate", oa->rate, "samples.csv rate in Hz (default 1000)");
   on->add_option("--dense", oa->dense, "limit checks per interval besides the knots (default 4)");
   on->add_option("--max-time-scale", oa->max_time_scale, "largest duration stretch before infeasible (default 20)");

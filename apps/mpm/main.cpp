@@ -58,7 +58,8 @@ int parse_knots(const std::string& text) {
   }
   if (used == 0 || used != text.size())
     throw InputError("--N", "expected an integer number of intervals, got '" + text + "'");
-  if (n < 2 || n > 100000) throw InputError("--N", "must lie in [2, 100000], got " + text);
+  // The task file's bound (docs/task-file.md): a larger N is a solve of minutes and gigabytes.
+  if (n < 2 || n > 2000) throw InputError("--N", "must lie in [2, 2000], got " + text);
   return static_cast<int>(n);
 }
 
@@ -92,11 +93,12 @@ Resolved resolve_task(const PlanArgs& a, const Common& c) {
 }
 
 void add_plan_args(CLI::App* sub, PlanArgs& a, const std::string& out_files) {
-  sub->add_option("TASK", a.task, "task YAML file (default: the thesis's case 3, time and energy)");
+  sub->add_option("TASK", a.task, "task YAML file (default: the thesis's case 3, time and energy)")->check(non_empty);
   sub->add_option("--solver", a.solver, "solver: " + solver_list() + " (default: the task's)");
   sub->add_option("--N", a.N, "number of intervals (default: the task's; >= 2)");
   sub->add_option("--out", a.out, "folder (created if needed) for " + out_files +
-                                      "; written only after a solve, all or none");
+                                      "; written only after a solve, all or none")
+      ->check(non_empty);
 }
 
 // ---- mpm plot --------------------------------------------------------------------------------
@@ -311,16 +313,19 @@ int main(int argc, char** argv) {
   double si_hold = 0;
   si_cmd->add_option("--trajectory", si_trajectory,
                      "track a plan result (DIR/trajectory.json of mpm plan --out DIR) with joint-space computed "
-                     "torque instead of a scenario; --robot is then the simulated robot");
+                     "torque instead of a scenario; --robot is then the simulated robot")
+      ->check(non_empty);
   si_cmd->add_option("--plan-robot", si_plan_robot,
-                     "with --trajectory: the robot the plan was made with (default: the embedded robot)");
+                     "with --trajectory: the robot the plan was made with (default: the embedded robot)")
+      ->check(non_empty);
   si_cmd->add_option("--initial-offset", si_offset,
                      "with --trajectory: q(0) - q_d(0) as thL thR th1 th2 th3 (rad; default 0)")
       ->expected(5);
   si_cmd->add_option("--hold", si_hold, "with --trajectory: seconds simulated after the plan's end (default 0)");
   si_cmd->add_option("--out", si_out,
                      "with --trajectory: folder (created if needed) for tracking.json (the --json object) and "
-                     "tracking.csv; all or none");
+                     "tracking.csv; all or none")
+      ->check(non_empty);
 
   // --- plan ----------------------------------------------------------------------------------
   Common pl_opt;
@@ -360,7 +365,8 @@ int main(int argc, char** argv) {
   add_common(vw_cmd, vw_opt);
   vw_cmd->add_option("RESULT", vw_args.result, "result file (DIR/trajectory.json of mpm plan --out DIR)")->required();
   vw_cmd->add_option("--out", vw_args.out, "the HTML file to write (atomically)")->required();
-  vw_cmd->add_option("--task", vw_args.task, "the plan's task file: its robot and limit overrides give the limits marked");
+  vw_cmd->add_option("--task", vw_args.task, "the plan's task file: its robot and limit overrides give the limits marked")
+      ->check(non_empty);
   vw_cmd->add_option("--rate", vw_args.rate, "frames per second computed for the page (default 60)");
 
   // --- plot ----------------------------------------------------------------------------------
@@ -374,7 +380,8 @@ int main(int argc, char** argv) {
   add_common(pt_cmd, pt_opt);
   pt_cmd->add_option("RESULT", pt_args.result, "result file")->required();
   pt_cmd->add_option("--out", pt_args.out, "folder (created if needed) for NAME_<figure>.png/.svg (default .)");
-  pt_cmd->add_option("--task", pt_args.task, "the plan's task file: its robot and limit overrides give the limits drawn");
+  pt_cmd->add_option("--task", pt_args.task, "the plan's task file: its robot and limit overrides give the limits drawn")
+      ->check(non_empty);
   pt_cmd->add_option("--name", pt_args.name, "file-name prefix (default: the result file's name, or its folder's)");
   pt_cmd->add_option("--format", pt_args.format, "comma-separated: png, svg, pdf (default png,svg)");
 
@@ -523,6 +530,10 @@ int main(int argc, char** argv) {
         if (si_cmd->count(o) > 0) throw InputError(o, "applies to the scenarios, not to --trajectory");
       if (!(si_hold >= 0 && si_hold <= 3600)) throw InputError("--hold", "must lie in [0, 3600] s");
       if (!si_out.empty()) check_out_dir(si_out);
+      // An ifstream opens a directory without error on Linux; reading it then yields no text.
+      std::error_code ec;
+      if (std::filesystem::is_directory(si_trajectory, ec))
+        throw InputError(si_trajectory, "is a directory, expected a result file (DIR/trajectory.json)");
       const mpm::Model robot = resolve_model(si_opt);
       const mpm::Model plan_robot = si_plan_robot.empty() ? mpm::default_model() : mpm::load_model(si_plan_robot);
       const mpm::planning::PlanResult plan = mpm::read_plan_result_file(si_trajectory);
@@ -556,6 +567,8 @@ int main(int argc, char** argv) {
                   << "\n";
       });
     } else if (*si_cmd) {
+      for (const char* o : {"--plan-robot", "--initial-offset", "--hold", "--out"})
+        if (si_cmd->count(o) > 0) throw InputError(o, "applies to --trajectory, not to the scenarios");
       const mpm::Model model = resolve_model(si_opt);
       si.scenario = si_scenario == "line"       ? mpm::Scenario::line
                     : si_scenario == "parabola" ? mpm::Scenario::parabola
@@ -594,7 +607,8 @@ int main(int argc, char** argv) {
       print(j, pl_opt.json, [&] { print_plan_summary(r); });
       return r.status == "converged" ? 0 : 1;
     } else if (*pa_cmd) {
-      if (pa_points < 2) throw InputError("--points", "need at least 2 points, got " + std::to_string(pa_points));
+      if (pa_points < 2 || pa_points > 1000)
+        throw InputError("--points", "must lie in [2, 1000], got " + std::to_string(pa_points));
       if (!pa_args.out.empty()) check_out_dir(pa_args.out);
       const Resolved rs = resolve_task(pa_args, pa_opt);
       const std::vector<mpm::planning::ParetoPoint> front =

@@ -734,10 +734,21 @@ def figures(result, limits=None, samples=None, name="", kind=None, source=None):
 def save_figures(figs, out_dir, name, formats=("png", "svg")):
     """Writes out_dir/<name>_<figure>.<format> for every figure, all or nothing; returns the paths."""
     created = not os.path.isdir(out_dir)
+    # The folders makedirs creates, deepest first: removed again (each only if empty) on failure.
+    new_dirs = []
+    d = os.path.abspath(out_dir)
+    while created and not os.path.lexists(d) and d != os.path.dirname(d):
+        new_dirs.append(d)
+        d = os.path.dirname(d)
     try:
         os.makedirs(out_dir, exist_ok=True)
         tmp = tempfile.mkdtemp(prefix=".plot-", dir=out_dir)
     except OSError as e:
+        for d in new_dirs:
+            try:
+                os.rmdir(d)
+            except OSError:
+                pass
         raise ResultError(f"--out {out_dir}", f"cannot create the folder: {e.strerror or e}") from None
     written = []
     try:
@@ -759,10 +770,11 @@ def save_figures(figs, out_dir, name, formats=("png", "svg")):
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
         if created and not written:
-            try:
-                os.rmdir(out_dir)
-            except OSError:
-                pass
+            for d in new_dirs:
+                try:
+                    os.rmdir(d)
+                except OSError:
+                    pass
     return written
 
 

@@ -722,12 +722,12 @@ py::object simulate(const mpm::Model& model, const std::string& scenario, double
 
 // ---- planning ------------------------------------------------------------------------------
 
-// The CLI's --N, as a keyword: an integer in [2, 100000].
+// The CLI's --N, as a keyword: an integer in [2, 2000] (the task file's bound).
 int knots_arg(const py::object& obj) {
   if (!py::isinstance<py::int_>(obj) || py::isinstance<py::bool_>(obj))
     throw InputError("N", "expected an integer number of intervals, got '" + py::str(obj).cast<std::string>() + "'");
   const long long n = obj.cast<long long>();
-  if (n < 2 || n > 100000) throw InputError("N", "must lie in [2, 100000], got " + std::to_string(n));
+  if (n < 2 || n > 2000) throw InputError("N", "must lie in [2, 2000], got " + std::to_string(n));
   return static_cast<int>(n);
 }
 
@@ -857,7 +857,7 @@ void bind_planning(py::module_& m) {
       "_pareto",
       [](const py::object& task, int points, const py::object& robot, const py::object& solver,
          const py::object& N) {
-        if (points < 2) throw InputError("points", "need at least 2 points, got " + std::to_string(points));
+        if (points < 2 || points > 1000) throw InputError("points", "must lie in [2, 1000], got " + std::to_string(points));
         const Resolved rs = resolve(task, robot, solver, N, false);
         std::vector<mpm::planning::ParetoPoint> front;
         {

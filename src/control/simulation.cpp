@@ -1,5 +1,6 @@
 #include "mpm/control/simulation.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "mpm/io/error.hpp"
@@ -119,12 +120,14 @@ SimulationResult simulate(const Model& model, const SimulationOptions& o) {
   if (!std::isfinite(o.joint_limit_gain) || o.joint_limit_gain < 0)
     throw InputError("joint-limit-gain", "must be finite and >= 0");
   if (o.sample_every < 1) throw InputError("sample_every", "must be >= 1");
+  // As the tracking simulator: a tiny dt must not run for days.
+  if (o.duration / o.dt > 5e7) throw InputError("dt", "gives more than 5e7 steps (duration / dt)");
   if (model.dynamics != DynamicsVariant::coupled)
     throw InputError("dynamics", "the simulator integrates the coupled model only");
   Stepper st{model, o, Data(model), DynamicsData(model), {}};
   State y = State::Zero();
   y.segment<5>(3) = o.q_home;
-  const long steps = std::lround(o.duration / o.dt);
+  const long steps = std::max(1L, std::lround(o.duration / o.dt));  // a duration below dt/2: one step
   const double h = o.duration / steps;
   SimulationResult res;
   for (long k = 0; k <= steps; ++k) {

@@ -175,6 +175,15 @@ nlohmann::json simulation_to_json(const SimulationOptions& si, const SimulationR
 void write_file_atomic(const std::string& path, const std::string& text) {
   namespace fs = std::filesystem;
   const fs::path target(path);
+  // The rename below would replace whatever is there: never a folder, a device or a FIFO
+  // (`--out /dev/null` run as root must not turn /dev/null into a regular file).
+  {
+    std::error_code ec;
+    const fs::file_status st = fs::status(target, ec);
+    if (fs::exists(st) && !fs::is_regular_file(st))
+      throw InputError(path, fs::is_directory(st) ? "is a folder, expected a file name"
+                                                  : "exists and is not a regular file");
+  }
   std::random_device rd;
   const fs::path tmp = target.parent_path() /
                        (target.filename().string() + ".tmp" + std::to_string(rd()));

@@ -310,6 +310,7 @@ json pareto_to_json(const std::vector<planning::ParetoPoint>& points) {
                    {"duration", json_number(p.duration)},
                    {"energy", json_number(p.energy)},
                    {"status", p.status},
+                   {"message", p.result.message},
                    {"max_violation", json_number(p.result.max_violation)}});
   json j;
   j["points"] = std::move(arr);
@@ -336,6 +337,14 @@ std::string pareto_csv(const std::vector<planning::ParetoPoint>& points) {
 }
 
 void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& files) {
+  // Targets that write_file_atomic refuses (a folder, a device) fail before any file is replaced.
+  for (const auto& f : files) {
+    std::error_code ec;
+    const std::filesystem::file_status st = std::filesystem::status(f.first, ec);
+    if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+      throw InputError(f.first, std::filesystem::is_directory(st) ? "is a folder, expected a file name"
+                                                                  : "exists and is not a regular file");
+  }
   size_t done = 0;
   try {
     for (; done < files.size(); ++done) write_file_atomic(files[done].first, files[done].second);

@@ -4,6 +4,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -20,6 +21,7 @@ namespace {
 constexpr const char* kFormat = "mpmplan-nefik";
 constexpr int kVersion = 1;
 constexpr int kMaxRefineSteps = 10;
+constexpr int kMaxSamples = 1000000;  // training or evaluation positions: beyond, hours of work
 
 // The limb closure in the limb's frame: g(th) = K - rho cos th - z sin th (times 2b), whose
 // roots are the limb's IK; the Newton step needs only sin/cos of the current guess.
@@ -126,6 +128,9 @@ void sample_nefik_positions(const Model& model, int count, std::uint64_t seed, E
 NefikModel train_nefik(const Model& model, const NefikTrainOptions& options, NefikReport* report) {
   const auto t0 = std::chrono::steady_clock::now();
   if (options.samples < 50) throw InputError("--samples", "at least 50 positions are needed");
+  if (options.samples > kMaxSamples)
+    throw InputError("--samples", "at most " + std::to_string(kMaxSamples) + " positions, got " +
+                                      std::to_string(options.samples));
   if (!(options.margin >= 0) || !(options.margin <= 0.5)) throw InputError("--margin", "must lie in [0, 0.5] rad");
   if (options.refine_steps < 0 || options.refine_steps > kMaxRefineSteps)
     throw InputError("--refine-steps", "must lie in 0.." + std::to_string(kMaxRefineSteps));
@@ -190,6 +195,8 @@ void check_nefik_robot(const Model& model, const NefikModel& nefik, const std::s
 
 NefikEvaluation evaluate_nefik(const Model& model, const NefikModel& nefik, int samples, std::uint64_t seed) {
   if (samples < 1) throw InputError("--samples", "must be at least 1");
+  if (samples > kMaxSamples)
+    throw InputError("--samples", "at most " + std::to_string(kMaxSamples) + " positions, got " + std::to_string(samples));
   Eigen::MatrixXd positions, angles;
   sample_nefik_positions(model, samples, seed, positions, angles);
   NefikEvaluation ev;
@@ -283,6 +290,9 @@ void save_nefik(const NefikModel& nefik, const std::string& path) {
 }
 
 NefikModel load_nefik(const std::string& path) {
+  // An ifstream opens a directory without error on Linux; reading it then yields no text.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path, "cannot open the NeFIK model file: is a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "cannot open the NeFIK model file");
   std::stringstream ss;

@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <cstring>
 #include <deque>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <random>
@@ -133,6 +134,9 @@ void check_header(const json& h, const std::string& where) {
 
 // The text of a file as lines; `complete` tells whether the last one ended with '\n'.
 std::vector<std::string> file_lines(const std::string& path, bool& last_complete, bool must_exist) {
+  // An ifstream opens a directory without error on Linux; reading it then yields no text.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) fail(path, "cannot open the dataset file: is a directory");
   std::ifstream in(path, std::ios::binary);
   last_complete = true;
   if (!in) {
@@ -482,23 +486,27 @@ Dataset read_dataset(const std::string& path) {
   const json header = parse_line(lines[0], path + ":1");
   data.options = dataset_options_from_json(header, path + ":1");
   data.robot_digest = header["robot_digest"].get<std::string>();
-  const std::vector<int> expected = dataset_shard_indices(data.options);
+  // The shard's indices K, K + M, ... below count, by arithmetic: a damaged header's count must
+  // not make a list of billions.
+  const long long K = data.options.shard_index, M = data.options.shard_count;
+  const size_t expected_size = data.options.count > K ? static_cast<size_t>((data.options.count - 1 - K) / M + 1) : 0;
+  auto expected = [&](size_t slot) { return static_cast<int>(K + static_cast<long long>(slot) * M); };
   for (size_t k = 1; k < lines.size(); ++k) {
     const std::string where = path + ":" + std::to_string(k + 1);
     DatasetRecord r = dataset_record_from_json(parse_line(lines[k], where), where);
     const size_t slot = data.records.size();
-    if (slot >= expected.size())
+    if (slot >= expected_size)
       fail(where, "record index " + std::to_string(r.index) + " beyond the shard's " +
-                      std::to_string(expected.size()) + " records");
-    if (r.index != expected[slot])
-      fail(where, "record index " + std::to_string(r.index) + " where " + std::to_string(expected[slot]) +
+                      std::to_string(expected_size) + " records");
+    if (r.index != expected(slot))
+      fail(where, "record index " + std::to_string(r.index) + " where " + std::to_string(expected(slot)) +
                       " was expected (records sorted by index, each of the shard's once)");
     data.records.push_back(std::move(r));
   }
-  if (data.records.size() != expected.size())
+  if (data.records.size() != expected_size)
     fail(path + ":" + std::to_string(lines.size() + 1),
-         "the file ends after " + std::to_string(data.records.size()) + " of " + std::to_string(expected.size()) +
-             " records (index " + std::to_string(expected[data.records.size()]) + " missing: cut short?)");
+         "the file ends after " + std::to_string(data.records.size()) + " of " + std::to_string(expected_size) +
+             " records (index " + std::to_string(expected(data.records.size())) + " missing: cut short?)");
   return data;
 }
 

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <numeric>
 #include <sstream>
@@ -1068,6 +1069,9 @@ void save_online_model(const OnlineModel& om, const std::string& path) {
 }
 
 OnlineModel load_online_model(const std::string& path) {
+  // An ifstream opens a directory without error on Linux; reading it then yields no text.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path, "cannot open the model file: is a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "cannot open the model file");
   std::stringstream ss;

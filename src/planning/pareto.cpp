@@ -12,7 +12,6 @@
 // reported for each point is the same left-knot sum the planner's cost uses,
 // E = sum_{k=0}^{N-1} tau_k^T tau_k h_k, whatever U the point was solved with.
 #include <cmath>
-#include <stdexcept>
 #include <string>
 
 #include "mpm/io/error.hpp"
@@ -27,16 +26,33 @@ double knot_energy(const PlanResult& r) {
   return e;
 }
 
-void require_normaliser(double v, const PlanResult& r, const char* what) {
-  if (!std::isfinite(v) || !(v > 0))
-    throw std::runtime_error(std::string("pareto front: the ") + what + " solve gave no usable optimum (status " +
-                             r.status + (r.message.empty() ? "" : ": " + r.message) + ")");
+bool usable_normaliser(double v) { return std::isfinite(v) && v > 0; }
+
+// An anchor with no usable optimum (e.g. a task infeasible before solving, with no trajectory)
+// leaves nothing to normalise by: every point reports that anchor's failed result as its own.
+std::vector<ParetoPoint> failed_front(const PlanResult& anchor, const char* what, int points) {
+  std::vector<ParetoPoint> front;
+  for (int i = 0; i < points; ++i) {
+    ParetoPoint p;
+    p.weight_time = i == points - 1 ? 0.0 : 1.0 - static_cast<double>(i) / (points - 1);
+    p.weight_energy = 1 - p.weight_time;
+    p.result = anchor;
+    if (p.result.status == "converged") p.result.status = "numerical_error";
+    p.result.message = std::string("the ") + what + " anchor gave no usable optimum (status " + anchor.status +
+                       (anchor.message.empty() ? "" : ": " + anchor.message) + ")";
+    p.duration = p.result.duration;
+    p.energy = knot_energy(p.result);
+    p.status = p.result.status;
+    front.push_back(std::move(p));
+  }
+  return front;
 }
 
 }  // namespace
 
 std::vector<ParetoPoint> pareto_front(const Model& model, const Task& task, int points) {
-  if (points < 2) throw InputError("points", "need at least 2 points, got " + std::to_string(points));
+  // Each point is a solve; the front is reserved up front (stable warm-start addresses).
+  if (points < 2 || points > 1000) throw InputError("points", "must lie in [2, 1000], got " + std::to_string(points));
 
   Task anchor = task;
   anchor.weights.Q.setZero();
@@ -46,13 +62,13 @@ std::vector<ParetoPoint> pareto_front(const Model& model, const Task& task, int 
   anchor.weights.w_t = 1;
   const PlanResult min_time = plan(model, anchor);
   const double t_star = min_time.duration;
-  require_normaliser(t_star, min_time, "minimum-time");
+  if (!usable_normaliser(t_star)) return failed_front(min_time, "minimum-time", points);
 
   anchor.weights.U.setOnes();
   anchor.weights.w_t = 0;
   const PlanResult min_energy = plan(model, anchor, PlanOptions{&min_time});
   const double e_star = knot_energy(min_energy);
-  require_normaliser(e_star, min_energy, "minimum-energy");
+  if (!usable_normaliser(e_star)) return failed_front(min_energy, "minimum-energy", points);
 
   std::vector<ParetoPoint> front;
   front.reserve(points);

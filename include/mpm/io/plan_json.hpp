@@ -47,7 +47,7 @@ std::string samples_csv(const std::vector<planning::Knot>& samples);
 double pareto_min_time(const std::vector<planning::ParetoPoint>& points);
 double pareto_min_energy(const std::vector<planning::ParetoPoint>& points);
 
-/// {"points": [{`weight_time`, `weight_energy`, `duration`, `energy`, `status`,
+/// {"points": [{`weight_time`, `weight_energy`, `duration`, `energy`, `status`, `message`,
 /// `max_violation`}...], "min_time": T*, "min_energy": E*}.
 nlohmann::json pareto_to_json(const std::vector<planning::ParetoPoint>& points);
 

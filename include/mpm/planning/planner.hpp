@@ -85,8 +85,10 @@ struct ParetoPoint {
   PlanResult result;
 };
 
-/// K >= 2 points along the front between the minimum-time and minimum-energy solutions of the
-/// task's start/goal, each warm-started from its neighbour (docs/planning.md).
+/// K points (2 <= K <= 1000) along the front between the minimum-time and minimum-energy
+/// solutions of the task's start/goal, each warm-started from its neighbour (docs/planning.md).
+/// An anchor with no usable optimum (e.g. infeasible before solving) gives K points that all
+/// carry its failed status, with a message saying so.
 std::vector<ParetoPoint> pareto_front(const Model& model, const Task& task, int points);
 
 }  // namespace mpm::planning
