@@ -9,6 +9,7 @@ PACKAGES=(
   python3 python3-dev python3-numpy python3-matplotlib python3-pytest pybind11-dev
   chromium libjs-three
   libfuzzylite-dev python3-distributed
+  clang libclang-rt-14-dev clang-tidy clang-format
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

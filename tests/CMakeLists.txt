@@ -55,3 +55,12 @@ if(TARGET test_anfis)
   pkg_check_modules(FUZZYLITE REQUIRED IMPORTED_TARGET fuzzylite)
   target_link_libraries(test_anfis PRIVATE PkgConfig::FUZZYLITE)
 endif()
+
+# Lint (issue 9): the checked-in .clang-format and .clang-tidy hold for every first-party file
+# (tests/lint/). Not in the sanitizer build: the code is the same there.
+if(NOT MPM_SANITIZE)
+  add_test(NAME clang_format COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lint/check_format.sh ${CMAKE_SOURCE_DIR})
+  add_test(NAME clang_tidy
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lint/run_clang_tidy.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR} 2)
+  set_tests_properties(clang_tidy PROPERTIES TIMEOUT 1800 PROCESSORS 2)
+endif()

@@ -13,36 +13,7 @@
 #include "mpm/kinematics/delta.hpp"
 #include "mpm/learning/nefik.hpp"
 
-// Counting malloc (glibc lets the executable replace it): Eigen's heap goes through malloc, not
-// operator new, so this is what tells whether nefik_ik allocates.
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_mallocs{0};
-}  // namespace
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void __libc_free(void*);
-void* malloc(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t n, std::size_t m) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
-  return __libc_calloc(n, m);
-}
-void* realloc(void* p, std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
-  return __libc_realloc(p, n);
-}
-void* memalign(std::size_t a, std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_mallocs;
-  return __libc_memalign(a, n);
-}
-void free(void* p) { __libc_free(p); }
-}
+#include "count_mallocs.hpp"  // Eigen's heap goes through malloc: what tells whether nefik_ik allocates
 
 namespace {
 
@@ -152,20 +123,20 @@ TEST(Nefik, QueriesAllocateNothing) {
   for (int k = 0; k < P.rows(); ++k) pts.push_back(P.row(k).transpose());
   double sink = nefik_ik(model, m, ws, pts[0])[0];  // warm-up
   // Control: the counter sees an Eigen heap allocation.
-  g_mallocs = 0;
-  g_counting = true;
+  mpm_test::g_mallocs = 0;
+  mpm_test::g_counting = true;
   {
     Eigen::VectorXd v(1000);
     asm volatile("" : : "g"(v.data()) : "memory");  // keeps the allocation from being elided
     sink += static_cast<double>(v.size());
   }
-  g_counting = false;
-  EXPECT_GT(g_mallocs.load(), 0);
-  g_mallocs = 0;
-  g_counting = true;
+  mpm_test::g_counting = false;
+  EXPECT_GT(mpm_test::g_mallocs.load(), 0);
+  mpm_test::g_mallocs = 0;
+  mpm_test::g_counting = true;
   for (const Vector3& p : pts) sink += nefik_ik(model, m, ws, p)[0] + nefik_ik(model, m, ws, p, 0)[1];
-  g_counting = false;
-  EXPECT_EQ(g_mallocs.load(), 0);
+  mpm_test::g_counting = false;
+  EXPECT_EQ(mpm_test::g_mallocs.load(), 0);
   EXPECT_TRUE(std::isfinite(sink));
 }
 

@@ -18,20 +18,7 @@
 #include "mpm/optim/shooting.hpp"
 #include "toy_problems.hpp"
 
-// Every heap allocation of the process goes through malloc (Eigen's and operator new's alike);
-// on glibc this executable's malloc counts them while a flag is set.
-#if defined(__GLIBC__)
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* malloc(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(n);
-}
-#define MPM_COUNTS_ALLOCATIONS 1
-#endif
+#include "count_mallocs.hpp"  // every heap allocation of the process, Eigen's included
 
 namespace {
 
@@ -248,7 +235,6 @@ TEST(peersMultipleShooting, GradientAndJacobianMatchFiniteDifferences) {
   }
 }
 
-#ifdef MPM_COUNTS_ALLOCATIONS
 TEST(peersShooting, EvaluationsAllocateNothing) {
   const auto o = rich_min_time();
   const auto problem = toy::min_time_problem(o);
@@ -263,8 +249,8 @@ TEST(peersShooting, EvaluationsAllocateNothing) {
   long allocations = 0;
   bool ok = true;
   double sink = 0;
-  g_allocations = 0;
-  g_counting = true;
+  mpm_test::g_mallocs = 0;
+  mpm_test::g_counting = true;
   for (int i = 0; i < 5; ++i) {
     zs[0] += 1e-3;  // a new point each time
     zm[0] += 1e-3;
@@ -273,15 +259,14 @@ TEST(peersShooting, EvaluationsAllocateNothing) {
     ok = ok && ms.evaluate(zm.data()) && ms.gradient(zm.data(), gm.data()) && ms.jacobian_values(zm.data(), vm.data());
     sink += ss.objective() + ms.objective() + vs[3] + vm[3];
   }
-  g_counting = false;
-  allocations = g_allocations.load();
+  mpm_test::g_counting = false;
+  allocations = mpm_test::g_mallocs.load();
   EXPECT_TRUE(ok);
   EXPECT_TRUE(std::isfinite(sink));
   EXPECT_EQ(allocations, 0);
   EXPECT_EQ(ss.value_evaluations(), 6);
   EXPECT_EQ(ss.derivative_evaluations(), 5);
 }
-#endif
 
 // ------------------------------------------------------------------------------------------
 // The peers

@@ -484,7 +484,7 @@ struct AlSolver::Impl {
       if (out_of_time()) return InnerExit::time;
       ++inner_total;
       bool accepted = false;
-      int finite_trials = 0;  // a trial point far out may overflow; every one of them may not
+      int finite_trials = 0;
       for (int attempt = 0; attempt < 12 && !accepted; ++attempt) {
         double slope = 0;  // the AL's directional derivative along the step
         model_from_current();
@@ -534,7 +534,10 @@ struct AlSolver::Impl {
         if (!accepted) mu = std::max(mu * 10, 1e-6);
         if (mu > 1e12) break;
       }
-      if (!accepted) return finite_trials == 0 ? InnerExit::numerical : InnerExit::stalled;
+      // Trial points far out may leave the model's domain (a Delta that cannot assemble): that
+      // alone is a stall, which the outer loop handles. A current point that no longer evaluates
+      // to finite values is a numerical failure.
+      if (!accepted) return finite_trials == 0 && !forward(0) ? InnerExit::numerical : InnerExit::stalled;
     }
   }
 
