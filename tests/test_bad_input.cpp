@@ -253,7 +253,8 @@ std::vector<Case> task_cases() {
       plan("infeasible_period_limits", task("limits: {h_max: 0.002}\n"), {"\"status\":\"infeasible\"", "goal q", "penalty cap"}, 1),
       // Rate limits 200x too small for the motion within N h_max: a failed solve (the message
       // names no constraint yet: docs/cli-errors.md, known gaps).
-      plan("infeasible_rate_limits", task("limits: {qd_max: [0.01, 0.01, 0.01, 0.01, 0.01]}\n"), {"\"message\":\"", "\"status\":\""}, 1),
+      plan("infeasible_rate_limits", task("limits: {qd_max: [0.01, 0.01, 0.01, 0.01, 0.01]}\n"),
+           {"\"status\":\"infeasible\"", "goal q thL"}, 1),
       plan("solver_capped_iterations", task("solver: {max_iterations: 1}\n"), {"\"status\":\"max_iterations\"", "goal q"}, 1),
   };
 }

@@ -406,7 +406,7 @@ int main(int argc, char** argv) {
     }
     // --help and --version are successes, printed by CLI11 as usual.
     if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
-    // Every other parse error is bad input: the one convention of the CLI (docs/cli.md).
+    // Every other parse error is bad input: the one convention of the CLI (docs/cli-errors.md).
     std::cerr << "mpm: error: " << e.what() << " (run with --help for more information)\n";
     return 2;
   }
