@@ -12,8 +12,12 @@
 // Read-only output folders: the tests run as root, for whom chmod removes no write permission, so
 // "cannot write there" is made with a path under a regular FILE (`--out FILE/sub`: no one can
 // create a folder inside a file) and with a path in /proc (where not even root can create files).
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
+#include <functional>
 #include <map>
 #include <set>
 
@@ -585,9 +589,26 @@ std::vector<Case> all_cases() {
 
 // ---- fixtures: valid files made once by mpm itself ------------------------------------------------
 
+// ctest runs every row in its own process, many at once, and under the sanitizers making these
+// files takes a minute: they are made once per mpm binary, in a folder that all rows share, by
+// whichever process gets the lock first; the others wait for it and reuse the files.
 fs::path fixtures() {
   static const fs::path dir = [] {
-    const fs::path d = fresh_path("bad-input-fixtures");
+    const auto stamp = fs::last_write_time(MPM_CLI_PATH).time_since_epoch().count();
+    const fs::path d = fs::temp_directory_path() /
+                       ("mpm-bad-input-fixtures-" + std::to_string(std::hash<std::string>{}(MPM_CLI_PATH)) + "-" +
+                        std::to_string(stamp));
+    const fs::path lock_path = d.string() + ".lock", done = d / "complete";
+    const int lock = ::open(lock_path.c_str(), O_CREAT | O_RDWR, 0600);
+    if (lock < 0 || ::flock(lock, LOCK_EX) != 0) ADD_FAILURE() << "cannot lock " << lock_path;
+    struct Unlock {
+      int fd;
+      ~Unlock() {
+        if (fd >= 0) ::close(fd);  // releases the lock
+      }
+    } unlock{lock};
+    if (fs::exists(done)) return d;
+    fs::remove_all(d);
     fs::create_directories(d);
     const std::vector<std::vector<std::string>> runs = {
         {"plan", "--N", "10", "--out", (d / "plan").string(), "--json"},
@@ -596,18 +617,22 @@ fs::path fixtures() {
     };
     // A task infeasible before solving whose warm start cannot be rolled out: no knots.
     std::ofstream(d / "empty_plan.yaml") << task_with(kSingularQ, "q: " + kSingularMirrorQ);
+    bool ok = true;
     for (const auto& a : runs) {
       const CliRun r = run_mpm(a);
+      ok = ok && (r.exit_code == 0 || r.exit_code == 1);
       EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << describe(a, r);
     }
+    if (ok) std::ofstream(done) << "made by " << MPM_CLI_PATH << "\n";
     return d;
   }();
   return dir;
 }
 
 std::string expand(std::string s, const fs::path& dir) {
+  // The fixtures are made only for the rows that use them.
   const std::pair<std::string, std::string> subs[] = {{"{D}", dir.string()},
-                                                      {"{F}", fixtures().string()},
+                                                      {"{F}", s.find("{F}") != std::string::npos ? fixtures().string() : ""},
                                                       {"{SRC}", MPM_SOURCE_DIR},
                                                       {"{LONG}", std::string(300, 'x')}};
   for (const auto& [from, to] : subs)
