@@ -108,7 +108,11 @@ def task_from_dict(task, source="<dict>"):
     """
     if not isinstance(task, dict):
         raise InputError(f"{source}: expected a dict of task-file keys, got {type(task).__name__}")
-    return task_from_yaml(_yaml_flow(task, source), source)
+    try:
+        text = _yaml_flow(task, source)
+    except RecursionError:
+        raise InputError(f"{source}: nested too deeply (does it contain itself?)") from None
+    return task_from_yaml(text, source)
 
 
 def as_task(task):
@@ -119,7 +123,9 @@ def as_task(task):
     if isinstance(task, dict):
         return task_from_dict(task)
     if isinstance(task, (str, os.PathLike)):
-        return load_task(os.fspath(task))
+        if not os.fspath(task):
+            raise InputError("task: expected a file name, got an empty string")
+        return load_task(task)
     raise TypeError(f"task must be a Task, a path, a dict or None, not {type(task).__name__}")
 
 
@@ -150,8 +156,6 @@ def pareto(task=None, points=None, *, robot=None, solver=None, N=None):
     """
     if points is None:
         raise InputError("points: the number of points K >= 2 is required")
-    if not isinstance(points, int) or isinstance(points, bool):
-        raise InputError(f"points: expected an integer number of points, got '{points}'")
     rec, plans = _core._pareto(as_task(task), points, robot, solver, N)
     return _ParetoRecord(rec, plans)
 
@@ -175,4 +179,4 @@ def load_result(path):
     The object is checked with the library's reader (the SPEC §7 fields required; InputError
     naming the file and the field otherwise) and returned as the Record plan() would give.
     """
-    return _core._load_result(os.fspath(path))
+    return _core._load_result(path)

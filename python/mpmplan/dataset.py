@@ -15,7 +15,10 @@ File format, sampling and the CLI: docs/dataset.md.
 """
 import json
 import math
+import operator
 import os
+import re
+import stat
 import tempfile
 
 from . import _core
@@ -53,6 +56,17 @@ class Dataset:
     def write(self, path):
         """Writes the dataset file atomically (a temporary file in the same folder, then rename)."""
         path = os.fspath(path)
+        if not path:
+            raise _core.InputError("path: expected a file name, got an empty string")
+        if "\0" in os.fsdecode(path):
+            raise _core.InputError("path: contains a NUL character")
+        try:
+            st = os.stat(path)
+        except OSError:
+            st = None
+        if st is not None and not stat.S_ISREG(st.st_mode):  # as mpm dataset --out: never renamed over
+            kind = "is a folder" if stat.S_ISDIR(st.st_mode) else "is not a regular file"
+            raise _core.InputError(f"{path}: {kind}, expected a dataset file name")
         folder = os.path.dirname(os.path.abspath(path))
         try:
             fd, tmp = tempfile.mkstemp(prefix=".dataset-", dir=folder)
@@ -62,9 +76,11 @@ class Dataset:
             with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
                 f.write(self.text())
             os.replace(tmp, path)
-        except BaseException:
+        except BaseException as e:
             if os.path.exists(tmp):
                 os.remove(tmp)
+            if isinstance(e, OSError):
+                raise _core.InputError(f"{path}: cannot write the dataset file: {e.strerror or e}") from None
             raise
 
     def statuses(self):
@@ -102,6 +118,35 @@ def _solve_chunk(header, robot_yaml, indices):
     return _core._solve_dataset_records(header, robot, list(indices))
 
 
+def _integer(value, name, lo, hi):
+    """An integer argument in [lo, hi] (ints and NumPy integers, not bools), as the CLI's options."""
+    if isinstance(value, bool) or not hasattr(type(value), "__index__"):
+        raise _core.InputError(f"{name}: expected an integer, got '{value}'")
+    value = operator.index(value)
+    if not lo <= value <= hi:
+        raise _core.InputError(f"{name}: must lie in [{lo}, {hi}], got {value}")
+    return value
+
+
+def _shard(shard):
+    """(K, M) from a pair of integers or the CLI's text "K/M", with 0 <= K < M <= 1000000."""
+    text = shard
+    if isinstance(shard, str):
+        m = re.fullmatch(r"(\d+)/(\d+)", shard)
+        shard = (int(m.group(1)), int(m.group(2))) if m else None
+    elif isinstance(shard, (tuple, list)) and len(shard) == 2 and all(
+            not isinstance(v, bool) and hasattr(type(v), "__index__") for v in shard):
+        shard = (operator.index(shard[0]), operator.index(shard[1]))
+        text = f"{shard[0]}/{shard[1]}"
+    else:
+        shard = None
+    if shard is None:
+        raise _core.InputError(f"shard: expected (K, M) or 'K/M' (this run is shard K of M, 0 <= K < M), got {text!r}")
+    if not (1 <= shard[1] <= 1000000 and 0 <= shard[0] < shard[1]):
+        raise _core.InputError(f"shard: expected 0 <= K < M <= 1000000, got '{text}' (shards are numbered from 0)")
+    return shard
+
+
 def dataset(count, seed=1, N=20, client=None, chunk=None, robot=None, *, weights="time-energy",
             time_limit=60.0, threads=0, shard=(0, 1)):
     """Solves `count` random start/goal pairs: ``mpm dataset --count COUNT --seed SEED --N N``.
@@ -113,23 +158,29 @@ def dataset(count, seed=1, N=20, client=None, chunk=None, robot=None, *, weights
     "W_T,W_U". shard: (K, M) solves the records i with i % M == K, as ``--shard K/M``.
     Returns a Dataset whose records and file are the same either way.
     """
-    for name, v in (("count", count), ("N", N), ("threads", threads)):
-        if not isinstance(v, int) or isinstance(v, bool):
-            raise _core.InputError(f"{name}: expected an integer, got '{v}'")
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+    # The CLI's bounds (--count, --N, --threads, --seed, --shard, --weights, --time-limit).
+    count = _integer(count, "count", 1, 2**31 - 1)
+    N = _integer(N, "N", 2, 2000)
+    threads = _integer(threads, "threads", 0, 4096)
+    if isinstance(seed, bool) or not hasattr(type(seed), "__index__") or not 0 <= operator.index(seed) < 2**64:
         raise _core.InputError(f"seed: expected a non-negative integer, got '{seed}'")
-    model = robot if (robot is None or isinstance(robot, _core.Model)) else _core.load_model(os.fspath(robot))
-    header = _core._dataset_header(count, seed, N, str(weights), float(time_limit), int(shard[0]),
-                                   int(shard[1]), model)
+    seed = operator.index(seed)
+    shard_index, shard_count = _shard(shard)
+    if not isinstance(weights, str):
+        raise _core.InputError(f"weights: expected time-energy, time, energy or 'W_T,W_U', got {weights!r}")
+    if isinstance(time_limit, (bool, str, bytes)) or not hasattr(type(time_limit), "__float__"):
+        raise _core.InputError(f"time_limit: expected a number of seconds, got '{time_limit}'")
+    if chunk is not None:
+        chunk = _integer(chunk, "chunk", 1, 2**31 - 1)
+    model = robot if (robot is None or isinstance(robot, _core.Model)) else _core.load_model(robot)
+    header = _core._dataset_header(count, seed, N, weights, float(time_limit), shard_index, shard_count, model)
     if client is None:
         return Dataset(header, _core._generate_dataset(header, model, threads))
 
-    indices = list(range(int(shard[0]), count, int(shard[1])))
+    indices = list(range(shard_index, count, shard_count))
     if chunk is None:
         workers = max(1, sum(client.nthreads().values()))
         chunk = max(1, math.ceil(len(indices) / (4 * workers)))
-    if not isinstance(chunk, int) or isinstance(chunk, bool) or chunk < 1:
-        raise _core.InputError(f"chunk: expected a positive integer, got '{chunk}'")
     robot_yaml = _robot_yaml(model)
     chunks = [indices[i:i + chunk] for i in range(0, len(indices), chunk)]
     # pure=False: every chunk is its own task even if two were equal (they never are).
@@ -141,5 +192,5 @@ def dataset(count, seed=1, N=20, client=None, chunk=None, robot=None, *, weights
 def read_dataset(path):
     """Reads a dataset file (``mpm dataset``'s), checked by the library's reader: InputError
     naming the file and the line for a truncated or damaged file."""
-    header, lines = _core._read_dataset(os.fspath(path))
+    header, lines = _core._read_dataset(path)
     return Dataset(header, lines)

@@ -7,7 +7,7 @@
 
 See docs/online.md.
 """
-import os
+import numpy as np
 
 from . import _core
 from ._core import OnlinePlanner
@@ -18,7 +18,20 @@ def _robot(robot):
         return _core.default_model()
     if isinstance(robot, _core.Model):
         return robot
-    return _core.load_model(os.fspath(robot))
+    return _core.load_model(robot)
+
+
+def _numbers(value, n, name, what):
+    """`value` as a list of n floats; InputError naming `name` for anything else (finiteness is
+    checked by the binding)."""
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError):  # ragged lists
+        a = None
+    if a is None or a.dtype.kind not in "biuf" or a.shape != (n,):
+        shape = "" if a is None or a.dtype.kind not in "biuf" else f", got shape {a.shape}"
+        raise _core.InputError(f"{name}: expected {n} {what}{shape}")
+    return [float(v) for v in a]
 
 
 def online(planner, start, goal, *, robot=None, base=(0.0, 0.0, 0.0), dense=4, max_time_scale=20.0):
@@ -29,6 +42,7 @@ def online(planner, start, goal, *, robot=None, base=(0.0, 0.0, 0.0), dense=4, m
     predicted_duration, time_scale, scaled, scaled_by, residual_scale, predict_us, total_us).
     Bad input raises InputError."""
     if not isinstance(planner, OnlinePlanner):
-        planner = OnlinePlanner(os.fspath(planner))
-    return _core._online(planner, _robot(robot), [float(v) for v in start], [float(v) for v in goal],
-                         [float(v) for v in base], int(dense), float(max_time_scale))
+        planner = OnlinePlanner(planner)
+    joints = "joint angles [thL, thR, th1, th2, th3]"
+    return _core._online(planner, _robot(robot), _numbers(start, 5, "start", joints), _numbers(goal, 5, "goal", joints),
+                         _numbers(base, 3, "base", "numbers [x, y, phi]"), dense, max_time_scale)

@@ -36,6 +36,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ._core import InputError  # noqa: E402
+
 JOINTS = ("thL", "thR", "th1", "th2", "th3")
 JOINT_UNITS = "rad"  # wheel and actuated Delta angles alike
 TASK_AXES = ("x", "y", "z")
@@ -87,8 +89,9 @@ LIMIT_STYLE = {"color": "0.25", "ls": "--", "lw": 0.9}
 DESIRED_STYLE = {"color": "k", "ls": "--", "lw": 1.0}
 
 
-class ResultError(Exception):
-    """A result that cannot be plotted: ``source`` names the input, ``reason`` says why."""
+class ResultError(InputError):
+    """A result that cannot be plotted: ``source`` names the input, ``reason`` says why. An
+    mpmplan.InputError (so a ValueError), like every bad input of the package."""
 
     def __init__(self, source, reason):
         super().__init__(f"{source}: {reason}")
@@ -731,8 +734,24 @@ def figures(result, limits=None, samples=None, name="", kind=None, source=None):
     raise ResultError(name or "result", f"unknown kind '{kind}'")
 
 
+FORMATS = ("png", "svg", "pdf")
+
+
+def check_formats(formats):
+    """The formats as a tuple: a sequence of names, or a comma-separated string ("png,svg")."""
+    if isinstance(formats, str):
+        formats = [f.strip() for f in formats.split(",") if f.strip()]
+    if not isinstance(formats, (tuple, list)) or not formats:
+        raise ResultError("formats", f"expected some of {', '.join(FORMATS)}, got {formats!r}")
+    bad = [f for f in formats if f not in FORMATS]
+    if bad:
+        raise ResultError("formats", f"unknown format '{bad[0]}' ({', '.join(FORMATS)})")
+    return tuple(formats)
+
+
 def save_figures(figs, out_dir, name, formats=("png", "svg")):
     """Writes out_dir/<name>_<figure>.<format> for every figure, all or nothing; returns the paths."""
+    formats = check_formats(formats)
     created = not os.path.isdir(out_dir)
     # The folders makedirs creates, deepest first: removed again (each only if empty) on failure.
     new_dirs = []
@@ -804,6 +823,7 @@ def plot(result, out_dir, name=None, limits=None, samples=None, formats=("png", 
 
     Returns the written paths. ``name`` prefixes the file names (default: the file's name without
     extension, or the kind of result)."""
+    formats = check_formats(formats)
     if name is None:
         name = _default_name(result)
     figs = figures(result, limits=limits, samples=samples, name=name)

@@ -5,6 +5,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "mpm/io/json.hpp"
 #include "mpm/io/robot_yaml.hpp"
 #include "mpm/planning/dataset.hpp"
+#include "args.hpp"
 
 namespace py = pybind11;
 
@@ -23,8 +25,12 @@ namespace pl = mpm::planning;
 // None: the embedded robot; a Model; or a robot-file path.
 mpm::Model robot_arg(const py::object& robot) {
   if (robot.is_none()) return mpm::default_model();
-  if (py::isinstance<mpm::Model>(robot)) return robot.cast<mpm::Model>();
-  return mpm::load_model(py::str(py::module_::import("os").attr("fspath")(robot)));
+  if (py::isinstance<mpm::Model>(robot)) {
+    auto model = robot.cast<mpm::Model>();
+    mpm::validate_model(model, "robot");
+    return model;
+  }
+  return mpm::load_model(mpm_python::path_arg(robot, "robot"));
 }
 
 nlohmann::json header_arg(const std::string& text) {
@@ -64,7 +70,8 @@ void bind_dataset(py::module_& m) {
         o.seed = seed;
         o.N = N;
         o.weights = pl::dataset_weights(weights);
-        if (!(time_limit > 0)) throw InputError("time_limit", "must be a positive number of seconds");
+        if (!std::isfinite(time_limit) || !(time_limit > 0))
+          throw InputError("time_limit", "must be a positive number of seconds");
         o.solver.time_limit = time_limit;
         o.shard_index = shard_index;
         o.shard_count = shard_count;
@@ -110,8 +117,8 @@ void bind_dataset(py::module_& m) {
       "their lines in the order given.");
   m.def(
       "_read_dataset",
-      [](const std::string& path) {
-        const pl::Dataset d = pl::read_dataset(path);
+      [](const py::object& path) {
+        const pl::Dataset d = pl::read_dataset(mpm_python::path_arg(path, "path"));
         const std::string text = pl::dataset_text(d);
         return py::make_tuple(text.substr(0, text.find('\n')), record_lines(d.records));
       },

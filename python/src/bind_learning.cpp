@@ -11,6 +11,7 @@
 #include "mpm/io/robot_yaml.hpp"
 #include "mpm/model/model.hpp"
 #include "mpm/planning/online.hpp"
+#include "args.hpp"
 #include "records.hpp"
 
 namespace py = pybind11;
@@ -39,10 +40,10 @@ mpm::Vector5 vector5(const std::vector<double>& v, const std::string& name) {
 void bind_learning(py::module_& m) {
   py::class_<OnlinePlanner>(m, "OnlinePlanner",
                             "A trained AL-ANFIS online planner (a model file of `mpm train`); see online().")
-      .def(py::init([](const std::string& path) {
+      .def(py::init([](const py::object& path) {
              auto p = std::make_unique<OnlinePlanner>();
-             p->path = path;
-             p->model = mpm::planning::load_online_model(path);
+             p->path = mpm_python::path_arg(path, "path");
+             p->model = mpm::planning::load_online_model(p->path);
              p->ws = std::make_unique<mpm::planning::OnlineWorkspace>(p->model);
              return p;
            }),
@@ -58,11 +59,20 @@ void bind_learning(py::module_& m) {
   m.def(
       "_online",
       [](OnlinePlanner& p, const mpm::Model& robot, const std::vector<double>& start, const std::vector<double>& goal,
-         const std::vector<double>& base, int dense, double max_time_scale) {
+         const std::vector<double>& base, const py::object& dense, const py::object& max_time_scale) {
+        mpm::validate_model(robot, "robot");
         if (base.size() != 3) throw mpm::InputError("base", "expected [x, y, phi]");
         mpm::planning::OnlineOptions opt;
-        opt.dense_samples = dense;
-        opt.max_time_scale = max_time_scale;
+        // The CLI's checks of --dense and --max-time-scale.
+        opt.dense_samples = static_cast<int>(mpm_python::int_arg(dense, "dense", 0, 1000));
+        opt.max_time_scale = mpm_python::number_arg(max_time_scale, "max_time_scale");
+        if (!(opt.max_time_scale >= 1 && opt.max_time_scale <= 1e3))
+          throw mpm::InputError("max_time_scale", "expected 1 to 1000");
+        // Named by its file, as the CLI does: online_plan's own check can only say "online model".
+        if (p.model.robot_digest != mpm::model_digest(robot))
+          throw mpm::InputError(p.path, "trained for the robot with digest " + p.model.robot_digest +
+                                            ", not this one (" + mpm::model_digest(robot) +
+                                            "): train one for this robot (mpm train)");
         const mpm::planning::OnlineResult r = mpm::planning::online_plan(
             robot, p.model, *p.ws, vector5(start, "start"), vector5(goal, "goal"), {base[0], base[1], base[2]}, opt);
         return mpm_python::record_from_json(mpm::planning::online_result_to_json(r, p.path));

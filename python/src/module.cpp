@@ -11,6 +11,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -26,6 +28,7 @@
 #include "mpm/kinematics/kinematics.hpp"
 #include "mpm/planning/planner.hpp"
 #include "mpm/trajectory/cycloid.hpp"
+#include "args.hpp"
 #include "records.hpp"
 
 namespace py = pybind11;
@@ -39,6 +42,9 @@ using RowMajorMap = Eigen::Map<Eigen::Matrix<double, R, C, (C == 1 ? Eigen::ColM
 
 // ---- results as mpmplan.Record -------------------------------------------------------------
 
+using mpm_python::int_arg;
+using mpm_python::number_arg;
+using mpm_python::path_arg;
 using mpm_python::record_from_json;
 
 py::object record_from_arrays(const py::dict& fields) {
@@ -78,7 +84,12 @@ Rows rows_arg(const py::object& obj, int k, const std::string& name) {
   Rows r;
   r.name = name;
   r.k = k;
-  r.a = Array::ensure(obj);
+  // Numbers only: forcecast alone would also read strings of digits and drop imaginary parts
+  // (None, strings and other objects are dtype object or str).
+  const py::array raw = py::array::ensure(obj);
+  const char kind = raw ? raw.dtype().kind() : 'O';
+  if (kind != 'b' && kind != 'i' && kind != 'u' && kind != 'f') throw InputError(name, "expected an array of numbers");
+  r.a = Array::ensure(raw);
   if (!r.a) throw InputError(name, "expected an array of numbers");
   if (r.a.ndim() == 1 && r.a.shape(0) == k) return r;
   if (r.a.ndim() == 2 && r.a.shape(1) == k) {
@@ -247,8 +258,9 @@ void bind_model(py::module_& m) {
            "The text `mpm model --json` prints for this robot.")
       .def("__repr__", [](const mpm::Model& self) { return "<mpmplan.Model '" + self.name + "'>"; });
 
-  m.def("load_model", &mpm::load_model, py::arg("path"),
-        "Reads a robot file (YAML, docs/robot-file.md). Raises InputError naming the file and key.");
+  m.def(
+      "load_model", [](const py::object& path) { return mpm::load_model(path_arg(path, "path")); }, py::arg("path"),
+      "Reads a robot file (YAML, docs/robot-file.md). Raises InputError naming the file and key.");
   m.def("model_from_yaml", &mpm::model_from_yaml, py::arg("text"), py::arg("source") = "<string>",
         "Parses robot-file YAML text; `source` names it in error messages.");
   m.def("default_model", []() { return mpm::default_model(); },
@@ -258,9 +270,14 @@ void bind_model(py::module_& m) {
   m.attr("joint_names") = py::make_tuple("thL", "thR", "th1", "th2", "th3");
 }
 
+// A Model may have been edited field by field: every call checks it with the robot-file rules,
+// as the CLI's loader checks every robot it reads (InputError "model: inertia.m_p: ...").
+void check_model(const mpm::Model& model) { mpm::validate_model(model, "model"); }
+
 // ---- kinematics ----------------------------------------------------------------------------
 
 py::object fk(const mpm::Model& model, const py::object& q_obj, const py::object& base_obj) {
+  check_model(model);
   const Rows q = rows_arg(q_obj, 5, "q");
   const Rows base = rows_arg_or(base_obj, 3, "base", {0, 0, 0});
   bool single = true;
@@ -321,6 +338,7 @@ std::string ik_reason(const mpm::DeltaIkResult& ik) {
 
 py::object ik(const mpm::Model& model, const py::object& platform_obj, const py::object& pose_obj,
               const py::object& base_obj, bool check) {
+  check_model(model);
   if (platform_obj.is_none() == pose_obj.is_none())
     throw InputError("ik", "give platform=[xp, yp, zp] or pose=[x, y, z] (with base=[xm, ym, phim])");
   if (!platform_obj.is_none() && !base_obj.is_none())
@@ -393,6 +411,7 @@ py::object ik(const mpm::Model& model, const py::object& platform_obj, const py:
 
 py::object jacobian_derivatives(const mpm::Model& model, const py::object& q_obj, const py::object& qd_obj,
                                 const py::object& base_obj) {
+  check_model(model);
   const Rows q = rows_arg(q_obj, 5, "q");
   const Rows qd = rows_arg_or(qd_obj, 5, "qd", {0, 0, 0, 0, 0});
   const Rows base = rows_arg_or(base_obj, 3, "base", {0, 0, 0});
@@ -433,8 +452,21 @@ py::object jacobian_derivatives(const mpm::Model& model, const py::object& q_obj
 
 const std::vector<double> kZero5{0, 0, 0, 0, 0};
 
+// f() for row i of q. The library's dynamics name themselves when the Delta cannot be assembled
+// ("dynamics: the Delta cannot be assembled at th = ..."): here the input is that row of q.
+template <class F>
+auto at_row(const Rows& q, py::ssize_t i, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const InputError& e) {
+    if (e.input() != "dynamics") throw;
+    throw InputError(q.row_name(i), std::string(e.what()).substr(e.input().size() + 2));
+  }
+}
+
 py::object dynamics(const mpm::Model& model, const py::object& q_obj, const py::object& qd_obj,
                     const py::object& qdd_obj) {
+  check_model(model);
   const Rows q = rows_arg(q_obj, 5, "q");
   const Rows qd = rows_arg_or(qd_obj, 5, "qd", kZero5);
   const Rows qdd = rows_arg_or(qdd_obj, 5, "qdd", kZero5);
@@ -443,7 +475,7 @@ py::object dynamics(const mpm::Model& model, const py::object& q_obj, const py::
   mpm::DynamicsData dyn(model);
   if (single) {  // exactly `mpm dynamics --json`
     const mpm::Vector5 qv = joints_at(model, q, 0), qdv = finite5_at(qd, 0), qddv = finite5_at(qdd, 0);
-    const mpm::Vector5 tau = mpm::inverse_dynamics(model, dyn, qv, qdv, qddv);
+    const mpm::Vector5 tau = at_row(q, 0, [&] { return mpm::inverse_dynamics(model, dyn, qv, qdv, qddv); });
     mpm::dynamics_terms(model, dyn, qv, qdv);
     return record_from_json(mpm::dynamics_to_json(model, dyn, qv, qdv, tau));
   }
@@ -453,7 +485,7 @@ py::object dynamics(const mpm::Model& model, const py::object& q_obj, const py::
   const bool has_energy = model.dynamics == mpm::DynamicsVariant::coupled;
   for (py::ssize_t i = 0; i < n; ++i) {
     const mpm::Vector5 qv = joints_at(model, q, i), qdv = finite5_at(qd, i), qddv = finite5_at(qdd, i);
-    put<5, 1>(tau, i, mpm::inverse_dynamics(model, dyn, qv, qdv, qddv));
+    put<5, 1>(tau, i, at_row(q, i, [&] { return mpm::inverse_dynamics(model, dyn, qv, qdv, qddv); }));
     mpm::dynamics_terms(model, dyn, qv, qdv);
     put<5, 5>(mass, i, dyn.M);
     put<5, 1>(grav, i, dyn.gravity);
@@ -477,21 +509,22 @@ py::object dynamics(const mpm::Model& model, const py::object& q_obj, const py::
   return record_from_arrays(d);
 }
 
-// Loops f(i, dyn) over the n rows of a call, with one dynamics workspace.
+// Loops f(i, dyn) over the n rows of a call (of q), with one dynamics workspace.
 template <class F>
-void for_rows(const mpm::Model& model, py::ssize_t n, F&& f) {
+void for_rows(const mpm::Model& model, const Rows& q, py::ssize_t n, F&& f) {
   mpm::DynamicsData dyn(model);
-  for (py::ssize_t i = 0; i < n; ++i) f(i, dyn);
+  for (py::ssize_t i = 0; i < n; ++i) at_row(q, i, [&] { f(i, dyn); });
 }
 
 Array inverse_dynamics(const mpm::Model& model, const py::object& q_obj, const py::object& qd_obj,
                        const py::object& qdd_obj) {
+  check_model(model);
   const Rows q = rows_arg(q_obj, 5, "q"), qd = rows_arg_or(qd_obj, 5, "qd", kZero5),
              qdd = rows_arg_or(qdd_obj, 5, "qdd", kZero5);
   bool single;
   const py::ssize_t n = batch_size({&q, &qd, &qdd}, single);
   Array tau = out_array(single, n, {5});
-  for_rows(model, n, [&](py::ssize_t i, mpm::DynamicsData& dyn) {
+  for_rows(model, q, n, [&](py::ssize_t i, mpm::DynamicsData& dyn) {
     put<5, 1>(tau, i, mpm::inverse_dynamics(model, dyn, joints_at(model, q, i), finite5_at(qd, i), finite5_at(qdd, i)));
   });
   return tau;
@@ -499,29 +532,32 @@ Array inverse_dynamics(const mpm::Model& model, const py::object& q_obj, const p
 
 Array forward_dynamics(const mpm::Model& model, const py::object& q_obj, const py::object& qd_obj,
                        const py::object& tau_obj) {
+  check_model(model);
   const Rows q = rows_arg(q_obj, 5, "q"), qd = rows_arg_or(qd_obj, 5, "qd", kZero5),
              tau = rows_arg_or(tau_obj, 5, "tau", kZero5);
   bool single;
   const py::ssize_t n = batch_size({&q, &qd, &tau}, single);
   Array qdd = out_array(single, n, {5});
-  for_rows(model, n, [&](py::ssize_t i, mpm::DynamicsData& dyn) {
+  for_rows(model, q, n, [&](py::ssize_t i, mpm::DynamicsData& dyn) {
     put<5, 1>(qdd, i, mpm::forward_dynamics(model, dyn, joints_at(model, q, i), finite5_at(qd, i), finite5_at(tau, i)));
   });
   return qdd;
 }
 
 Array mass_matrix(const mpm::Model& model, const py::object& q_obj) {
+  check_model(model);
   const Rows q = rows_arg(q_obj, 5, "q");
   bool single;
   const py::ssize_t n = batch_size({&q}, single);
   Array out = out_array(single, n, {5, 5});
-  for_rows(model, n, [&](py::ssize_t i, mpm::DynamicsData& dyn) {
+  for_rows(model, q, n, [&](py::ssize_t i, mpm::DynamicsData& dyn) {
     put<5, 5>(out, i, mpm::mass_matrix(model, dyn, joints_at(model, q, i)));
   });
   return out;
 }
 
 py::object energy(const mpm::Model& model, const py::object& q_obj, const py::object& qd_obj) {
+  check_model(model);
   if (model.dynamics != mpm::DynamicsVariant::coupled)
     throw InputError("model", std::string("the ") + mpm::to_string(model.dynamics) +
                                   " dynamics have no consistent energy (use dynamics: coupled)");
@@ -529,7 +565,7 @@ py::object energy(const mpm::Model& model, const py::object& q_obj, const py::ob
   bool single;
   const py::ssize_t n = batch_size({&q, &qd}, single);
   Array kin = out_array(single, n, {}), pot = out_array(single, n, {}), tot = out_array(single, n, {});
-  for_rows(model, n, [&](py::ssize_t i, mpm::DynamicsData& dyn) {
+  for_rows(model, q, n, [&](py::ssize_t i, mpm::DynamicsData& dyn) {
     const mpm::Energy e = mpm::energy(model, dyn, joints_at(model, q, i), finite5_at(qd, i));
     put_scalar(kin, i, e.kinetic);
     put_scalar(pot, i, e.potential);
@@ -544,13 +580,14 @@ py::object energy(const mpm::Model& model, const py::object& q_obj, const py::ob
 
 py::object inverse_dynamics_derivatives(const mpm::Model& model, const py::object& q_obj,
                                         const py::object& qd_obj, const py::object& qdd_obj) {
+  check_model(model);
   const Rows q = rows_arg(q_obj, 5, "q"), qd = rows_arg_or(qd_obj, 5, "qd", kZero5),
              qdd = rows_arg_or(qdd_obj, 5, "qdd", kZero5);
   bool single;
   const py::ssize_t n = batch_size({&q, &qd, &qdd}, single);
   Array tau = out_array(single, n, {5}), ds = out_array(single, n, {5, 8}), dq = out_array(single, n, {5, 5}),
         dqd = out_array(single, n, {5, 5}), dqdd = out_array(single, n, {5, 5});
-  for_rows(model, n, [&](py::ssize_t i, mpm::DynamicsData& dyn) {
+  for_rows(model, q, n, [&](py::ssize_t i, mpm::DynamicsData& dyn) {
     mpm::inverse_dynamics_derivatives(model, dyn, joints_at(model, q, i), finite5_at(qd, i), finite5_at(qdd, i));
     put<5, 1>(tau, i, dyn.tau);
     put<5, 8>(ds, i, dyn.dtau_ds);
@@ -570,13 +607,14 @@ py::object inverse_dynamics_derivatives(const mpm::Model& model, const py::objec
 
 py::object forward_dynamics_derivatives(const mpm::Model& model, const py::object& q_obj,
                                         const py::object& qd_obj, const py::object& tau_obj) {
+  check_model(model);
   const Rows q = rows_arg(q_obj, 5, "q"), qd = rows_arg_or(qd_obj, 5, "qd", kZero5),
              tau = rows_arg_or(tau_obj, 5, "tau", kZero5);
   bool single;
   const py::ssize_t n = batch_size({&q, &qd, &tau}, single);
   Array qdd = out_array(single, n, {5}), dq = out_array(single, n, {5, 5}), dqd = out_array(single, n, {5, 5}),
         dtau = out_array(single, n, {5, 5});
-  for_rows(model, n, [&](py::ssize_t i, mpm::DynamicsData& dyn) {
+  for_rows(model, q, n, [&](py::ssize_t i, mpm::DynamicsData& dyn) {
     const mpm::Vector5 qv = joints_at(model, q, i), qdv = finite5_at(qd, i), tauv = finite5_at(tau, i);
     const mpm::Vector5 a = mpm::forward_dynamics(model, dyn, qv, qdv, tauv);
     // Implicit differentiation of ID(q, qd, FD(q, qd, tau)) = tau: with the exact derivatives
@@ -600,6 +638,7 @@ py::object forward_dynamics_derivatives(const mpm::Model& model, const py::objec
 // ---- cycloidal profile ---------------------------------------------------------------------
 
 mpm::CycloidProfile cycloid(const mpm::Model& model, const py::object& from_obj, const py::object& to_obj) {
+  check_model(model);
   const Rows a = rows_arg(from_obj, 5, "q_from"), b = rows_arg(to_obj, 5, "q_to");
   if (!a.single) throw InputError("q_from", "expected shape (5,), got " + shape_text(a.a));
   if (!b.single) throw InputError("q_to", "expected shape (5,), got " + shape_text(b.a));
@@ -659,9 +698,23 @@ void bind_cycloid(py::module_& m) {
         "limits): every joint's rate, acceleration and jerk limits hold, the binding one exactly.");
   m.def(
       "profile",
-      [](const mpm::Model& model, const py::object& from, const py::object& to, int samples) {
+      [](const mpm::Model& model, const py::object& from, const py::object& to, const py::object& samples) {
+        const int n = static_cast<int>(int_arg(samples, "samples", 2, 1000000));
         const mpm::CycloidProfile p = cycloid(model, from, to);
-        return record_from_json(mpm::profile_to_json(p, mpm::profile_torques(model, p, samples)));
+        // The torques need the Delta assembled along the path: the ends named as the arguments
+        // (as fk names q), a point between them as the path.
+        mpm::Data data(model);
+        for (const auto& [q, name] : {std::pair{p.q_start, "q_from"}, std::pair{p.q_goal, "q_to"}}) {
+          const mpm::FkFailure f = mpm::forward_kinematics(model, data, mpm::BasePose{}, q);
+          if (f != mpm::FkFailure::none) throw InputError(name, mpm::to_string(f));
+        }
+        try {
+          return record_from_json(mpm::profile_to_json(p, mpm::profile_torques(model, p, n)));
+        } catch (const InputError& e) {
+          if (e.input() != "dynamics") throw;
+          throw InputError("q_from -> q_to",
+                           "the path leaves the workspace: " + std::string(e.what()).substr(e.input().size() + 2));
+        }
       },
       py::arg("model"), py::arg("q_from"), py::arg("q_to"), py::arg("samples") = 81,
       "`mpm profile --json`: the profile with its torques at `samples` equally spaced times.\n"
@@ -680,9 +733,14 @@ void bind_cycloid(py::module_& m) {
   throw e;
 }
 
-py::object simulate(const mpm::Model& model, const std::string& scenario, double duration, double dt, double kp,
-                    double kd, double self_motion, double joint_limit_gain, int sample_every,
-                    const py::object& q_home, const py::object& initial_error) {
+py::object simulate(const mpm::Model& model, const py::object& scenario_obj, const py::object& duration,
+                    const py::object& dt, const py::object& kp, const py::object& kd, const py::object& self_motion,
+                    const py::object& joint_limit_gain, const py::object& sample_every, const py::object& q_home,
+                    const py::object& initial_error) {
+  check_model(model);
+  if (!py::isinstance<py::str>(scenario_obj))
+    throw InputError("scenario", "expected line, parabola or hold, got '" + mpm_python::shown(scenario_obj) + "'");
+  const std::string scenario = scenario_obj.cast<std::string>();
   mpm::SimulationOptions o;
   if (scenario == "line")
     o.scenario = mpm::Scenario::line;
@@ -692,17 +750,20 @@ py::object simulate(const mpm::Model& model, const std::string& scenario, double
     o.scenario = mpm::Scenario::hold;
   else
     throw InputError("scenario", "expected line, parabola or hold, got '" + scenario + "'");
-  o.duration = duration;
-  o.dt = dt;
-  o.gains.kp = kp;
-  o.gains.kd = kd;
-  o.self_motion_rate = self_motion;
-  o.joint_limit_gain = joint_limit_gain;
-  o.sample_every = sample_every;
+  o.duration = number_arg(duration, "duration");
+  o.dt = number_arg(dt, "dt");
+  o.gains.kp = number_arg(kp, "kp");
+  o.gains.kd = number_arg(kd, "kd");
+  o.self_motion_rate = number_arg(self_motion, "self_motion");
+  o.joint_limit_gain = number_arg(joint_limit_gain, "joint_limit_gain");
+  o.sample_every = static_cast<int>(int_arg(sample_every, "sample_every", 1, std::numeric_limits<int>::max()));
   if (!q_home.is_none()) {
     const Rows r = rows_arg(q_home, 5, "q_home");
     if (!r.single) throw InputError("q_home", "expected shape (5,), got " + shape_text(r.a));
     o.q_home = joints_at(model, r, 0);
+    mpm::Data data(model);  // named as fk names q (the simulation would name its first step)
+    const mpm::FkFailure f = mpm::forward_kinematics(model, data, mpm::BasePose{}, o.q_home);
+    if (f != mpm::FkFailure::none) throw InputError("q_home", mpm::to_string(f));
   }
   if (!initial_error.is_none()) {
     const Rows r = rows_arg(initial_error, 3, "initial_error");
@@ -724,11 +785,7 @@ py::object simulate(const mpm::Model& model, const std::string& scenario, double
 
 // The CLI's --N, as a keyword: an integer in [2, 2000] (the task file's bound).
 int knots_arg(const py::object& obj) {
-  if (!py::isinstance<py::int_>(obj) || py::isinstance<py::bool_>(obj))
-    throw InputError("N", "expected an integer number of intervals, got '" + py::str(obj).cast<std::string>() + "'");
-  const long long n = obj.cast<long long>();
-  if (n < 2 || n > 2000) throw InputError("N", "must lie in [2, 2000], got " + std::to_string(n));
-  return static_cast<int>(n);
+  return static_cast<int>(int_arg(obj, "N", 2, 2000, "an integer number of intervals"));
 }
 
 std::string solver_list() {
@@ -761,12 +818,14 @@ Resolved resolve(const py::object& task_obj, const py::object& robot, const py::
   }
   if (verbose) r.task.solver.verbose = true;
   mpm::Model base;
-  if (py::isinstance<mpm::Model>(robot))
+  if (py::isinstance<mpm::Model>(robot)) {
     base = robot.cast<mpm::Model>();
-  else if (!robot.is_none())
-    base = mpm::load_model(py::str(py::module_::import("os").attr("fspath")(robot)));
-  else
+    mpm::validate_model(base, "robot");
+  } else if (!robot.is_none()) {
+    base = mpm::load_model(path_arg(robot, "robot"));
+  } else {
     base = r.task.robot.empty() ? mpm::default_model() : mpm::load_model(r.task.robot);
+  }
   r.model = mpm::planning::apply_limit_overrides(base, r.task);
   mpm::planning::validate_task(r.model, r.task);
   return r;
@@ -775,7 +834,15 @@ Resolved resolve(const py::object& task_obj, const py::object& robot, const py::
 mpm::planning::PlanResult result_arg(const py::object& result) {
   // A Record from plan()/load_result(), or a dict of the same contract.
   py::object d = py::hasattr(result, "to_dict") ? result.attr("to_dict")() : result;
-  const std::string text = py::module_::import("json").attr("dumps")(d).cast<std::string>();
+  std::string text;
+  try {  // NaN and inf are not JSON (a Record writes them as null)
+    text = py::module_::import("json").attr("dumps")(d, py::arg("allow_nan") = false).cast<std::string>();
+  } catch (const py::error_already_set& e) {
+    if (!e.matches(PyExc_ValueError) && !e.matches(PyExc_TypeError)) throw;
+    throw InputError("result", std::string("not a plan result (a Record or a dict of JSON values): ") +
+                                   (e.matches(PyExc_ValueError) ? std::string("it holds a NaN or an infinity")
+                                                                : py::str(e.value()).cast<std::string>()));
+  }
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
@@ -820,17 +887,21 @@ void bind_planning(py::module_& m) {
       .def("to_yaml", &mpm::task_to_yaml, "Every field as task-file YAML (task_from_yaml reads it back).")
       .def("__repr__", [](const mpm::planning::Task& t) { return "<mpmplan.Task '" + t.name + "'>"; });
 
-  m.def("load_task", &mpm::load_task, py::arg("path"),
-        "Reads a task file (docs/task-file.md) with the CLI's loader: the same checks and messages.\n"
-        "A relative `robot:` path is resolved against the file's folder.");
+  m.def(
+      "load_task", [](const py::object& path) { return mpm::load_task(path_arg(path, "path")); }, py::arg("path"),
+      "Reads a task file (docs/task-file.md) with the CLI's loader: the same checks and messages.\n"
+      "A relative `robot:` path is resolved against the file's folder.");
   m.def("task_from_yaml", &mpm::task_from_yaml, py::arg("text"), py::arg("source") = "<string>",
         "Parses task-file YAML text; `source` names it in error messages. A relative `robot:` path\n"
         "is relative to the current folder.");
   m.def(
       "thesis_case",
-      [](int c, int N) {
-        if (c < 1 || c > 3) throw InputError("case", "expected 1, 2 or 3, got " + std::to_string(c));
-        return mpm::planning::thesis_case(static_cast<mpm::planning::ThesisCase>(c), N);
+      [](const py::object& case_obj, const py::object& N) {
+        const bool ok = !py::isinstance<py::bool_>(case_obj) && PyIndex_Check(case_obj.ptr()) &&
+                        case_obj >= py::int_(1) && case_obj <= py::int_(3);
+        if (!ok) throw InputError("case", "expected 1, 2 or 3, got " + mpm_python::shown(case_obj));
+        const int c = py::int_(case_obj).cast<int>();
+        return mpm::planning::thesis_case(static_cast<mpm::planning::ThesisCase>(c), knots_arg(N));
       },
       py::arg("case"), py::arg("N") = 50,
       "The thesis's planning cases (Sec. 7.5): 1 minimum time, 2 minimum energy, 3 time and energy.");
@@ -855,9 +926,9 @@ void bind_planning(py::module_& m) {
       py::arg("task"), py::arg("robot"), py::arg("solver"), py::arg("N"), py::arg("verbose"), kTaskArgDoc);
   m.def(
       "_pareto",
-      [](const py::object& task, int points, const py::object& robot, const py::object& solver,
+      [](const py::object& task, const py::object& points_obj, const py::object& robot, const py::object& solver,
          const py::object& N) {
-        if (points < 2 || points > 1000) throw InputError("points", "must lie in [2, 1000], got " + std::to_string(points));
+        const int points = static_cast<int>(int_arg(points_obj, "points", 2, 1000, "an integer number of points"));
         const Resolved rs = resolve(task, robot, solver, N, false);
         std::vector<mpm::planning::ParetoPoint> front;
         {
@@ -872,7 +943,8 @@ void bind_planning(py::module_& m) {
       py::arg("task"), py::arg("points"), py::arg("robot"), py::arg("solver"), py::arg("N"), kTaskArgDoc);
   m.def(
       "_load_result",
-      [](const std::string& path) {
+      [](const py::object& path_obj) {
+        const std::string path = path_arg(path_obj, "path");
         const std::string text = py::module_::import("mpmplan._records").attr("read_text")(path).cast<std::string>();
         nlohmann::json j;
         try {
@@ -886,12 +958,28 @@ void bind_planning(py::module_& m) {
       py::arg("path"));
   m.def(
       "sample_plan",
-      [](const py::object& result, double rate, const py::object& model_obj) {
+      [](const py::object& result, const py::object& rate_obj, const py::object& model_obj) {
+        const double rate = number_arg(rate_obj, "rate");
         if (!std::isfinite(rate) || !(rate > 0) || rate > 1e6)
           throw InputError("rate", "must be a sampling rate in (0, 1e6] Hz, got " + std::to_string(rate));
+        if (!model_obj.is_none() && !py::isinstance<mpm::Model>(model_obj))
+          throw py::type_error("model: expected a Model or None, not " +
+                               std::string(py::str(model_obj.get_type().attr("__name__"))));
         const mpm::planning::PlanResult r = result_arg(result);
         if (r.knots.size() < 2) throw InputError("result", "has no trajectory (fewer than 2 knots)");
+        // The reader keeps a non-finite number (JSON null) as NaN: no samples of such a trajectory.
+        for (size_t k = 0; k < r.knots.size(); ++k) {
+          const mpm::planning::Knot& kn = r.knots[k];
+          const std::string where = "result: knots[" + std::to_string(k) + "]";
+          if (!std::isfinite(kn.t) || !std::isfinite(kn.h)) throw InputError(where, "t and h must be finite");
+          for (const auto& [v, name] :
+               {std::pair<mpm::Vector5, const char*>{kn.q, "q"}, {kn.qd, "qd"}, {kn.qdd, "qdd"}, {kn.tau, "tau"}})
+            for (int i = 0; i < 5; ++i)
+              if (!std::isfinite(v[i]))
+                throw InputError(where + "." + name + "[" + std::to_string(i) + "]", "value must be finite");
+        }
         const mpm::Model model = model_obj.is_none() ? mpm::default_model() : model_obj.cast<mpm::Model>();
+        check_model(model);
         const std::vector<mpm::planning::Knot> s = mpm::planning::sample_plan(model, r, rate);
         const py::ssize_t n = static_cast<py::ssize_t>(s.size());
         Array t = out_array(false, n, {}), h = out_array(false, n, {}), q = out_array(false, n, {5}),
@@ -944,7 +1032,11 @@ PYBIND11_MODULE(_core, m) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const InputError& e) {
-      input_error(e.what());
+      // A message may quote bytes of a damaged file that are not UTF-8: replaced, not lost (an
+      // undecodable message became an empty one).
+      const auto msg = py::reinterpret_steal<py::object>(
+          PyUnicode_DecodeUTF8(e.what(), static_cast<py::ssize_t>(std::strlen(e.what())), "replace"));
+      PyErr_SetObject(input_error.ptr(), msg.ptr());
     }
   });
 
