@@ -22,6 +22,7 @@ const std::vector<Vector3>& positions() {
     Eigen::MatrixXd P, T;
     sample_nefik_positions(default_model(), 256, 42, P, T);
     std::vector<Vector3> out;
+    out.reserve(P.rows());
     for (int k = 0; k < P.rows(); ++k) out.push_back(P.row(k).transpose());
     return out;
   }();

@@ -76,6 +76,7 @@ inline CliRun run_mpm(const std::vector<std::string>& args) {
   std::vector<std::string> storage{MPM_CLI_PATH};
   storage.insert(storage.end(), args.begin(), args.end());
   std::vector<char*> argv;
+  argv.reserve(storage.size() + 1);
   for (auto& s : storage) argv.push_back(s.data());
   argv.push_back(nullptr);
   pid_t pid = 0;

@@ -364,7 +364,7 @@ std::vector<Case> result_file_cases() {
     v.push_back({"track_" + b.tag, b.inputs, {"simulate", "--trajectory", "{D}/result.json", "--out", "{D}/track", "--json"}, 2,
                  {"result.json", b.track}});
   }
-  auto view = [&](std::string name, std::vector<Input> inputs, std::vector<std::string> extra, std::vector<std::string> expect) {
+  auto view = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& extra, std::vector<std::string> expect) {
     return Case{std::move(name), std::move(inputs), cat({"view", traj}, extra), 2, std::move(expect)};
   };
   v.push_back({"view_result_missing", {}, {"view", "{D}/nofile.json", "--out", "{D}/page.html"}, 2, {"nofile.json", "cannot open"}});
@@ -383,7 +383,7 @@ std::vector<Case> result_file_cases() {
   v.push_back({"view_bad_input_keeps_existing_page", {{Input::text, "page.html", "<html>old</html>\n"}},
                {"view", traj, "--out", "{D}/page.html", "--task", "{D}/nofile.yaml"}, 2, {"nofile.yaml", "cannot open task file"}});
   v.push_back(view("view_task_empty", {}, {"--out", "{D}/page.html", "--task", ""}, {"--task", "empty string"}));
-  auto plot = [&](std::string name, std::vector<Input> inputs, std::vector<std::string> extra, std::vector<std::string> expect) {
+  auto plot = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& extra, std::vector<std::string> expect) {
     return Case{std::move(name), std::move(inputs), cat({"plot", traj}, extra), 2, std::move(expect)};
   };
   v.push_back({"plot_result_missing", {}, {"plot", "{D}/nofile.json", "--out", "{D}/figs"}, 2, {"nofile.json", "no such file"}});
@@ -397,7 +397,7 @@ std::vector<Case> result_file_cases() {
   v.push_back(plot("plot_out_name_too_long", {}, {"--out", "{D}/a/b/{LONG}", "--format", "svg"}, {"--out", "cannot create the folder"}));
   v.push_back(plot("plot_task_broken", {{Input::text, "task.yaml", "start: [\n"}}, {"--out", "{D}/figs", "--task", "{D}/task.yaml"},
                    {"task.yaml", "malformed YAML"}));
-  auto track = [&](std::string name, std::vector<Input> inputs, std::vector<std::string> extra, std::vector<std::string> expect) {
+  auto track = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& extra, std::vector<std::string> expect) {
     return Case{std::move(name), std::move(inputs), cat({"simulate", "--trajectory", traj, "--json"}, extra), 2, std::move(expect)};
   };
   v.push_back({"track_result_missing", {}, {"simulate", "--trajectory", "{D}/nofile.json"}, 2, {"nofile.json", "cannot open"}});
@@ -452,7 +452,7 @@ std::vector<Case> output_cases() {
 std::vector<Case> learning_cases() {
   std::vector<Case> v;
   // mpm online
-  auto online = [&](std::string name, std::vector<Input> inputs, std::vector<std::string> argv, std::vector<std::string> expect,
+  auto online = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv, std::vector<std::string> expect,
                     int code = 2) {
     return Case{std::move(name), std::move(inputs), cat(cat({"online"}, argv), {"--json"}), code, std::move(expect)};
   };
@@ -485,7 +485,7 @@ std::vector<Case> learning_cases() {
   v.push_back(online("online_singular_start_infeasible", {},
                      cat(cat(shipped, cat({"--from"}, kSingularArgs)), kTo), {"\"status\":\"infeasible\"", "start", "tau th1"}, 1));
   // mpm nefik
-  auto nefik = [&](std::string name, std::vector<Input> inputs, std::vector<std::string> argv, std::vector<std::string> expect) {
+  auto nefik = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv, std::vector<std::string> expect) {
     return Case{std::move(name), std::move(inputs), cat({"nefik"}, argv), 2, std::move(expect)};
   };
   const std::vector<std::string> eval_mine = {"eval", "--model", "{D}/model.json", "--samples", "10", "--json"};
@@ -520,7 +520,7 @@ std::vector<Case> learning_cases() {
   v.push_back(nefik("nefik_train_margin_nan", {}, cat(train, {"--margin", "nan"}), {"--margin", "[0, 0.5]"}));
   v.push_back(nefik("nefik_train_margin_minus_one", {}, cat(train, {"--margin", "-1"}), {"--margin", "[0, 0.5]"}));
   // mpm train (the online model) on a dataset of mpm dataset ({F}/ds.jsonl: 3 records, N = 10).
-  auto tr = [&](std::string name, std::vector<Input> inputs, std::vector<std::string> argv, std::vector<std::string> expect) {
+  auto tr = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv, std::vector<std::string> expect) {
     return Case{std::move(name), std::move(inputs), cat({"train"}, argv), 2, std::move(expect)};
   };
   auto data = [](const std::string& content) { return std::vector<Input>{{Input::text, "ds.jsonl", content}}; };
@@ -546,7 +546,7 @@ std::vector<Case> learning_cases() {
   v.push_back(tr("train_epochs_negative", {}, cat(good, {"--out", "{D}/model.json", "--epochs", "-1"}), {"--epochs", "0 to 100000"}));
   v.push_back(tr("train_test_fraction_nan", {}, cat(good, {"--out", "{D}/model.json", "--test-fraction", "nan"}), {"--test-fraction"}));
   // mpm dataset
-  auto ds = [&](std::string name, std::vector<Input> inputs, std::vector<std::string> argv, std::vector<std::string> expect) {
+  auto ds = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv, std::vector<std::string> expect) {
     return Case{std::move(name), std::move(inputs), cat({"dataset"}, argv), 2, std::move(expect)};
   };
   const std::vector<std::string> out = {"--out", "{D}/d.jsonl", "--threads", "1"};

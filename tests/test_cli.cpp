@@ -227,7 +227,7 @@ TEST(Cli, FkAtTheStartConfigurationMatchesTheReference) {
   EXPECT_EQ(J(2, 1), 0.0);
   // Condition number and manipulability of the printed J (SPEC §2: sqrt(det J J^T)).
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(J);
-  const auto sv = svd.singularValues();
+  const auto& sv = svd.singularValues();
   EXPECT_NEAR(j["condition_number"].get<double>(), sv[0] / sv[3], 1e-9 * sv[0] / sv[3]);
   const double manip = std::sqrt((J * J.transpose()).determinant());
   EXPECT_NEAR(j["manipulability"].get<double>(), manip, 1e-9 * manip);

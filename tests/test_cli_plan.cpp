@@ -527,7 +527,7 @@ TEST(CliPlanBadInput, FailingRunsLeaveNoFileBehind) {
 TEST(PlanJson, ReaderNamesTheBadField) {
   const json good = run_json({"plan", "--N", "10", "--json"});
   ASSERT_TRUE(good.contains("knots"));
-  auto expect_error = [&](json bad, const std::string& field) {
+  auto expect_error = [&](const json& bad, const std::string& field) {
     try {
       mpm::plan_result_from_json(bad, "result.json");
       ADD_FAILURE() << "accepted a result with a bad " << field;

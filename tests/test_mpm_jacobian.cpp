@@ -458,7 +458,7 @@ TEST(Singularity, NoneAtRegularConfigurations) {
     EXPECT_EQ(data.singularity, mpm::Singularity::none) << th.transpose();
     // Condition number and manipulability from an independent SVD of J.
     Eigen::JacobiSVD<Matrix4x5> svd(data.J);
-    const Eigen::Vector4d sv = svd.singularValues();
+    const Eigen::Vector4d& sv = svd.singularValues();
     EXPECT_GE(data.condition_number, 1.0);
     EXPECT_NEAR(data.condition_number, sv[0] / sv[3], 1e-9 * sv[0] / sv[3]);
     EXPECT_NEAR(data.manipulability, sv.prod(), 1e-12 * sv.prod());

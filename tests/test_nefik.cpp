@@ -120,6 +120,7 @@ TEST(Nefik, QueriesAllocateNothing) {
   Eigen::MatrixXd P, T;
   sample_nefik_positions(model, 100, 17, P, T);
   std::vector<Vector3> pts;
+  pts.reserve(P.rows());
   for (int k = 0; k < P.rows(); ++k) pts.push_back(P.row(k).transpose());
   double sink = nefik_ik(model, m, ws, pts[0])[0];  // warm-up
   // Control: the counter sees an Eigen heap allocation.

@@ -203,7 +203,7 @@ TEST(ViewerScene, FramesFollowTheTrajectoryAndEndOnTheGoal) {
 }
 
 TEST(ViewerScene, WarnsWhenTheFilesPosesAreNotTheRobots) {
-  mpm::planning::PlanResult r = small_plan();
+  const mpm::planning::PlanResult& r = small_plan();
   mpm::Model other = model();
   other.geometry.h += 0.05;  // another robot: the Delta base 5 cm higher
   const nlohmann::json scene = mpm::viewer_scene_json(other, r, {});

@@ -121,6 +121,7 @@ inline void write_outputs(const std::string& dir, const std::vector<std::pair<st
     throw InputError("--out " + dir, "cannot create the folder: " + reason);
   }
   std::vector<std::pair<std::string, std::string>> paths;
+  paths.reserve(files.size());
   for (const auto& [name, text] : files) paths.emplace_back((fs::path(dir) / name).string(), text);
   try {
     mpm::write_files_atomic(paths);

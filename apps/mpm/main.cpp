@@ -150,6 +150,7 @@ struct PlotArgs {
   if (!a.format.empty()) args.insert(args.end(), {"--format", a.format});
   if (c.json) args.push_back("--json");
   std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
   for (std::string& s : args) argv.push_back(s.data());
   argv.push_back(nullptr);
   std::cout.flush();

@@ -47,7 +47,9 @@ WorkspaceResult sample_workspace(const Model& model, const WorkspaceOptions& opt
         jacobian(model, data, base, q);
         kinematic_indices(model, data);
         Eigen::JacobiSVD<Matrix3> svd(data.Jp);
-        const Vector3 sv = svd.singularValues();
+        // A copy: through a reference GCC 12 warns maybe-uninitialized inside JacobiSVD (a false
+        // positive) and -Werror stops the build.
+        const Vector3 sv = svd.singularValues();  // NOLINT(performance-unnecessary-copy-initialization)
         const double cp = sv[2] > 0 ? sv[0] / sv[2] : inf;
         res.points.push_back({p, ik.theta, data.condition_number, cp, data.singularity});
       }
