@@ -226,7 +226,7 @@ void bind_model(py::module_& m) {
   py::class_<mpm::Model>(m, "Model", kModelDoc)
       .def(py::init<const mpm::Model&>(), py::arg("other"), "A copy of another model.")
       .def("__copy__", [](const mpm::Model& self) { return mpm::Model(self); })
-      .def("__deepcopy__", [](const mpm::Model& self, py::dict) { return mpm::Model(self); }, py::arg("memo"))
+      .def("__deepcopy__", [](const mpm::Model& self, const py::dict&) { return mpm::Model(self); }, py::arg("memo"))
       .def_readwrite("name", &mpm::Model::name, "Name of the robot (the robot file's `name`).")
       .def_readwrite("geometry", &mpm::Model::geometry, "Lengths (Geometry).")
       .def_readwrite("inertia", &mpm::Model::inertia, "Masses and inertias (Inertia).")
@@ -865,7 +865,7 @@ void bind_planning(py::module_& m) {
                                   "task_from_yaml(text), task_from_dict(d) or thesis_case(k).")
       .def(py::init<const mpm::planning::Task&>(), py::arg("other"), "A copy of another task.")
       .def("__copy__", [](const mpm::planning::Task& t) { return mpm::planning::Task(t); })
-      .def("__deepcopy__", [](const mpm::planning::Task& t, py::dict) { return mpm::planning::Task(t); },
+      .def("__deepcopy__", [](const mpm::planning::Task& t, const py::dict&) { return mpm::planning::Task(t); },
            py::arg("memo"))
       .def_readwrite("name", &mpm::planning::Task::name, "name used in messages (the file name when loaded)")
       .def_readwrite("robot", &mpm::planning::Task::robot, "robot file named by the task ('' = embedded default)")
@@ -1028,7 +1028,7 @@ PYBIND11_MODULE(_core, m) {
   input_error.doc() =
       "Bad input: a file, a key, a value. str(e) is the CLI's message without 'mpm: error: ':\n"
       "the input (file and key, or the argument's name) and the reason.";
-  py::register_exception_translator([](std::exception_ptr p) {
+  py::register_exception_translator([](std::exception_ptr p) {  // NOLINT(performance-unnecessary-value-param): pybind11 takes void(*)(std::exception_ptr)
     try {
       if (p) std::rethrow_exception(p);
     } catch (const InputError& e) {
