@@ -246,12 +246,14 @@ TrackingResult track_plan(const Model& plan_model, const Model& robot, const Pla
   const Discretisation disc = discretisation_of(plan, "plan");
   const auto& K = plan.knots;
   const double T = K.back().t;
-  // Step count first, to refuse absurd sizes before any work.
-  long total = 0;
-  for (size_t k = 0; k + 1 < K.size(); ++k) total += std::max(1L, static_cast<long>(std::ceil(K[k].h / o.dt - 1e-9)));
-  const long hold_steps = o.hold > 0 ? std::max(1L, static_cast<long>(std::ceil(o.hold / o.dt - 1e-9))) : 0;
-  total += hold_steps;
-  if (total > 50'000'000) throw InputError("dt", "gives more than 5e7 steps");
+  // Step count first, to refuse absurd sizes before any work; counted in double, since a huge h
+  // (a damaged result file: h = 1e300 passes the checks above) has no step count in a long.
+  double total = 0;
+  for (size_t k = 0; k + 1 < K.size(); ++k) total += std::max(1.0, std::ceil(K[k].h / o.dt - 1e-9));
+  const double hold = o.hold > 0 ? std::max(1.0, std::ceil(o.hold / o.dt - 1e-9)) : 0;
+  total += hold;
+  if (!(total <= 50'000'000)) throw InputError("dt", "gives more than 5e7 steps");
+  const long hold_steps = static_cast<long>(hold);
 
   TrackingResult r;
   r.plan_duration = T;
@@ -341,6 +343,8 @@ planning::PlanResult read_plan_result_file(const std::string& path) {
     const bool truncated = e.byte >= text.size();
     throw InputError(path, std::string(truncated ? "truncated JSON (the file ends inside a value)" : "malformed JSON") +
                                ": " + e.what());
+  } catch (const nlohmann::json::exception& e) {  // out_of_range.406: a number beyond a double (1e999)
+    throw InputError(path, std::string("malformed JSON: ") + e.what());
   }
   return plan_result_from_json(j, path);
 }

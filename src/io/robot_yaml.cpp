@@ -87,6 +87,7 @@ Model model_from_yaml(const std::string& text, const std::string& source) {
   YAML::Node root;
   std::size_t documents = 0;
   try {
+    rd.check_documents_advance(text);  // else LoadAll may never return (yaml_reader.hpp)
     // YAML::Load would read the first document only: a second one (after `---`) would be ignored.
     // Empty documents (a bare `---`) do not count.
     for (const YAML::Node& d : YAML::LoadAll(text))

@@ -1,11 +1,13 @@
 #pragma once
 // Internal (not installed): strict reading of YAML maps for the robot and task loaders. Every
 // message names `source: key.path` and the reason; yaml-cpp stays a private dependency.
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <limits>
 #include <set>
+#include <sstream>
 #include <string>
 
 #include "mpm/io/error.hpp"
@@ -22,6 +24,34 @@ class Reader {
 
   [[noreturn]] void fail(const std::string& key, const std::string& reason) const {
     throw InputError(source_ + (key.empty() ? "" : ": " + key), reason);
+  }
+
+  // YAML::LoadAll (yaml-cpp 0.7) never returns on some malformed streams: for a lone "," its
+  // parser hands back the same empty document again and again without consuming anything
+  // (found by tests/fuzz). Called before LoadAll: walks the documents' events and fails where a
+  // document does not advance the stream. A YAML::Exception is the caller's "malformed YAML".
+  void check_documents_advance(const std::string& text) const {
+    struct Starts : YAML::EventHandler {
+      YAML::Mark start;
+      void OnDocumentStart(const YAML::Mark& mark) override { start = mark; }
+      void OnDocumentEnd() override {}
+      void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+      void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+      void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+      void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+      void OnSequenceEnd() override {}
+      void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+      void OnMapEnd() override {}
+    } events;
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    int last = -1;
+    while (parser.HandleNextDocument(events)) {
+      if (events.start.pos == last)
+        fail("", "malformed YAML: cannot parse past line " + std::to_string(events.start.line + 1) + ", column " +
+                     std::to_string(events.start.column + 1));
+      last = events.start.pos;
+    }
   }
 
   void check_keys(const YAML::Node& map, const std::string& path,

@@ -671,11 +671,14 @@ struct JsonReader {
     if (!v.is_array()) fail(key, "not an array of rows");
     if (rows >= 0 && static_cast<Eigen::Index>(v.size()) != rows)
       fail(key, "has " + std::to_string(v.size()) + " rows, expected " + std::to_string(rows));
+    // Every row's length before the allocation, so that the matrix holds only numbers the file
+    // has: claimed sizes alone ("inputs": 40000 over empty rows) must not allocate gigabytes.
+    for (std::size_t r = 0; r < v.size(); ++r)
+      if (!v[r].is_array() || static_cast<Eigen::Index>(v[r].size()) != cols)
+        fail(key + "[" + std::to_string(r) + "]", "expected an array of " + std::to_string(cols) + " numbers");
     Eigen::MatrixXd out(static_cast<Eigen::Index>(v.size()), cols);
     for (std::size_t r = 0; r < v.size(); ++r) {
       const std::string row_key = key + "[" + std::to_string(r) + "]";
-      if (!v[r].is_array() || static_cast<Eigen::Index>(v[r].size()) != cols)
-        fail(row_key, "expected an array of " + std::to_string(cols) + " numbers");
       for (std::size_t c = 0; c < v[r].size(); ++c)
         out(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) =
             number(v[r][c], row_key + "[" + std::to_string(c) + "]");

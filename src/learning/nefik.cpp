@@ -300,7 +300,7 @@ NefikModel load_nefik(const std::string& path) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(ss.str());
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range.406 for 1e999
     throw InputError(path, std::string("not valid JSON: ") + e.what());
   }
   return nefik_from_json(j, path);

@@ -301,8 +301,14 @@ std::vector<Knot> sample_plan(const Model& model, const PlanResult& result, doub
   if (result.knots.size() < 2) throw InputError("result", "has fewer than two knots");
   const Discretisation disc = discretisation_from(result.discretisation);
   const double T = result.knots.back().t;
-  const long n = static_cast<long>(std::floor(T * rate + 1e-9)) + 1;
-  if (n > 50'000'000) throw InputError("rate", "gives more than 5e7 samples");
+  // Checked before the conversion to a count: a NaN, huge or negative end time (a damaged result
+  // file) has no sample count.
+  if (!std::isfinite(T) || T < 0)
+    throw InputError("knots[" + std::to_string(result.knots.size() - 1) + "].t",
+                     "must be finite and >= 0 to sample the plan, got " + std::to_string(T));
+  const double count = std::floor(T * rate + 1e-9) + 1;
+  if (count > 50'000'000) throw InputError("rate", "gives more than 5e7 samples");
+  const long n = static_cast<long>(count);
   std::vector<Knot> out;
   out.reserve(n + 1);
   DynamicsData dyn(model);

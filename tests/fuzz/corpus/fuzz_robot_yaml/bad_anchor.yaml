@@ -1,0 +1,3 @@
+geometry: &g {a: 1}
+inertia: *g
+limits: *g
