@@ -54,18 +54,20 @@ inline void require(bool ok, const std::string& what) {
 }
 
 // A private scratch folder for the targets whose entry point reads a file (made once, removed at
-// exit): nothing is written anywhere else.
+// exit): nothing is written anywhere else. The path is never destroyed: as a static object it
+// would be destroyed before the exit handler that removes the folder runs.
 inline const std::filesystem::path& scratch_dir() {
-  static const std::filesystem::path dir = [] {
+  static const std::filesystem::path* const dir = [] {
     std::string tmpl = (std::filesystem::temp_directory_path() / "mpm-fuzz-XXXXXX").string();
     if (!::mkdtemp(tmpl.data())) fail("cannot create a scratch folder in " + tmpl);
-    std::atexit([] {
-      std::error_code ec;
-      std::filesystem::remove_all(scratch_dir(), ec);
-    });
-    return std::filesystem::path(tmpl);
+    return new std::filesystem::path(tmpl);
   }();
-  return dir;
+  static const bool cleanup = std::atexit([] {
+                                std::error_code ec;
+                                std::filesystem::remove_all(*dir, ec);
+                              }) == 0;
+  (void)cleanup;
+  return *dir;
 }
 
 // Writes the input to <scratch>/<name> and returns the path.
