@@ -71,8 +71,8 @@ std::vector<int> int_list(const std::string& s, const std::string& name, int lo,
       used = 0;
     }
     if (used != item.size() || v < lo || v > hi)
-      throw mpm::InputError(name, "expected integers in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                                      "], got '" + item + "'");
+      throw mpm::InputError(
+          name, "expected integers in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + item + "'");
     out.push_back(v);
   }
   if (out.empty()) throw mpm::InputError(name, "empty list");
@@ -171,8 +171,8 @@ int main(int argc, char** argv) {
     for (const auto& s : solvers)
       if (!planning::is_solver_name(s)) throw mpm::InputError("--solvers", "unknown solver '" + s + "'");
     const std::vector<int> cases = int_list(cases_s, "--cases", 1, 3);
-    const std::vector<int> Ns =
-        n_s.empty() ? (quick ? std::vector<int>{50} : std::vector<int>{25, 50, 100, 200}) : int_list(n_s, "--N", 2, 5000);
+    const std::vector<int> Ns = n_s.empty() ? (quick ? std::vector<int>{50} : std::vector<int>{25, 50, 100, 200})
+                                            : int_list(n_s, "--N", 2, 5000);
 
     const mpm::Model& base = mpm::default_model();
     for (int c : cases)
@@ -226,19 +226,19 @@ int main(int argc, char** argv) {
   const json m = machine();
   std::printf("%s, %d threads; median of %d timed runs (after one warm-up); ratio = median / %s's (both converged)\n",
               m["cpu"].get<std::string>().c_str(), m["nproc"].get<int>(), runs, reference.c_str());
-  std::printf("%-4s %5s  %-13s %12s %12s %7s  %-15s %12s %10s %6s %4s\n", "case", "N", "solver", "median ms",
-              "min ms", "ratio", "status", "objective", "max viol", "iters", "runs");
+  std::printf("%-4s %5s  %-13s %12s %12s %7s  %-15s %12s %10s %6s %4s\n", "case", "N", "solver", "median ms", "min ms",
+              "ratio", "status", "objective", "max viol", "iters", "runs");
   for (const Row& r : rows) {
     const auto it = ref.find({r.case_id, r.N});
-    const double ratio = it != ref.end() && it->second > 0 ? r.median_ms / it->second
-                                                            : std::numeric_limits<double>::quiet_NaN();
+    const double ratio =
+        it != ref.end() && it->second > 0 ? r.median_ms / it->second : std::numeric_limits<double>::quiet_NaN();
     // A ratio compares like with like only when both solves converged.
     char ratio_s[16] = "      -";
     if (r.status == "converged" && ref_converged.count({r.case_id, r.N}) && std::isfinite(ratio))
       std::snprintf(ratio_s, sizeof ratio_s, "%7.2f", ratio);
-    std::printf("%-4d %5d  %-13s %12.2f %12.2f %s  %-15s %12.6g %10.2e %6d %4d\n", r.case_id, r.N,
-                r.solver.c_str(), r.median_ms, r.min_ms, ratio_s, r.status.substr(0, 15).c_str(), r.objective,
-                r.max_violation, r.iterations, r.runs_done);
+    std::printf("%-4d %5d  %-13s %12.2f %12.2f %s  %-15s %12.6g %10.2e %6d %4d\n", r.case_id, r.N, r.solver.c_str(),
+                r.median_ms, r.min_ms, ratio_s, r.status.substr(0, 15).c_str(), r.objective, r.max_violation,
+                r.iterations, r.runs_done);
   }
   return 0;
 }

@@ -14,4 +14,18 @@ export ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1:detect_stack_use_after
 export LSAN_OPTIONS=suppressions=$PWD/tests/sanitizers/lsan.supp:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 cmake --build build-asan -j"$(nproc)"
-cd build-asan && ctest --output-on-failure -j"$(nproc)" "$@"
+# By default the suites that solve whole planning problems many times are left out: at -O1 with
+# Eigen's assertions the sanitized solver is 20-50x slower, the thesis case at N = 50 runs into
+# the solver's 60 s time limit, and these suites alone would take hours on CI's two cores. What
+# runs covers every loader and the CLI's bad-input table, the models and their derivatives, the
+# solvers on their toy problems (failures included), the online planner, ANFIS, the determinism
+# of the online planner and the fuzz regressions. `scripts/sanitize.sh --all` runs everything.
+# The table's `mpm plot` rows need the Python package, which this build leaves out (above).
+slow='/plot_|^(CliPlan|CliPlanTask|CliPareto|Planner|solvers/PlannerDeterminism|CliDeterminism|Dataset|DatasetCli|Tracking|TrackingCli|CliSimulate|Simulation|OnlineAccuracyHeldOut|peers/PeerTest|Nefik|NefikCli|PlanJson)\.|Anfis\.TrainsPlannerSizedProblems'
+cd build-asan
+if [ "${1:-}" = "--all" ]; then
+  shift
+  ctest --output-on-failure -j"$(nproc)" --timeout 3600 "$@"
+else
+  ctest --output-on-failure -j"$(nproc)" --timeout 600 -E "$slow" "$@"
+fi

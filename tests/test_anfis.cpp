@@ -355,8 +355,7 @@ TEST(Anfis, FuzzyliteEvaluatesTheFllExportIdentically) {
     double worst = 0;
     for (Eigen::Index k = 0; k < U.rows(); ++k) {
       Eigen::VectorXd x(3);
-      for (int i = 0; i < 3; ++i)
-        x[i] = anfis.domain_min[i] + U(k, i) * (anfis.domain_max[i] - anfis.domain_min[i]);
+      for (int i = 0; i < 3; ++i) x[i] = anfis.domain_min[i] + U(k, i) * (anfis.domain_max[i] - anfis.domain_min[i]);
       for (int i = 0; i < 3; ++i) engine->getInputVariable(static_cast<std::size_t>(i))->setValue(x[i]);
       engine->process();
       const Eigen::VectorXd& y = mpm::learning::evaluate(anfis, ws, x);

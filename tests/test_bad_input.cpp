@@ -45,13 +45,13 @@ struct Case {
         exit_code(exit_code_),
         expect(std::move(expect_)),
         not_in(std::move(not_in_)) {}
-  std::string name;                    // the test's name: letters, digits and _
+  std::string name;  // the test's name: letters, digits and _
   std::vector<Input> inputs;
-  std::vector<std::string> argv;       // {D}: the row's folder, {F}: fixtures, {SRC}: the checkout, {LONG}: 300 x
+  std::vector<std::string> argv;  // {D}: the row's folder, {F}: fixtures, {SRC}: the checkout, {LONG}: 300 x
   int exit_code = 2;
-  std::vector<std::string> expect;     // in stderr (exit 2) or in the stdout JSON (exit 0, 1)
-  std::vector<std::string> not_in;     // must not appear there
-  std::vector<std::string> absent;     // absolute paths that must not exist afterwards
+  std::vector<std::string> expect;  // in stderr (exit 2) or in the stdout JSON (exit 0, 1)
+  std::vector<std::string> not_in;  // must not appear there
+  std::vector<std::string> absent;  // absolute paths that must not exist afterwards
 };
 
 void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
@@ -115,16 +115,21 @@ const std::string kNefikModel = "{SRC}/examples/models/nefik_default.json";
 std::vector<Case> robot_cases() {
   const std::string& R = robot_text();
   auto robot = [](std::string name, std::string content, std::vector<std::string> expect) {
-    return Case{std::move(name), {{Input::text, "robot.yaml", std::move(content)}},
-                {"model", "--robot", "{D}/robot.yaml", "--json"}, 2, std::move(expect)};
+    return Case{std::move(name),
+                {{Input::text, "robot.yaml", std::move(content)}},
+                {"model", "--robot", "{D}/robot.yaml", "--json"},
+                2,
+                std::move(expect)};
   };
   return {
       robot("robot_bad_indentation", edit(R, "  b: 0.2", " b: 0.2"), {"robot.yaml", "malformed YAML"}),
       robot("robot_unclosed_bracket", edit(R, "[2, 2, 2, 2, 2]", "[2, 2, 2, 2, 2"), {"robot.yaml", "malformed YAML"}),
       robot("robot_tab_indentation", edit(R, "  a: 0.2", "\ta: 0.2"), {"robot.yaml", "malformed YAML"}),
       robot("robot_binary_blob", kBlob, {"robot.yaml", "malformed YAML"}),
-      robot("robot_string_for_number", edit(R, "  a: 0.2", "  a: abc"), {"robot.yaml", "geometry.a", "expected a number"}),
-      robot("robot_list_for_number", edit(R, "  a: 0.2", "  a: [1, 2]"), {"robot.yaml", "geometry.a", "expected a number"}),
+      robot("robot_string_for_number", edit(R, "  a: 0.2", "  a: abc"),
+            {"robot.yaml", "geometry.a", "expected a number"}),
+      robot("robot_list_for_number", edit(R, "  a: 0.2", "  a: [1, 2]"),
+            {"robot.yaml", "geometry.a", "expected a number"}),
       robot("robot_map_for_list", edit(R, "q_min:    [-10, -10, 0.65, 0.65, 0.65]", "q_min: {a: 1}"),
             {"robot.yaml", "limits.q_min", "expected a list of 5 numbers"}),
       robot("robot_list_of_wrong_length", edit(R, "[2, 2, 2, 2, 2]", "[2, 2, 2, 2]"),
@@ -135,20 +140,27 @@ std::vector<Case> robot_cases() {
       robot("robot_1e400", edit(R, "  b: 0.2", "  b: 1e400"), {"robot.yaml", "geometry.b", "1e400"}),
       robot("robot_unknown_top_level_key", edit(R, "name: thesis", "name: thesis\ncolour: red"),
             {"robot.yaml", "colour", "unknown key"}),
-      robot("robot_unknown_nested_key", edit(R, "  a: 0.2", "  a: 0.2\n  zz: 1"), {"robot.yaml", "geometry.zz", "unknown key"}),
+      robot("robot_unknown_nested_key", edit(R, "  a: 0.2", "  a: 0.2\n  zz: 1"),
+            {"robot.yaml", "geometry.zz", "unknown key"}),
       robot("robot_missing_required_key", edit(R, "  h_min: 0.001\n", ""), {"robot.yaml", "limits.h_min", "missing"}),
       robot("robot_missing_section", "name: x\n", {"robot.yaml", "geometry", "missing required key"}),
-      robot("robot_duplicate_key", edit(R, "gravity: 9.81", "gravity: 9.81\ngravity: 1"), {"robot.yaml", "gravity", "duplicate key"}),
+      robot("robot_duplicate_key", edit(R, "gravity: 9.81", "gravity: 9.81\ngravity: 1"),
+            {"robot.yaml", "gravity", "duplicate key"}),
       robot("robot_h_min_zero", edit(R, "h_min: 0.001", "h_min: 0"), {"robot.yaml", "limits.h_min", "positive"}),
-      robot("robot_h_min_negative", edit(R, "h_min: 0.001", "h_min: -0.001"), {"robot.yaml", "limits.h_min", "positive"}),
-      robot("robot_h_min_above_h_max", edit(R, "h_max: 0.25", "h_max: 0.0005"), {"robot.yaml", "limits.h_max", "inverted"}),
+      robot("robot_h_min_negative", edit(R, "h_min: 0.001", "h_min: -0.001"),
+            {"robot.yaml", "limits.h_min", "positive"}),
+      robot("robot_h_min_above_h_max", edit(R, "h_max: 0.25", "h_max: 0.0005"),
+            {"robot.yaml", "limits.h_max", "inverted"}),
       robot("robot_q_min_above_q_max", edit(R, "q_min:    [-10, -10, 0.65,", "q_min:    [-10, -10, 1.7,"),
             {"robot.yaml", "limits.q_min[2]", "inverted"}),
       robot("robot_empty_file", "", {"robot.yaml", "empty robot file"}),
       robot("robot_comments_only", "# nothing here\n", {"robot.yaml", "empty robot file"}),
       // A second document after `---` was ignored before (its keys unchecked).
       robot("robot_two_yaml_documents", R + "---\ncolour: red\n", {"robot.yaml", "2 YAML documents"}),
-      {"robot_file_is_a_directory", {{Input::folder, "robot.yaml", ""}}, {"model", "--robot", "{D}/robot.yaml"}, 2,
+      {"robot_file_is_a_directory",
+       {{Input::folder, "robot.yaml", ""}},
+       {"model", "--robot", "{D}/robot.yaml"},
+       2,
        {"robot.yaml", "is a directory"}},
       {"robot_file_missing", {}, {"model", "--robot", "{D}/nofile.yaml"}, 2, {"nofile.yaml", "cannot open robot file"}},
       // An empty --robot silently meant the embedded robot before.
@@ -157,24 +169,31 @@ std::vector<Case> robot_cases() {
       // A loader that passes but a Delta that cannot assemble at the thesis start.
       {"robot_delta_cannot_assemble",
        {{Input::text, "robot.yaml", edit(R, "  e: 0.16", "  e: 5")}},
-       {"fk", "--robot", "{D}/robot.yaml", "--joints", "0", "0", "1.3", "0.8", "1.4"}, 2,
+       {"fk", "--robot", "{D}/robot.yaml", "--joints", "0", "0", "1.3", "0.8", "1.4"},
+       2,
        {"--joints", "no assembly"}},
   };
 }
 
 std::vector<Case> task_cases() {
   auto plan = [](std::string name, std::string content, std::vector<std::string> expect, int code = 2) {
-    return Case{std::move(name), {{Input::text, "task.yaml", std::move(content)}},
-                {"plan", "{D}/task.yaml", "--json"}, code, std::move(expect)};
+    return Case{std::move(name),
+                {{Input::text, "task.yaml", std::move(content)}},
+                {"plan", "{D}/task.yaml", "--json"},
+                code,
+                std::move(expect)};
   };
   const std::string T = task();
   return {
-      plan("task_bad_indentation", edit(T, "goal:\n  q:", "goal:\n   q: [1, 1, 1, 1, 1]\n  qdd:"), {"task.yaml", "malformed YAML"}),
+      plan("task_bad_indentation", edit(T, "goal:\n  q:", "goal:\n   q: [1, 1, 1, 1, 1]\n  qdd:"),
+           {"task.yaml", "malformed YAML"}),
       plan("task_unclosed_bracket", edit(T, "1.1]", "1.1"), {"task.yaml", "malformed YAML"}),
       plan("task_tab_indentation", edit(T, "  q: [0", "\tq: [0"), {"task.yaml", "malformed YAML"}),
       plan("task_binary_blob", kBlob, {"task.yaml", "malformed YAML"}),
-      plan("task_string_for_number", task("weights: {U: abc}\n"), {"task.yaml", "weights.U", "expected a number", "abc"}),
-      plan("task_map_for_list", edit(T, "q: [0, 0, 1.3, 0.8, 1.4]", "q: {a: 1}"), {"task.yaml", "start.q", "expected a list of 5"}),
+      plan("task_string_for_number", task("weights: {U: abc}\n"),
+           {"task.yaml", "weights.U", "expected a number", "abc"}),
+      plan("task_map_for_list", edit(T, "q: [0, 0, 1.3, 0.8, 1.4]", "q: {a: 1}"),
+           {"task.yaml", "start.q", "expected a list of 5"}),
       plan("task_list_for_map", task("weights: [1, 2]\n"), {"task.yaml", "weights", "expected a mapping"}),
       plan("task_list_of_wrong_length", edit(T, "[0, 0, 1.3, 0.8, 1.4]", "[0, 0, 1.3, 0.8]"),
            {"task.yaml", "start.q", "expected 5 numbers", "got 4"}),
@@ -183,12 +202,14 @@ std::vector<Case> task_cases() {
       plan("task_unknown_top_level_key", task("goal2: 1\n"), {"task.yaml", "goal2", "unknown key"}),
       plan("task_unknown_nested_key", task("solver: {nme: x}\n"), {"task.yaml", "solver.nme", "unknown key"}),
       plan("task_unknown_limit_key", task("limits: {foo: 1}\n"), {"task.yaml", "limits.foo", "unknown key"}),
-      plan("task_missing_start", "goal:\n  q: [1, 0.8, 1.1, 1.2, 1.1]\n", {"task.yaml", "start", "missing required key"}),
+      plan("task_missing_start", "goal:\n  q: [1, 0.8, 1.1, 1.2, 1.1]\n",
+           {"task.yaml", "start", "missing required key"}),
       plan("task_missing_start_q", edit(T, "  q: [0, 0, 1.3, 0.8, 1.4]", "  qd: [0, 0, 0, 0, 0]"),
            {"task.yaml", "start.q", "missing required key"}),
       plan("task_goal_without_q_or_pose", edit(T, "goal:\n  q: [1, 0.8, 1.1, 1.2, 1.1]", "goal: {}"),
            {"task.yaml", "goal", "exactly one of q or pose"}),
-      plan("task_goal_with_q_and_pose", edit(T, "goal:\n", "goal:\n  pose: [0, 0, 0.5, 0]\n"), {"task.yaml", "goal", "not both"}),
+      plan("task_goal_with_q_and_pose", edit(T, "goal:\n", "goal:\n  pose: [0, 0, 0.5, 0]\n"),
+           {"task.yaml", "goal", "not both"}),
       plan("task_duplicate_key", task("N: 12\n"), {"task.yaml", "N", "duplicate key"}),
       plan("task_nan", edit(T, "1.3, 0.8, 1.4]", ".nan, 0.8, 1.4]"), {"task.yaml", "start.q[2]", "finite", ".nan"}),
       plan("task_inf", edit(T, "1.2, 1.1]", "1.2, .inf]"), {"task.yaml", "goal.q[4]", "finite", ".inf"}),
@@ -202,16 +223,20 @@ std::vector<Case> task_cases() {
       plan("task_h_min_zero", task("limits: {h_min: 0}\n"), {"task.yaml", "limits.h_min", "positive"}),
       plan("task_h_min_negative", task("limits: {h_min: -0.1}\n"), {"task.yaml", "limits.h_min", "positive"}),
       plan("task_h_max_zero", task("limits: {h_max: 0}\n"), {"task.yaml", "limits.h_max", "positive"}),
-      plan("task_h_min_above_h_max", task("limits: {h_min: 0.2, h_max: 0.1}\n"), {"task.yaml", "limits.h_min", "inverted"}),
-      plan("task_h_min_above_robot_h_max", task("limits: {h_min: 0.3}\n"), {"limits.h_min", "inverted", "after the overrides"}),
+      plan("task_h_min_above_h_max", task("limits: {h_min: 0.2, h_max: 0.1}\n"),
+           {"task.yaml", "limits.h_min", "inverted"}),
+      plan("task_h_min_above_robot_h_max", task("limits: {h_min: 0.3}\n"),
+           {"limits.h_min", "inverted", "after the overrides"}),
       plan("task_tau_min_above_tau_max", task("limits: {tau_min: [0, 0, 0, 0, 0], tau_max: [-1, -1, -1, -1, -1]}\n"),
            {"task.yaml", "limits.tau_min[0]", "inverted"}),
-      plan("task_qd_max_zero", task("limits: {qd_max: [0, 1, 1, 1, 1]}\n"), {"task.yaml", "limits.qd_max[0]", "positive"}),
+      plan("task_qd_max_zero", task("limits: {qd_max: [0, 1, 1, 1, 1]}\n"),
+           {"task.yaml", "limits.qd_max[0]", "positive"}),
       plan("task_weights_all_zero", task("weights: {U: 0, w_t: 0}\n"), {"task.yaml", "weights", "identically zero"}),
       plan("task_weight_negative", task("weights: {U: -1}\n"), {"task.yaml", "weights.U", ">= 0"}),
       plan("task_unknown_solver", task("solver: {name: simplex}\n"), {"task.yaml", "solver.name", "unknown solver"}),
       plan("task_unknown_discretisation", task("discretisation: rk4\n"), {"task.yaml", "discretisation", "rk4"}),
-      plan("task_solver_zero_iterations", task("solver: {max_iterations: 0}\n"), {"task.yaml", "solver.max_iterations", "at least 1"}),
+      plan("task_solver_zero_iterations", task("solver: {max_iterations: 0}\n"),
+           {"task.yaml", "solver.max_iterations", "at least 1"}),
       plan("task_empty_file", "", {"task.yaml", "empty task file"}),
       plan("task_comments_only", "# nothing\n", {"task.yaml", "empty task file"}),
       plan("task_top_level_list", "- 1\n- 2\n", {"task.yaml", "expected a mapping"}),
@@ -220,8 +245,13 @@ std::vector<Case> task_cases() {
       plan("task_robot_key_empty", task("robot: \"\"\n"), {"task.yaml", "robot", "empty string"}),
       {"task_robot_key_binary_blob",
        {{Input::text, "task.yaml", task("robot: blob.yaml\n")}, {Input::text, "blob.yaml", "\x01\x02\x03\n"}},
-       {"plan", "{D}/task.yaml", "--json"}, 2, {"blob.yaml"}},
-      {"task_file_is_a_directory", {{Input::folder, "task.yaml", ""}}, {"plan", "{D}/task.yaml", "--json"}, 2,
+       {"plan", "{D}/task.yaml", "--json"},
+       2,
+       {"blob.yaml"}},
+      {"task_file_is_a_directory",
+       {{Input::folder, "task.yaml", ""}},
+       {"plan", "{D}/task.yaml", "--json"},
+       2,
        {"task.yaml", "is a directory"}},
       {"task_file_missing", {}, {"plan", "{D}/nofile.yaml", "--json"}, 2, {"nofile.yaml", "cannot open task file"}},
       // An empty TASK silently planned the thesis's case 3 before.
@@ -229,15 +259,20 @@ std::vector<Case> task_cases() {
       // Goals outside the workspace and starts the robot cannot hold (docs/task-file.md §3,
       // docs/planning.md "Statuses").
       plan("goal_joint_outside_limits", edit(T, "1.2, 1.1]", "1.2, 1.8]"), {"goal.q th3", "outside the joint limits"}),
-      plan("goal_pose_unreachable", edit(T, "q: [1, 0.8, 1.1, 1.2, 1.1]", "pose: [0, 0, 2, 0]"), {"goal.pose", "unreachable"}),
-      plan("goal_joint_delta_does_not_assemble", edit(T, "1.1, 1.2, 1.1]", "1.025, 1.65, 1.3]"), {"goal.q", "does not assemble"}),
-      plan("via_point_unreachable", task("via_points:\n  - {position: [0, 0, 5]}\n"), {"via_points[0].position", "unreachable"}),
+      plan("goal_pose_unreachable", edit(T, "q: [1, 0.8, 1.1, 1.2, 1.1]", "pose: [0, 0, 2, 0]"),
+           {"goal.pose", "unreachable"}),
+      plan("goal_joint_delta_does_not_assemble", edit(T, "1.1, 1.2, 1.1]", "1.025, 1.65, 1.3]"),
+           {"goal.q", "does not assemble"}),
+      plan("via_point_unreachable", task("via_points:\n  - {position: [0, 0, 5]}\n"),
+           {"via_points[0].position", "unreachable"}),
       plan("via_point_knot_out_of_range", task("via_points:\n  - {position: [-0.2, 0.01, 0.53], knot: 10}\n"),
            {"via_points[0].knot", "1..N-1"}),
       plan("via_point_time_unreachable", task("via_points:\n  - {position: [-0.2, 0.01, 0.53], time: 1000}\n"),
            {"via_points[0].time", "cannot be reached"}),
-      plan("start_outside_joint_limits", edit(T, "0.8, 1.4]", "0.5, 1.4]"), {"start.q th2", "outside the joint limits"}),
-      plan("start_rate_above_limit", edit(T, "  q: [0, 0, 1.3, 0.8, 1.4]\n", "  q: [0, 0, 1.3, 0.8, 1.4]\n  qd: [0, 0, 5, 0, 0]\n"),
+      plan("start_outside_joint_limits", edit(T, "0.8, 1.4]", "0.5, 1.4]"),
+           {"start.q th2", "outside the joint limits"}),
+      plan("start_rate_above_limit",
+           edit(T, "  q: [0, 0, 1.3, 0.8, 1.4]\n", "  q: [0, 0, 1.3, 0.8, 1.4]\n  qd: [0, 0, 5, 0, 0]\n"),
            {"start.qd th1", "exceeds qd_max"}),
       plan("singular_start_below_manipulability_floor",
            task_with(kSingularQ, "q: [1, 0.8, 1.1, 1.2, 1.1]", "manipulability_min: 0.001\n"),
@@ -252,14 +287,17 @@ std::vector<Case> task_cases() {
        {{Input::text, "robot.yaml",
          edit(edit(robot_text(), "tau_min:  [-1, -1, -3, -3, -3]", "tau_min:  [-1, -1, -0.1, -0.1, -0.1]"),
               "tau_max:  [ 1,  1,  3,  3,  3]", "tau_max:  [1, 1, 0.1, 0.1, 0.1]")}},
-       {"plan", "--robot", "{D}/robot.yaml", "--N", "10", "--json"}, 1,
+       {"plan", "--robot", "{D}/robot.yaml", "--N", "10", "--json"},
+       1,
        {"\"status\":\"infeasible\"", "start.q", "outside the limits"}},
-      plan("infeasible_period_limits", task("limits: {h_max: 0.002}\n"), {"\"status\":\"infeasible\"", "goal q", "penalty cap"}, 1),
+      plan("infeasible_period_limits", task("limits: {h_max: 0.002}\n"),
+           {"\"status\":\"infeasible\"", "goal q", "penalty cap"}, 1),
       // Rate limits 200x too small for the motion within N h_max: a failed solve (the message
       // names no constraint yet: docs/cli-errors.md, known gaps).
       plan("infeasible_rate_limits", task("limits: {qd_max: [0.01, 0.01, 0.01, 0.01, 0.01]}\n"),
            {"\"status\":\"infeasible\"", "goal q thL"}, 1),
-      plan("solver_capped_iterations", task("solver: {max_iterations: 1}\n"), {"\"status\":\"max_iterations\"", "goal q"}, 1),
+      plan("solver_capped_iterations", task("solver: {max_iterations: 1}\n"),
+           {"\"status\":\"max_iterations\"", "goal q"}, 1),
   };
 }
 
@@ -291,19 +329,26 @@ std::vector<Case> number_cases() {
       run("pareto_N_nan", {"pareto", "--points", "2", "--N", "nan", "--json"}, {"--N", "nan"}),
       run("profile_from_nan", cat(cat({"profile", "--from", "nan", "0", "1.3", "0.8", "1.4"}, kTo), {"--json"}),
           {"--from[0]", "finite"}),
-      run("profile_to_1e400", {"profile", "--from", "0", "0", "1.3", "0.8", "1.4", "--to", "1", "0.8", "1.1", "1.2", "1e400"},
+      run("profile_to_1e400",
+          {"profile", "--from", "0", "0", "1.3", "0.8", "1.4", "--to", "1", "0.8", "1.1", "1.2", "1e400"},
           {"--to[4]", "finite"}),
-      run("profile_to_outside_limits", {"profile", "--from", "0", "0", "1.3", "0.8", "1.4", "--to", "1", "0.8", "1.1", "1.2", "2"},
+      run("profile_to_outside_limits",
+          {"profile", "--from", "0", "0", "1.3", "0.8", "1.4", "--to", "1", "0.8", "1.1", "1.2", "2"},
           {"--to th3", "outside the joint limits"}),
-      run("profile_samples_zero", cat(cat({"profile"}, cat(kFrom, kTo)), {"--samples", "0"}), {"--samples", "must lie in"}),
+      run("profile_samples_zero", cat(cat({"profile"}, cat(kFrom, kTo)), {"--samples", "0"}),
+          {"--samples", "must lie in"}),
       run("profile_samples_negative", cat(cat({"profile"}, cat(kFrom, kTo)), {"--samples", "-1"}), {"--samples", "-1"}),
-      run("profile_from_four_numbers", {"profile", "--from", "0", "0", "1.3", "0.8", "--to", "1", "0.8", "1.1", "1.2", "1.1"},
+      run("profile_from_four_numbers",
+          {"profile", "--from", "0", "0", "1.3", "0.8", "--to", "1", "0.8", "1.1", "1.2", "1.1"},
           {"--from", "5 required"}),
       run("fk_joints_inf", {"fk", "--joints", "inf", "0", "1.3", "0.8", "1.4", "--json"}, {"--joints[0]", "finite"}),
       run("fk_joints_not_a_number", {"fk", "--joints", "0", "0", "1.3", "0.8", "abc", "--json"}, {"--joints", "abc"}),
-      run("fk_base_nan", {"fk", "--joints", "0", "0", "1.3", "0.8", "1.4", "--base", "nan", "0", "0"}, {"--base[0]", "finite"}),
-      run("fk_joints_outside_limits", {"fk", "--joints", "0", "0", "1.3", "0.8", "1.7"}, {"--joints th3", "outside the joint limits"}),
-      run("fk_joints_delta_does_not_assemble", {"fk", "--joints", "0", "0", "1.025", "1.65", "1.3"}, {"--joints", "no assembly"}),
+      run("fk_base_nan", {"fk", "--joints", "0", "0", "1.3", "0.8", "1.4", "--base", "nan", "0", "0"},
+          {"--base[0]", "finite"}),
+      run("fk_joints_outside_limits", {"fk", "--joints", "0", "0", "1.3", "0.8", "1.7"},
+          {"--joints th3", "outside the joint limits"}),
+      run("fk_joints_delta_does_not_assemble", {"fk", "--joints", "0", "0", "1.025", "1.65", "1.3"},
+          {"--joints", "no assembly"}),
       // A singular configuration is an answer too: its class, and a null (infinite) condition number.
       run("fk_singular_configuration", cat(cat({"fk", "--joints"}, kSingularArgs), {"--json"}),
           {"\"singularity\":\"type1\"", "\"condition_number\":null"}, 0),
@@ -311,7 +356,8 @@ std::vector<Case> number_cases() {
       run("ik_pose_unreachable", {"ik", "--pose", "0", "0", "5", "--json"}, {"\"reachable\":false", "out of reach"}, 0),
       run("ik_platform_nan", {"ik", "--platform", "nan", "0", "0.3", "--json"}, {"--platform[0]", "finite"}),
       run("ik_no_target", {"ik", "--json"}, {"ik", "--platform"}),
-      run("ik_platform_and_pose", {"ik", "--platform", "0", "0", "0.3", "--pose", "0", "0", "0.5"}, {"--platform", "--pose"}),
+      run("ik_platform_and_pose", {"ik", "--platform", "0", "0", "0.3", "--pose", "0", "0", "0.5"},
+          {"--platform", "--pose"}),
       run("ik_base_inf", {"ik", "--pose", "0", "0", "0.5", "--base", "0", "0", "inf"}, {"--base[2]", "finite"}),
       run("dynamics_qd_nan", {"dynamics", "--joints", "0", "0", "1.3", "0.8", "1.4", "--qd", "0", "0", "nan", "0", "0"},
           {"--qd[2]", "finite"}),
@@ -326,11 +372,17 @@ std::vector<Case> number_cases() {
       run("simulate_kp_inf", {"simulate", "--kp", "inf", "--json"}, {"--kp", "finite"}),
       run("simulate_self_motion_nan", {"simulate", "--self-motion", "nan", "--json"}, {"--self-motion", "finite"}),
       // Silently ignored before.
-      run("simulate_out_without_trajectory", {"simulate", "--duration", "0.1", "--out", "{D}/out"}, {"--out", "--trajectory"}),
-      run("simulate_hold_without_trajectory", {"simulate", "--duration", "0.1", "--hold", "1"}, {"--hold", "--trajectory"}),
+      run("simulate_out_without_trajectory", {"simulate", "--duration", "0.1", "--out", "{D}/out"},
+          {"--out", "--trajectory"}),
+      run("simulate_hold_without_trajectory", {"simulate", "--duration", "0.1", "--hold", "1"},
+          {"--hold", "--trajectory"}),
       // A duration below dt/2 gave zero steps and a NaN (null) final error with exit 0 before.
-      {"simulate_duration_below_half_step", {}, {"simulate", "--duration", "0.0001", "--json"}, 0,
-       {"\"final_position_error\":"}, {"\"final_position_error\":null"}},
+      {"simulate_duration_below_half_step",
+       {},
+       {"simulate", "--duration", "0.0001", "--json"},
+       0,
+       {"\"final_position_error\":"},
+       {"\"final_position_error\":null"}},
   };
 }
 
@@ -353,64 +405,109 @@ std::vector<Case> result_file_cases() {
       {"result_is_an_array", in("[1, 2, 3]"), "expected a plan result object", "expected a JSON object",
        "expected a plan result object"},
       {"result_binary_blob", in(kBlob), "result.json", "result.json", "result.json"},
-      {"result_is_a_directory", {{Input::folder, "result.json", ""}}, "is a directory", "is a folder", "is a directory"},
+      {"result_is_a_directory",
+       {{Input::folder, "result.json", ""}},
+       "is a directory",
+       "is a folder",
+       "is a directory"},
       {"result_knot_q_not_a_list", in("@knot_q_string"), "knots[3].q", "knots[3].q", "knots[3].q"},
       {"result_knot_q_null", in("@knot_q_null"), "knots[3]", "knots[3].q[2]", "knots[3].q[2]"},
   };
   for (const Bad& b : bad) {
-    v.push_back({"view_" + b.tag, b.inputs, {"view", "{D}/result.json", "--out", "{D}/page.html"}, 2, {"result.json", b.view}});
-    v.push_back({"plot_" + b.tag, b.inputs, {"plot", "{D}/result.json", "--out", "{D}/figs", "--format", "svg"}, 2,
+    v.push_back(
+        {"view_" + b.tag, b.inputs, {"view", "{D}/result.json", "--out", "{D}/page.html"}, 2, {"result.json", b.view}});
+    v.push_back({"plot_" + b.tag,
+                 b.inputs,
+                 {"plot", "{D}/result.json", "--out", "{D}/figs", "--format", "svg"},
+                 2,
                  {"result.json", b.plot}});
-    v.push_back({"track_" + b.tag, b.inputs, {"simulate", "--trajectory", "{D}/result.json", "--out", "{D}/track", "--json"}, 2,
+    v.push_back({"track_" + b.tag,
+                 b.inputs,
+                 {"simulate", "--trajectory", "{D}/result.json", "--out", "{D}/track", "--json"},
+                 2,
                  {"result.json", b.track}});
   }
-  auto view = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& extra, std::vector<std::string> expect) {
+  auto view = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& extra,
+                  std::vector<std::string> expect) {
     return Case{std::move(name), std::move(inputs), cat({"view", traj}, extra), 2, std::move(expect)};
   };
-  v.push_back({"view_result_missing", {}, {"view", "{D}/nofile.json", "--out", "{D}/page.html"}, 2, {"nofile.json", "cannot open"}});
-  v.push_back({"view_result_without_knots", {}, {"view", "{F}/empty_plan/trajectory.json", "--out", "{D}/page.html"}, 2,
+  v.push_back({"view_result_missing",
+               {},
+               {"view", "{D}/nofile.json", "--out", "{D}/page.html"},
+               2,
+               {"nofile.json", "cannot open"}});
+  v.push_back({"view_result_without_knots",
+               {},
+               {"view", "{F}/empty_plan/trajectory.json", "--out", "{D}/page.html"},
+               2,
                {"trajectory.json", "no trajectory"}});
   v.push_back(view("view_rate_zero", {}, {"--out", "{D}/page.html", "--rate", "0"}, {"--rate", "frame rate"}));
   v.push_back(view("view_rate_nan", {}, {"--out", "{D}/page.html", "--rate", "nan"}, {"--rate", "nan"}));
-  v.push_back(view("view_out_is_a_folder", {{Input::folder, "page.html", ""}}, {"--out", "{D}/page.html"}, {"--out", "is a folder"}));
+  v.push_back(view("view_out_is_a_folder", {{Input::folder, "page.html", ""}}, {"--out", "{D}/page.html"},
+                   {"--out", "is a folder"}));
   v.push_back(view("view_out_folder_missing", {}, {"--out", "{D}/nodir/page.html"}, {"--out", "does not exist"}));
-  v.push_back(view("view_out_under_a_file", {{Input::text, "file", "x"}}, {"--out", "{D}/file/page.html"}, {"--out", "file"}));
-  v.push_back(view("view_out_in_proc", {}, {"--out", "/proc/mpm-bad-input-test.html"}, {"/proc/mpm-bad-input-test.html", "cannot create"}));
+  v.push_back(
+      view("view_out_under_a_file", {{Input::text, "file", "x"}}, {"--out", "{D}/file/page.html"}, {"--out", "file"}));
+  v.push_back(view("view_out_in_proc", {}, {"--out", "/proc/mpm-bad-input-test.html"},
+                   {"/proc/mpm-bad-input-test.html", "cannot create"}));
   v.back().absent = {"/proc/mpm-bad-input-test.html"};
   // write_file_atomic renamed over whatever was there before: a FIFO here, /dev/null as root.
-  v.push_back(view("view_out_is_a_fifo", {{Input::fifo, "page.html", ""}}, {"--out", "{D}/page.html"}, {"page.html", "not a regular file"}));
+  v.push_back(view("view_out_is_a_fifo", {{Input::fifo, "page.html", ""}}, {"--out", "{D}/page.html"},
+                   {"page.html", "not a regular file"}));
   // A bad input leaves an existing page as it was.
-  v.push_back({"view_bad_input_keeps_existing_page", {{Input::text, "page.html", "<html>old</html>\n"}},
-               {"view", traj, "--out", "{D}/page.html", "--task", "{D}/nofile.yaml"}, 2, {"nofile.yaml", "cannot open task file"}});
+  v.push_back({"view_bad_input_keeps_existing_page",
+               {{Input::text, "page.html", "<html>old</html>\n"}},
+               {"view", traj, "--out", "{D}/page.html", "--task", "{D}/nofile.yaml"},
+               2,
+               {"nofile.yaml", "cannot open task file"}});
   v.push_back(view("view_task_empty", {}, {"--out", "{D}/page.html", "--task", ""}, {"--task", "empty string"}));
-  auto plot = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& extra, std::vector<std::string> expect) {
+  auto plot = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& extra,
+                  std::vector<std::string> expect) {
     return Case{std::move(name), std::move(inputs), cat({"plot", traj}, extra), 2, std::move(expect)};
   };
-  v.push_back({"plot_result_missing", {}, {"plot", "{D}/nofile.json", "--out", "{D}/figs"}, 2, {"nofile.json", "no such file"}});
-  v.push_back({"plot_not_a_result", in("{\"status\": \"converged\"}"), {"plot", "{D}/result.json", "--out", "{D}/figs"}, 2,
+  v.push_back({"plot_result_missing",
+               {},
+               {"plot", "{D}/nofile.json", "--out", "{D}/figs"},
+               2,
+               {"nofile.json", "no such file"}});
+  v.push_back({"plot_not_a_result",
+               in("{\"status\": \"converged\"}"),
+               {"plot", "{D}/result.json", "--out", "{D}/figs"},
+               2,
                {"result.json", "not a result"}});
   v.push_back(plot("plot_unknown_format", {}, {"--out", "{D}/figs", "--format", "gif"}, {"--format", "gif"}));
-  v.push_back(plot("plot_out_under_a_file", {{Input::text, "file", "x"}}, {"--out", "{D}/file/figs"}, {"--out", "cannot create the folder"}));
-  v.push_back(plot("plot_out_in_proc", {}, {"--out", "/proc/mpm-bad-input-test/figs"}, {"--out", "cannot create the folder"}));
+  v.push_back(plot("plot_out_under_a_file", {{Input::text, "file", "x"}}, {"--out", "{D}/file/figs"},
+                   {"--out", "cannot create the folder"}));
+  v.push_back(
+      plot("plot_out_in_proc", {}, {"--out", "/proc/mpm-bad-input-test/figs"}, {"--out", "cannot create the folder"}));
   v.back().absent = {"/proc/mpm-bad-input-test"};
   // makedirs created the parents before failing on the last name, and they stayed.
-  v.push_back(plot("plot_out_name_too_long", {}, {"--out", "{D}/a/b/{LONG}", "--format", "svg"}, {"--out", "cannot create the folder"}));
-  v.push_back(plot("plot_task_broken", {{Input::text, "task.yaml", "start: [\n"}}, {"--out", "{D}/figs", "--task", "{D}/task.yaml"},
-                   {"task.yaml", "malformed YAML"}));
-  auto track = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& extra, std::vector<std::string> expect) {
-    return Case{std::move(name), std::move(inputs), cat({"simulate", "--trajectory", traj, "--json"}, extra), 2, std::move(expect)};
+  v.push_back(plot("plot_out_name_too_long", {}, {"--out", "{D}/a/b/{LONG}", "--format", "svg"},
+                   {"--out", "cannot create the folder"}));
+  v.push_back(plot("plot_task_broken", {{Input::text, "task.yaml", "start: [\n"}},
+                   {"--out", "{D}/figs", "--task", "{D}/task.yaml"}, {"task.yaml", "malformed YAML"}));
+  auto track = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& extra,
+                   std::vector<std::string> expect) {
+    return Case{std::move(name), std::move(inputs), cat({"simulate", "--trajectory", traj, "--json"}, extra), 2,
+                std::move(expect)};
   };
-  v.push_back({"track_result_missing", {}, {"simulate", "--trajectory", "{D}/nofile.json"}, 2, {"nofile.json", "cannot open"}});
-  v.push_back({"track_result_without_knots", {}, {"simulate", "--trajectory", "{F}/empty_plan/trajectory.json", "--out", "{D}/track"}, 2,
+  v.push_back(
+      {"track_result_missing", {}, {"simulate", "--trajectory", "{D}/nofile.json"}, 2, {"nofile.json", "cannot open"}});
+  v.push_back({"track_result_without_knots",
+               {},
+               {"simulate", "--trajectory", "{F}/empty_plan/trajectory.json", "--out", "{D}/track"},
+               2,
                {"trajectory.json", "0 knots"}});
   v.push_back(track("track_dt_nan", {}, {"--dt", "nan"}, {"--dt", "(0, 0.1]"}));
   v.push_back(track("track_dt_tiny", {}, {"--dt", "1e-12"}, {"--dt", "5e7 steps"}));
   v.push_back(track("track_hold_inf", {}, {"--hold", "inf"}, {"--hold", "[0, 3600]"}));
-  v.push_back(track("track_initial_offset_nan", {}, {"--initial-offset", "nan", "0", "0", "0", "0"}, {"--initial-offset[0]", "finite"}));
+  v.push_back(track("track_initial_offset_nan", {}, {"--initial-offset", "nan", "0", "0", "0", "0"},
+                    {"--initial-offset[0]", "finite"}));
   v.push_back(track("track_scenario_option", {}, {"--duration", "5"}, {"--duration", "not to --trajectory"}));
-  v.push_back(track("track_plan_robot_binary_blob", {{Input::text, "robot.yaml", kBlob}}, {"--plan-robot", "{D}/robot.yaml"},
-                    {"robot.yaml", "malformed YAML"}));
-  v.push_back(track("track_out_under_a_file", {{Input::text, "file", "x"}}, {"--out", "{D}/file/sub"}, {"--out", "not a folder"}));
+  v.push_back(track("track_plan_robot_binary_blob", {{Input::text, "robot.yaml", kBlob}},
+                    {"--plan-robot", "{D}/robot.yaml"}, {"robot.yaml", "malformed YAML"}));
+  v.push_back(track("track_out_under_a_file", {{Input::text, "file", "x"}}, {"--out", "{D}/file/sub"},
+                    {"--out", "not a folder"}));
   // A name too long for the file system: a std::filesystem error (exit 3) after the simulation before.
   v.push_back(track("track_out_name_too_long", {}, {"--out", "{D}/a/{LONG}"}, {"--out", "too long"}));
   v.push_back(track("track_trajectory_empty", {}, {"--trajectory", ""}, {"--trajectory", "empty string"}));
@@ -420,10 +517,21 @@ std::vector<Case> result_file_cases() {
 std::vector<Case> output_cases() {
   std::vector<Case> v;
   const std::vector<std::string> plan10 = {"plan", "--N", "10", "--json"};
-  v.push_back({"plan_out_under_a_file", {{Input::text, "file", "x"}}, cat(plan10, {"--out", "{D}/file/sub"}), 2,
+  v.push_back({"plan_out_under_a_file",
+               {{Input::text, "file", "x"}},
+               cat(plan10, {"--out", "{D}/file/sub"}),
+               2,
                {"--out", "is not a folder"}});
-  v.push_back({"plan_out_is_a_file", {{Input::text, "out", "x"}}, cat(plan10, {"--out", "{D}/out"}), 2, {"--out", "not a folder"}});
-  v.push_back({"plan_out_in_proc", {}, cat(plan10, {"--out", "/proc/mpm-bad-input-test/out"}), 2, {"--out", "cannot create the folder"}});
+  v.push_back({"plan_out_is_a_file",
+               {{Input::text, "out", "x"}},
+               cat(plan10, {"--out", "{D}/out"}),
+               2,
+               {"--out", "not a folder"}});
+  v.push_back({"plan_out_in_proc",
+               {},
+               cat(plan10, {"--out", "/proc/mpm-bad-input-test/out"}),
+               2,
+               {"--out", "cannot create the folder"}});
   v.back().absent = {"/proc/mpm-bad-input-test"};
   // A std::filesystem error (exit 3) after the solve before, and the parent folder `a` left behind.
   v.push_back({"plan_out_name_too_long", {}, cat(plan10, {"--out", "{D}/a/{LONG}"}), 2, {"--out", "too long"}});
@@ -432,28 +540,40 @@ std::vector<Case> output_cases() {
   // knots.csv is a folder: trajectory.json was replaced, then removed again, losing the old one.
   v.push_back({"plan_out_holds_a_folder_named_like_a_file",
                {{Input::text, "out/trajectory.json", "{\"old\": true}\n"}, {Input::folder, "out/knots.csv", ""}},
-               cat(plan10, {"--out", "{D}/out"}), 2, {"knots.csv", "is a folder"}});
+               cat(plan10, {"--out", "{D}/out"}),
+               2,
+               {"knots.csv", "is a folder"}});
   // The output folder's parents are created only after a solve: a bad task leaves none of them.
-  v.push_back({"plan_out_missing_parents_bad_task", {{Input::text, "task.yaml", edit(task(), "N: 10", "N: 1")}},
-               {"plan", "{D}/task.yaml", "--out", "{D}/a/b/c"}, 2, {"task.yaml", "N"}});
-  v.push_back({"pareto_out_under_a_file", {{Input::text, "file", "x"}},
-               {"pareto", "--points", "2", "--N", "10", "--out", "{D}/file/front"}, 2, {"--out", "is not a folder"}});
+  v.push_back({"plan_out_missing_parents_bad_task",
+               {{Input::text, "task.yaml", edit(task(), "N: 10", "N: 1")}},
+               {"plan", "{D}/task.yaml", "--out", "{D}/a/b/c"},
+               2,
+               {"task.yaml", "N"}});
+  v.push_back({"pareto_out_under_a_file",
+               {{Input::text, "file", "x"}},
+               {"pareto", "--points", "2", "--N", "10", "--out", "{D}/file/front"},
+               2,
+               {"--out", "is not a folder"}});
   // A runtime_error (exit 3) before: the minimum-time anchor had no trajectory to normalise by.
   v.push_back({"pareto_singular_start_no_trajectory",
                {{Input::text, "task.yaml", task_with(kSingularQ, "q: " + kSingularMirrorQ)}},
-               {"pareto", "{D}/task.yaml", "--points", "2", "--json"}, 1,
+               {"pareto", "{D}/task.yaml", "--points", "2", "--json"},
+               1,
                {"\"status\":\"infeasible\"", "minimum-time anchor", "start.q", "outside the limits"}});
   v.push_back({"pareto_torque_limits_below_gravity",
-               {{Input::text, "task.yaml", task("limits: {tau_min: [-1, -1, -0.1, -0.1, -0.1], tau_max: [1, 1, 0.1, 0.1, 0.1]}\n")}},
-               {"pareto", "{D}/task.yaml", "--points", "2", "--json"}, 1, {"\"status\":\"infeasible\"", "start.q"}});
+               {{Input::text, "task.yaml",
+                 task("limits: {tau_min: [-1, -1, -0.1, -0.1, -0.1], tau_max: [1, 1, 0.1, 0.1, 0.1]}\n")}},
+               {"pareto", "{D}/task.yaml", "--points", "2", "--json"},
+               1,
+               {"\"status\":\"infeasible\"", "start.q"}});
   return v;
 }
 
 std::vector<Case> learning_cases() {
   std::vector<Case> v;
   // mpm online
-  auto online = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv, std::vector<std::string> expect,
-                    int code = 2) {
+  auto online = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv,
+                    std::vector<std::string> expect, int code = 2) {
     return Case{std::move(name), std::move(inputs), cat(cat({"online"}, argv), {"--json"}), code, std::move(expect)};
   };
   const std::vector<std::string> q = cat(kFrom, kTo);
@@ -461,41 +581,57 @@ std::vector<Case> learning_cases() {
   const std::vector<std::string> mine = cat({"--model", "{D}/model.json"}, q);
   v.push_back(online("online_model_truncated", model("@half:" + kOnlineModel), mine, {"model.json", "not valid JSON"}));
   v.push_back(online("online_model_empty", model(""), mine, {"model.json", "not valid JSON"}));
-  v.push_back(online("online_model_is_a_directory", {{Input::folder, "model.json", ""}}, mine, {"model.json", "is a directory"}));
+  v.push_back(online("online_model_is_a_directory", {{Input::folder, "model.json", ""}}, mine,
+                     {"model.json", "is a directory"}));
   v.push_back(online("online_model_missing", {}, mine, {"model.json", "cannot open"}));
-  v.push_back(online("online_model_is_a_nefik_model", model("@copy:" + kNefikModel), mine, {"model.json", "mpmplan-online"}));
-  v.push_back(online("online_model_rows_missing", model("@online:centers_pop"), mine, {"model.json", "centers", "rows"}));
-  v.push_back(online("online_model_null_entry", model("@online:centers_null"), mine, {"model.json", "centers[0][0]", "not a number"}));
-  v.push_back(online("online_model_unknown_key", model("@online:extra_key"), mine, {"model.json", "extra", "unknown key"}));
+  v.push_back(
+      online("online_model_is_a_nefik_model", model("@copy:" + kNefikModel), mine, {"model.json", "mpmplan-online"}));
+  v.push_back(
+      online("online_model_rows_missing", model("@online:centers_pop"), mine, {"model.json", "centers", "rows"}));
+  v.push_back(online("online_model_null_entry", model("@online:centers_null"), mine,
+                     {"model.json", "centers[0][0]", "not a number"}));
+  v.push_back(
+      online("online_model_unknown_key", model("@online:extra_key"), mine, {"model.json", "extra", "unknown key"}));
   v.push_back(online("online_model_N_huge", model("@online:N_huge"), mine, {"model.json", "N", "[2, 10000]"}));
   // Named "online model", not the file, before.
-  v.push_back(online("online_model_for_another_robot", model("@online:digest"), mine, {"model.json", "digest", "train one"}));
+  v.push_back(
+      online("online_model_for_another_robot", model("@online:digest"), mine, {"model.json", "digest", "train one"}));
   const std::vector<std::string> shipped = {"--model", kOnlineModel};
-  v.push_back(online("online_from_nan", {}, cat(cat(shipped, {"--from", "nan", "0", "1.3", "0.8", "1.4"}), kTo), {"--from[0]", "finite"}));
-  v.push_back(online("online_to_outside_limits", {}, cat(cat(shipped, kFrom), {"--to", "1", "0.8", "1.1", "1.2", "1.9"}),
+  v.push_back(online("online_from_nan", {}, cat(cat(shipped, {"--from", "nan", "0", "1.3", "0.8", "1.4"}), kTo),
+                     {"--from[0]", "finite"}));
+  v.push_back(online("online_to_outside_limits", {},
+                     cat(cat(shipped, kFrom), {"--to", "1", "0.8", "1.1", "1.2", "1.9"}),
                      {"--to th3", "outside the joint limits"}));
   v.push_back(online("online_rate_zero", {}, cat(cat(shipped, q), {"--rate", "0"}), {"--rate", "sampling rate"}));
   v.push_back(online("online_rate_nan", {}, cat(cat(shipped, q), {"--rate", "nan"}), {"--rate", "sampling rate"}));
   v.push_back(online("online_dense_negative", {}, cat(cat(shipped, q), {"--dense", "-1"}), {"--dense", "0 to 1000"}));
-  v.push_back(online("online_max_time_scale_nan", {}, cat(cat(shipped, q), {"--max-time-scale", "nan"}), {"--max-time-scale", "1 to 1000"}));
-  v.push_back(online("online_out_under_a_file", {{Input::text, "file", "x"}}, cat(cat(shipped, q), {"--out", "{D}/file/out"}),
-                     {"--out", "is not a folder"}));
+  v.push_back(online("online_max_time_scale_nan", {}, cat(cat(shipped, q), {"--max-time-scale", "nan"}),
+                     {"--max-time-scale", "1 to 1000"}));
+  v.push_back(online("online_out_under_a_file", {{Input::text, "file", "x"}},
+                     cat(cat(shipped, q), {"--out", "{D}/file/out"}), {"--out", "is not a folder"}));
   v.push_back(online("online_out_empty", {}, cat(cat(shipped, q), {"--out", ""}), {"--out", "empty string"}));
-  v.push_back(online("online_out_name_too_long", {}, cat(cat(shipped, q), {"--out", "{D}/a/{LONG}"}), {"--out", "too long"}));
-  v.push_back(online("online_singular_start_infeasible", {},
-                     cat(cat(shipped, cat({"--from"}, kSingularArgs)), kTo), {"\"status\":\"infeasible\"", "start", "tau th1"}, 1));
+  v.push_back(
+      online("online_out_name_too_long", {}, cat(cat(shipped, q), {"--out", "{D}/a/{LONG}"}), {"--out", "too long"}));
+  v.push_back(online("online_singular_start_infeasible", {}, cat(cat(shipped, cat({"--from"}, kSingularArgs)), kTo),
+                     {"\"status\":\"infeasible\"", "start", "tau th1"}, 1));
   // mpm nefik
-  auto nefik = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv, std::vector<std::string> expect) {
+  auto nefik = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv,
+                   std::vector<std::string> expect) {
     return Case{std::move(name), std::move(inputs), cat({"nefik"}, argv), 2, std::move(expect)};
   };
   const std::vector<std::string> eval_mine = {"eval", "--model", "{D}/model.json", "--samples", "10", "--json"};
-  v.push_back(nefik("nefik_eval_model_truncated", model("@half:" + kNefikModel), eval_mine, {"model.json", "not valid JSON"}));
-  v.push_back(nefik("nefik_eval_model_is_a_directory", {{Input::folder, "model.json", ""}}, eval_mine, {"model.json", "is a directory"}));
+  v.push_back(
+      nefik("nefik_eval_model_truncated", model("@half:" + kNefikModel), eval_mine, {"model.json", "not valid JSON"}));
+  v.push_back(nefik("nefik_eval_model_is_a_directory", {{Input::folder, "model.json", ""}}, eval_mine,
+                    {"model.json", "is a directory"}));
   v.push_back(nefik("nefik_eval_model_missing", {}, eval_mine, {"model.json", "cannot open"}));
-  v.push_back(nefik("nefik_eval_model_is_an_online_model", model("@copy:" + kOnlineModel), eval_mine, {"model.json", "mpmplan-nefik"}));
-  v.push_back(nefik("nefik_eval_model_for_another_robot", model("@nefik:digest"), eval_mine, {"model.json", "not for this robot"}));
+  v.push_back(nefik("nefik_eval_model_is_an_online_model", model("@copy:" + kOnlineModel), eval_mine,
+                    {"model.json", "mpmplan-nefik"}));
+  v.push_back(nefik("nefik_eval_model_for_another_robot", model("@nefik:digest"), eval_mine,
+                    {"model.json", "not for this robot"}));
   v.push_back(nefik("nefik_ik_model_truncated", model("@half:" + kNefikModel),
-                    {"ik", "--model", "{D}/model.json", "--position", "0", "0", "0.3"}, {"model.json", "not valid JSON"}));
+                    {"ik", "--model", "{D}/model.json", "--position", "0", "0", "0.3"},
+                    {"model.json", "not valid JSON"}));
   const std::vector<std::string> eval = {"eval", "--model", kNefikModel, "--json"};
   v.push_back(nefik("nefik_eval_samples_zero", {}, cat(eval, {"--samples", "0"}), {"--samples", "at least 1"}));
   // -1 was taken as "not given" (10000 samples) before; a billion ran for hours.
@@ -504,15 +640,17 @@ std::vector<Case> learning_cases() {
   // CLI11 wrapped -1 round to 2^64 - 1 before.
   v.push_back(nefik("nefik_eval_seed_negative", {}, cat(eval, {"--samples", "3", "--seed", "-1"}), {"--seed", "-1"}));
   const std::vector<std::string> ik = {"ik", "--model", kNefikModel, "--json"};
-  v.push_back(nefik("nefik_ik_position_nan", {}, cat(ik, {"--position", "nan", "0", "0.3"}), {"--position[0]", "finite"}));
-  v.push_back(nefik("nefik_ik_refine_steps_negative", {}, cat(ik, {"--position", "0", "0", "0.3", "--refine-steps", "-5"}),
-                    {"--refine-steps", "0..10"}));
-  v.push_back(nefik("nefik_ik_refine_steps_too_many", {}, cat(ik, {"--position", "0", "0", "0.3", "--refine-steps", "11"}),
-                    {"--refine-steps", "0..10"}));
+  v.push_back(
+      nefik("nefik_ik_position_nan", {}, cat(ik, {"--position", "nan", "0", "0.3"}), {"--position[0]", "finite"}));
+  v.push_back(nefik("nefik_ik_refine_steps_negative", {},
+                    cat(ik, {"--position", "0", "0", "0.3", "--refine-steps", "-5"}), {"--refine-steps", "0..10"}));
+  v.push_back(nefik("nefik_ik_refine_steps_too_many", {},
+                    cat(ik, {"--position", "0", "0", "0.3", "--refine-steps", "11"}), {"--refine-steps", "0..10"}));
   const std::vector<std::string> train = {"train", "--out", "{D}/model.json", "--json"};
-  v.push_back(nefik("nefik_train_out_under_a_file", {{Input::text, "file", "x"}}, {"train", "--out", "{D}/file/model.json", "--samples", "50"},
-                    {"--out", "folder does not exist"}));
-  v.push_back(nefik("nefik_train_out_is_a_folder", {{Input::folder, "model.json", ""}}, train, {"--out", "is a folder"}));
+  v.push_back(nefik("nefik_train_out_under_a_file", {{Input::text, "file", "x"}},
+                    {"train", "--out", "{D}/file/model.json", "--samples", "50"}, {"--out", "folder does not exist"}));
+  v.push_back(
+      nefik("nefik_train_out_is_a_folder", {{Input::folder, "model.json", ""}}, train, {"--out", "is a folder"}));
   v.push_back(nefik("nefik_train_samples_negative", {}, cat(train, {"--samples", "-3"}), {"--samples", "at least 50"}));
   v.push_back(nefik("nefik_train_samples_huge", {}, cat(train, {"--samples", "1000000000"}), {"--samples", "at most"}));
   v.push_back(nefik("nefik_train_radius_zero", {}, cat(train, {"--radius", "0"}), {"--radius", "(0, 2]"}));
@@ -520,33 +658,46 @@ std::vector<Case> learning_cases() {
   v.push_back(nefik("nefik_train_margin_nan", {}, cat(train, {"--margin", "nan"}), {"--margin", "[0, 0.5]"}));
   v.push_back(nefik("nefik_train_margin_minus_one", {}, cat(train, {"--margin", "-1"}), {"--margin", "[0, 0.5]"}));
   // mpm train (the online model) on a dataset of mpm dataset ({F}/ds.jsonl: 3 records, N = 10).
-  auto tr = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv, std::vector<std::string> expect) {
+  auto tr = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv,
+                std::vector<std::string> expect) {
     return Case{std::move(name), std::move(inputs), cat({"train"}, argv), 2, std::move(expect)};
   };
   auto data = [](const std::string& content) { return std::vector<Input>{{Input::text, "ds.jsonl", content}}; };
   const std::vector<std::string> mine_data = {"--data", "{D}/ds.jsonl", "--out", "{D}/model.json"};
   v.push_back(tr("train_data_truncated", data("@twothirds:{F}/ds.jsonl"), mine_data, {"ds.jsonl", "cut short"}));
   v.push_back(tr("train_data_header_only", data("@lines1:{F}/ds.jsonl"), mine_data, {"ds.jsonl", "0 of 3 records"}));
-  v.push_back(tr("train_data_without_header", data("@drop1:{F}/ds.jsonl"), mine_data, {"ds.jsonl:1", "not a dataset file"}));
+  v.push_back(
+      tr("train_data_without_header", data("@drop1:{F}/ds.jsonl"), mine_data, {"ds.jsonl:1", "not a dataset file"}));
   v.push_back(tr("train_data_empty", data(""), mine_data, {"ds.jsonl", "empty file"}));
   v.push_back(tr("train_data_binary_blob", data(kBlob), mine_data, {"ds.jsonl"}));
-  v.push_back(tr("train_data_is_a_directory", {{Input::folder, "ds.jsonl", ""}}, mine_data, {"ds.jsonl", "is a directory"}));
+  v.push_back(
+      tr("train_data_is_a_directory", {{Input::folder, "ds.jsonl", ""}}, mine_data, {"ds.jsonl", "is a directory"}));
   v.push_back(tr("train_data_missing", {}, mine_data, {"ds.jsonl", "cannot open the dataset file"}));
   // A damaged header's count listed 2^31 expected indices before: 8 GB and two minutes.
-  v.push_back(tr("train_data_header_count_huge", data("@count_huge:{F}/ds.jsonl"), mine_data, {"ds.jsonl", "of 2147483647 records"}));
-  v.push_back(tr("train_data_header_N_negative", data("@N_negative:{F}/ds.jsonl"), mine_data, {"ds.jsonl:1", "N", "at least 2"}));
-  v.push_back(tr("train_too_few_records", {}, {"--data", "{F}/ds.jsonl", "--out", "{D}/model.json"}, {"--data", "need at least 20"}));
+  v.push_back(tr("train_data_header_count_huge", data("@count_huge:{F}/ds.jsonl"), mine_data,
+                 {"ds.jsonl", "of 2147483647 records"}));
+  v.push_back(tr("train_data_header_N_negative", data("@N_negative:{F}/ds.jsonl"), mine_data,
+                 {"ds.jsonl:1", "N", "at least 2"}));
+  v.push_back(tr("train_too_few_records", {}, {"--data", "{F}/ds.jsonl", "--out", "{D}/model.json"},
+                 {"--data", "need at least 20"}));
   const std::vector<std::string> good = {"--data", "{F}/ds.jsonl"};
   v.push_back(tr("train_out_under_a_file", {{Input::text, "file", "x"}}, cat(good, {"--out", "{D}/file/model.json"}),
                  {"--out", "folder does not exist"}));
-  v.push_back(tr("train_out_is_a_folder", {{Input::folder, "model.json", ""}}, cat(good, {"--out", "{D}/model.json"}), {"--out", "is a folder"}));
-  v.push_back(tr("train_radius_nan", {}, cat(good, {"--out", "{D}/model.json", "--radius", "nan"}), {"--radius", "(0, 2]"}));
-  v.push_back(tr("train_method_unknown", {}, cat(good, {"--out", "{D}/model.json", "--method", "sgd"}), {"--method", "sgd"}));
-  v.push_back(tr("train_basis_zero", {}, cat(good, {"--out", "{D}/model.json", "--basis", "0"}), {"--basis", "1 to 20"}));
-  v.push_back(tr("train_epochs_negative", {}, cat(good, {"--out", "{D}/model.json", "--epochs", "-1"}), {"--epochs", "0 to 100000"}));
-  v.push_back(tr("train_test_fraction_nan", {}, cat(good, {"--out", "{D}/model.json", "--test-fraction", "nan"}), {"--test-fraction"}));
+  v.push_back(tr("train_out_is_a_folder", {{Input::folder, "model.json", ""}}, cat(good, {"--out", "{D}/model.json"}),
+                 {"--out", "is a folder"}));
+  v.push_back(
+      tr("train_radius_nan", {}, cat(good, {"--out", "{D}/model.json", "--radius", "nan"}), {"--radius", "(0, 2]"}));
+  v.push_back(
+      tr("train_method_unknown", {}, cat(good, {"--out", "{D}/model.json", "--method", "sgd"}), {"--method", "sgd"}));
+  v.push_back(
+      tr("train_basis_zero", {}, cat(good, {"--out", "{D}/model.json", "--basis", "0"}), {"--basis", "1 to 20"}));
+  v.push_back(tr("train_epochs_negative", {}, cat(good, {"--out", "{D}/model.json", "--epochs", "-1"}),
+                 {"--epochs", "0 to 100000"}));
+  v.push_back(tr("train_test_fraction_nan", {}, cat(good, {"--out", "{D}/model.json", "--test-fraction", "nan"}),
+                 {"--test-fraction"}));
   // mpm dataset
-  auto ds = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv, std::vector<std::string> expect) {
+  auto ds = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv,
+                std::vector<std::string> expect) {
     return Case{std::move(name), std::move(inputs), cat({"dataset"}, argv), 2, std::move(expect)};
   };
   const std::vector<std::string> out = {"--out", "{D}/d.jsonl", "--threads", "1"};
@@ -554,29 +705,33 @@ std::vector<Case> learning_cases() {
   v.push_back(ds("dataset_count_nan", {}, cat({"--count", "nan"}, out), {"--count", "nan"}));
   v.push_back(ds("dataset_count_huge", {}, cat({"--count", "1000000000000"}, out), {"--count", "must lie in"}));
   v.push_back(ds("dataset_N_huge", {}, cat({"--count", "2", "--N", "1000000000"}, out), {"--N", "[2, 2000]"}));
-  v.push_back(ds("dataset_N_above_task_file_bound", {}, cat({"--count", "2", "--N", "5000"}, out), {"--N", "[2, 2000]"}));
-  v.push_back(ds("dataset_time_limit_nan", {}, cat({"--count", "2", "--time-limit", "nan"}, out), {"--time-limit", "nan"}));
-  v.push_back(ds("dataset_time_limit_zero", {}, cat({"--count", "2", "--time-limit", "0"}, out), {"--time-limit", "positive"}));
+  v.push_back(
+      ds("dataset_N_above_task_file_bound", {}, cat({"--count", "2", "--N", "5000"}, out), {"--N", "[2, 2000]"}));
+  v.push_back(
+      ds("dataset_time_limit_nan", {}, cat({"--count", "2", "--time-limit", "nan"}, out), {"--time-limit", "nan"}));
+  v.push_back(
+      ds("dataset_time_limit_zero", {}, cat({"--count", "2", "--time-limit", "0"}, out), {"--time-limit", "positive"}));
   v.push_back(ds("dataset_shard_out_of_range", {}, cat({"--count", "2", "--shard", "2/2"}, out), {"--shard", "2/2"}));
   v.push_back(ds("dataset_weights_nan", {}, cat({"--count", "2", "--weights", "nan,1"}, out), {"--weights", "finite"}));
   v.push_back(ds("dataset_seed_negative", {}, cat({"--count", "2", "--seed", "-1"}, out), {"--seed", "-1"}));
   v.push_back(ds("dataset_out_missing", {}, {"--count", "2"}, {"--out", "required"}));
-  v.push_back(ds("dataset_out_under_a_file", {{Input::text, "file", "x"}}, {"--count", "2", "--out", "{D}/file/d.jsonl"},
-                 {"--out", "does not exist"}));
-  v.push_back(ds("dataset_out_is_a_folder", {{Input::folder, "d.jsonl", ""}}, {"--count", "2", "--out", "{D}/d.jsonl"}, {"--out", "is a folder"}));
+  v.push_back(ds("dataset_out_under_a_file", {{Input::text, "file", "x"}},
+                 {"--count", "2", "--out", "{D}/file/d.jsonl"}, {"--out", "does not exist"}));
+  v.push_back(ds("dataset_out_is_a_folder", {{Input::folder, "d.jsonl", ""}}, {"--count", "2", "--out", "{D}/d.jsonl"},
+                 {"--out", "is a folder"}));
   v.push_back(ds("dataset_out_in_proc", {}, {"--count", "1", "--N", "10", "--out", "/proc/mpm-bad-input-test.jsonl"},
                  {"/proc/mpm-bad-input-test.jsonl", "cannot create"}));
   v.back().absent = {"/proc/mpm-bad-input-test.jsonl", "/proc/mpm-bad-input-test.jsonl.partial"};
   // The robot is read before FILE.partial is made: a bad one leaves no .partial.
-  v.push_back(ds("dataset_robot_binary_blob", {{Input::text, "robot.yaml", kBlob}}, cat({"--count", "2", "--robot", "{D}/robot.yaml"}, out),
-                 {"robot.yaml", "malformed YAML"}));
+  v.push_back(ds("dataset_robot_binary_blob", {{Input::text, "robot.yaml", kBlob}},
+                 cat({"--count", "2", "--robot", "{D}/robot.yaml"}, out), {"robot.yaml", "malformed YAML"}));
   // A .partial of another run is not touched.
-  v.push_back(ds("dataset_partial_is_garbage", {{Input::text, "d.jsonl.partial", "garbage\n"}}, cat({"--count", "2", "--N", "10"}, out),
-                 {"d.jsonl.partial", "not a dataset header"}));
-  v.push_back(ds("dataset_merge_truncated", data("@twothirds:{F}/ds.jsonl"), {"merge", "--out", "{D}/m.jsonl", "{D}/ds.jsonl"},
-                 {"ds.jsonl", "cut short"}));
-  v.push_back(ds("dataset_merge_same_shard_twice", {}, {"merge", "--out", "{D}/m.jsonl", "{F}/ds.jsonl", "{F}/ds.jsonl"},
-                 {"ds.jsonl", "given twice"}));
+  v.push_back(ds("dataset_partial_is_garbage", {{Input::text, "d.jsonl.partial", "garbage\n"}},
+                 cat({"--count", "2", "--N", "10"}, out), {"d.jsonl.partial", "not a dataset header"}));
+  v.push_back(ds("dataset_merge_truncated", data("@twothirds:{F}/ds.jsonl"),
+                 {"merge", "--out", "{D}/m.jsonl", "{D}/ds.jsonl"}, {"ds.jsonl", "cut short"}));
+  v.push_back(ds("dataset_merge_same_shard_twice", {},
+                 {"merge", "--out", "{D}/m.jsonl", "{F}/ds.jsonl", "{F}/ds.jsonl"}, {"ds.jsonl", "given twice"}));
   return v;
 }
 
@@ -631,12 +786,14 @@ fs::path fixtures() {
 
 std::string expand(std::string s, const fs::path& dir) {
   // The fixtures are made only for the rows that use them.
-  const std::pair<std::string, std::string> subs[] = {{"{D}", dir.string()},
-                                                      {"{F}", s.find("{F}") != std::string::npos ? fixtures().string() : ""},
-                                                      {"{SRC}", MPM_SOURCE_DIR},
-                                                      {"{LONG}", std::string(300, 'x')}};
+  const std::pair<std::string, std::string> subs[] = {
+      {"{D}", dir.string()},
+      {"{F}", s.find("{F}") != std::string::npos ? fixtures().string() : ""},
+      {"{SRC}", MPM_SOURCE_DIR},
+      {"{LONG}", std::string(300, 'x')}};
   for (const auto& [from, to] : subs)
-    for (size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size())) s.replace(at, from.size(), to);
+    for (size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+      s.replace(at, from.size(), to);
   return s;
 }
 
@@ -647,8 +804,10 @@ std::string content_of(const std::string& spec, const fs::path& dir) {
   const std::string op = spec.substr(1, colon - 1), arg = expand(spec.substr(colon + 1), dir);
   if (op == "knot_q_string" || op == "knot_q_null") {
     json j = json::parse(slurp(fixtures() / "plan/trajectory.json"));
-    if (op == "knot_q_string") j["knots"][3]["q"] = "abc";
-    else j["knots"][3]["q"][2] = nullptr;
+    if (op == "knot_q_string")
+      j["knots"][3]["q"] = "abc";
+    else
+      j["knots"][3]["q"][2] = nullptr;
     return j.dump();
   }
   if (op == "online") {
@@ -685,8 +844,10 @@ std::string content_of(const std::string& spec, const fs::path& dir) {
   if (op == "drop1") return join(std::vector<std::string>(lines.begin() + 1, lines.end()));
   if (op == "count_huge" || op == "N_negative") {
     json h = json::parse(lines.at(0));
-    if (op == "count_huge") h["options"]["count"] = 2147483647;
-    else h["options"]["N"] = -5;
+    if (op == "count_huge")
+      h["options"]["count"] = 2147483647;
+    else
+      h["options"]["N"] = -5;
     lines[0] = h.dump();
     return join(lines);
   }
@@ -699,7 +860,8 @@ std::string content_of(const std::string& spec, const fs::path& dir) {
 std::map<std::string, std::string> snapshot(const fs::path& root) {
   std::map<std::string, std::string> s;
   std::error_code ec;
-  for (auto it = fs::recursive_directory_iterator(root, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+  for (auto it = fs::recursive_directory_iterator(root, ec); !ec && it != fs::recursive_directory_iterator();
+       it.increment(ec)) {
     const fs::path rel = fs::relative(it->path(), root);
     const fs::file_status st = it->symlink_status();
     if (fs::is_regular_file(st))
@@ -716,8 +878,10 @@ std::string diff(const std::map<std::string, std::string>& before, const std::ma
   std::string d;
   for (const auto& [p, v] : after) {
     auto it = before.find(p);
-    if (it == before.end()) d += "  new: " + p + (p.find(".tmp") != std::string::npos ? " (a temp file)" : "") + "\n";
-    else if (it->second != v) d += "  changed: " + p + "\n";
+    if (it == before.end())
+      d += "  new: " + p + (p.find(".tmp") != std::string::npos ? " (a temp file)" : "") + "\n";
+    else if (it->second != v)
+      d += "  changed: " + p + "\n";
   }
   for (const auto& [p, v] : before)
     if (!after.count(p)) d += "  removed: " + p + "\n";
@@ -775,7 +939,8 @@ TEST_P(BadInput, ExitCodeMessageAndNoFiles) {
     }
     where = j.dump();
   }
-  for (const std::string& s : c.expect) EXPECT_NE(where.find(expand(s, dir)), std::string::npos) << "lacks '" << s << "'\n" << d;
+  for (const std::string& s : c.expect)
+    EXPECT_NE(where.find(expand(s, dir)), std::string::npos) << "lacks '" << s << "'\n" << d;
   for (const std::string& s : c.not_in) EXPECT_EQ(where.find(s), std::string::npos) << "has '" << s << "'\n" << d;
 
   const auto after = snapshot(dir);
@@ -793,7 +958,8 @@ TEST(BadInputTable, IsSound) {
   std::set<std::string> names;
   for (const Case& c : cases) {
     EXPECT_TRUE(names.insert(c.name).second) << "duplicate name " << c.name;
-    for (const Input& in : c.inputs) EXPECT_EQ(in.content.find(kBrokenMutation), std::string::npos) << c.name << ": " << in.content;
+    for (const Input& in : c.inputs)
+      EXPECT_EQ(in.content.find(kBrokenMutation), std::string::npos) << c.name << ": " << in.content;
   }
   EXPECT_GE(cases.size(), 80u);
 }

@@ -28,14 +28,12 @@
 
 #include "mpm/model/model.hpp"
 
-
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 using namespace mpm_test;
-
 
 std::vector<std::string> joints_args(const Eigen::Matrix<double, 5, 1>& q) {
   return {"--joints", num(q[0]), num(q[1]), num(q[2]), num(q[3]), num(q[4])};
@@ -49,8 +47,7 @@ std::vector<std::string> concat(std::vector<std::string> a, const std::vector<st
 // ---- independent reference ------------------------------------------------------------------------
 
 // SPEC.md §1 numbers.
-constexpr double kA = 0.2, kB = 0.2, kE = 0.16, kU = 0.12, kD = 0.4, kH = 0.2, kR = 0.08,
-                 kLb = 0.1;
+constexpr double kA = 0.2, kB = 0.2, kE = 0.16, kU = 0.12, kD = 0.4, kH = 0.2, kR = 0.08, kLb = 0.1;
 // ERRATA.md: platform position in frame B at th = (1.3, 0.8, 1.4).
 const Eigen::Vector3d kStartPlatform(-0.1176100603272921, 0.013369270243835036, 0.3332355759827128);
 const Eigen::Vector3d kStartTheta(1.3, 0.8, 1.4);
@@ -69,8 +66,8 @@ void loop_closure_jacobians(const Eigen::Vector3d& p, const Eigen::Vector3d& th,
   for (int i = 0; i < 3; ++i) {
     const double phi = (i + 1) * std::numbers::pi / 2;
     const Eigen::Vector3d ui(std::cos(phi), std::sin(phi), 0);
-    const Eigen::Vector3d bi = kB * Eigen::Vector3d(std::cos(th[i]) * ui.x(), std::cos(th[i]) * ui.y(),
-                                                    std::sin(th[i]));
+    const Eigen::Vector3d bi =
+        kB * Eigen::Vector3d(std::cos(th[i]) * ui.x(), std::cos(th[i]) * ui.y(), std::sin(th[i]));
     const Eigen::Vector3d w = p + kU * ui - kE * ui - bi;
     A.row(i) = w.transpose();
     const Eigen::Vector3d dbi =
@@ -116,9 +113,9 @@ TEST(Cli, ModelJsonHasLimitsGeometryAndMasses) {
   }
   ASSERT_TRUE(j.contains("geometry"));
   const json& g = j["geometry"];
-  const std::vector<std::pair<const char*, double>> geometry{
-      {"a", 0.2}, {"b", 0.2}, {"e", 0.16}, {"u", 0.12}, {"d", 0.4},
-      {"h", 0.2}, {"r", 0.08}, {"l_a", 0.2}, {"l_b", 0.1}};
+  const std::vector<std::pair<const char*, double>> geometry{{"a", 0.2},  {"b", 0.2},   {"e", 0.16},
+                                                             {"u", 0.12}, {"d", 0.4},   {"h", 0.2},
+                                                             {"r", 0.08}, {"l_a", 0.2}, {"l_b", 0.1}};
   for (auto [k, v] : geometry) {
     ASSERT_TRUE(g.contains(k)) << k;
     EXPECT_DOUBLE_EQ(g[k].get<double>(), v) << k;
@@ -126,8 +123,7 @@ TEST(Cli, ModelJsonHasLimitsGeometryAndMasses) {
   // Masses (under "masses" and/or "inertia").
   ASSERT_TRUE(j.contains("masses") || j.contains("inertia")) << j.dump();
   const json& m = j.contains("masses") ? j["masses"] : j["inertia"];
-  const std::vector<std::pair<const char*, double>> masses{
-      {"m_a", 0.2}, {"m_b", 0.5}, {"m_p", 0.8}, {"m_c", 7.5}};
+  const std::vector<std::pair<const char*, double>> masses{{"m_a", 0.2}, {"m_b", 0.5}, {"m_p", 0.8}, {"m_c", 7.5}};
   for (auto [k, v] : masses) {
     ASSERT_TRUE(m.contains(k)) << k;
     EXPECT_DOUBLE_EQ(m[k].get<double>(), v) << k;
@@ -141,8 +137,7 @@ TEST(Cli, RobotFileOptionGivesTheSameModelAsTheDefault) {
   EXPECT_EQ(def, shipped);
   // fk with the shipped file: same numbers.
   EXPECT_EQ(run_json(concat({"fk", "--json"}, kStartJoints)),
-            run_json(concat({"fk", "--json", "--robot",
-                             std::string(MPM_SOURCE_DIR) + "/examples/robots/thesis.yaml"},
+            run_json(concat({"fk", "--json", "--robot", std::string(MPM_SOURCE_DIR) + "/examples/robots/thesis.yaml"},
                             kStartJoints)));
 }
 
@@ -181,19 +176,17 @@ TEST(Cli, BadRobotFilesAreRejected) {
     const fs::path f = fresh_path("robot-nan") += ".yaml";
     std::ofstream(f) << text;
     expect_failure({"model", "--robot", f.string(), "--json"}, {"inertia.m_c", "finite"});
-    expect_failure({"ik", "--robot", f.string(), "--platform", "0", "0", "0.3", "--json"},
-                   {"inertia.m_c"});
+    expect_failure({"ik", "--robot", f.string(), "--platform", "0", "0", "0.3", "--json"}, {"inertia.m_c"});
   }
-  expect_failure({"model", "--robot", "/nonexistent/mpm-robot.yaml", "--json"},
-                 {"/nonexistent/mpm-robot.yaml"});
+  expect_failure({"model", "--robot", "/nonexistent/mpm-robot.yaml", "--json"}, {"/nonexistent/mpm-robot.yaml"});
 }
 
 // ---- fk -----------------------------------------------------------------------------------------
 
 TEST(Cli, FkAtTheStartConfigurationMatchesTheReference) {
   const json j = run_json(concat({"fk", "--json"}, kStartJoints));
-  for (const char* k : {"platform", "pose", "jacobian", "jacobian_parallel", "det_a", "det_b",
-                        "singularity", "condition_number", "manipulability"})
+  for (const char* k : {"platform", "pose", "jacobian", "jacobian_parallel", "det_a", "det_b", "singularity",
+                        "condition_number", "manipulability"})
     ASSERT_TRUE(j.contains(k)) << "missing " << k << " in " << j.dump();
   const Eigen::Vector3d p = vec3(j["platform"]);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(p[i], kStartPlatform[i], 1e-12) << i;
@@ -266,8 +259,7 @@ TEST(Cli, FkWithABaseComposesTheWorldPose) {
 
 TEST(Cli, WheelAnglesDoNotMoveTheEndEffector) {
   const json a = run_json(concat({"fk", "--base", "1", "2", "0.5", "--json"}, kStartJoints));
-  const json b = run_json({"fk", "--base", "1", "2", "0.5", "--joints", "3.5", "-7.25", "1.3", "0.8",
-                           "1.4", "--json"});
+  const json b = run_json({"fk", "--base", "1", "2", "0.5", "--joints", "3.5", "-7.25", "1.3", "0.8", "1.4", "--json"});
   const Eigen::Vector4d pa = vec4(a["pose"]), pb = vec4(b["pose"]);
   EXPECT_LT((pa - pb).cwiseAbs().maxCoeff(), 1e-15) << pa.transpose() << " vs " << pb.transpose();
   EXPECT_LT((vec3(a["platform"]) - vec3(b["platform"])).cwiseAbs().maxCoeff(), 1e-15);
@@ -297,8 +289,8 @@ TEST(Cli, FkJacobianMatchesFiniteDifferencesOfFk) {
 // ---- ik -----------------------------------------------------------------------------------------
 
 TEST(Cli, IkOfTheReferencePlatformReturnsTheStartAngles) {
-  const CliRun r = run_mpm({"ik", "--platform", num(kStartPlatform.x()), num(kStartPlatform.y()),
-                         num(kStartPlatform.z()), "--json"});
+  const CliRun r = run_mpm(
+      {"ik", "--platform", num(kStartPlatform.x()), num(kStartPlatform.y()), num(kStartPlatform.z()), "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["reachable"], true);
@@ -320,17 +312,16 @@ TEST(Cli, IkOfAnUnreachablePointSaysSo) {
 }
 
 TEST(Cli, IkFromAWorldPointIsConsistentWithFk) {
-  const std::vector<std::vector<std::string>> bases = {
-      {"0", "0", "0"}, {"1", "2", "0.5"}, {"-3.5", "0.25", "-2.8"}};
+  const std::vector<std::vector<std::string>> bases = {{"0", "0", "0"}, {"1", "2", "0.5"}, {"-3.5", "0.25", "-2.8"}};
   const std::vector<Eigen::Vector3d> thetas = {kStartTheta, {1.1, 1.2, 1.1}, {0.9, 1.1, 1.3}};
   for (const auto& b : bases) {
     for (const auto& th : thetas) {
       SCOPED_TRACE("base " + b[0] + " " + b[1] + " " + b[2]);
-      const json fk = run_json({"fk", "--base", b[0], b[1], b[2], "--joints", "0.4", "-1",
-                                num(th[0]), num(th[1]), num(th[2]), "--json"});
+      const json fk = run_json(
+          {"fk", "--base", b[0], b[1], b[2], "--joints", "0.4", "-1", num(th[0]), num(th[1]), num(th[2]), "--json"});
       const Eigen::Vector4d pose = vec4(fk["pose"]);
-      const json ik = run_json({"ik", "--pose", num(pose[0]), num(pose[1]), num(pose[2]), "--base",
-                                b[0], b[1], b[2], "--json"});
+      const json ik =
+          run_json({"ik", "--pose", num(pose[0]), num(pose[1]), num(pose[2]), "--base", b[0], b[1], b[2], "--json"});
       ASSERT_EQ(ik["reachable"], true) << ik.dump();
       const Eigen::Vector3d back = vec3(ik["delta"]);
       for (int i = 0; i < 3; ++i) EXPECT_NEAR(back[i], th[i], 1e-9) << i;
@@ -338,14 +329,12 @@ TEST(Cli, IkFromAWorldPointIsConsistentWithFk) {
   }
   // The reference start point in the world at base (1, 2, 0.5), computed independently.
   const Eigen::Vector3d w = world_point(kStartPlatform, 1, 2, 0.5);
-  const json ik = run_json({"ik", "--pose", num(w.x()), num(w.y()), num(w.z()), "--base", "1", "2",
-                            "0.5", "--json"});
+  const json ik = run_json({"ik", "--pose", num(w.x()), num(w.y()), num(w.z()), "--base", "1", "2", "0.5", "--json"});
   ASSERT_EQ(ik["reachable"], true) << ik.dump();
   const Eigen::Vector3d th = vec3(ik["delta"]);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(th[i], kStartTheta[i], 1e-10) << i;
   // The same world point seen from a base 1 m away is out of reach: exit 0, reachable false.
-  const CliRun far = run_mpm({"ik", "--pose", num(w.x()), num(w.y()), num(w.z()), "--base", "2", "2",
-                           "0.5", "--json"});
+  const CliRun far = run_mpm({"ik", "--pose", num(w.x()), num(w.y()), num(w.z()), "--base", "2", "2", "0.5", "--json"});
   EXPECT_EQ(far.exit_code, 0) << far.err;
   const json jf = json::parse(far.out);
   EXPECT_EQ(jf["reachable"], false);
@@ -383,14 +372,14 @@ TEST(Cli, WorkspaceJsonHasPoints) {
 // ---- bad arguments ----------------------------------------------------------------------------
 
 TEST(Cli, BadArgumentsAreRejected) {
-  expect_failure({"fk", "--joints", "1", "2", "3", "--json"}, {"--joints"});           // count
+  expect_failure({"fk", "--joints", "1", "2", "3", "--json"}, {"--joints"});  // count
   expect_failure({"fk", "--joints", "0", "0", "1.3", "0.8", "1.4", "1", "--json"}, {"--joints"});
-  expect_failure({"fk", "--joints", "a", "b", "c", "d", "e", "--json"}, {"--joints"});  // not numbers
+  expect_failure({"fk", "--joints", "a", "b", "c", "d", "e", "--json"}, {"--joints"});    // not numbers
   expect_failure({"fk", "--joints", "0", "0", "nan", "1", "1", "--json"}, {"--joints"});  // NaN
   expect_failure({"fk", "--joints", "0", "0", "1", "inf", "1", "--json"}, {"--joints"});  // inf
-  expect_failure({"fk", "--joints", "0", "0", "3", "1", "1", "--json"}, {"--joints"});  // range
-  expect_failure({"fk", "--joints", "11", "0", "1", "1", "1", "--json"}, {"--joints"});  // wheel range
-  expect_failure({"fk", "--json"}, {"--joints"});                                       // missing
+  expect_failure({"fk", "--joints", "0", "0", "3", "1", "1", "--json"}, {"--joints"});    // range
+  expect_failure({"fk", "--joints", "11", "0", "1", "1", "1", "--json"}, {"--joints"});   // wheel range
+  expect_failure({"fk", "--json"}, {"--joints"});                                         // missing
   expect_failure(concat({"fk", "--base", "0", "0", "--json"}, kStartJoints), {"--base"});
   expect_failure(concat({"fk", "--base", "0", "nan", "0", "--json"}, kStartJoints), {"--base"});
   expect_failure(concat({"fk", "--bogus", "--json"}, kStartJoints), {"--bogus"});
@@ -398,10 +387,10 @@ TEST(Cli, BadArgumentsAreRejected) {
   expect_failure({"ik", "--platform", "0", "x", "0.3", "--json"}, {"--platform"});
   expect_failure({"ik", "--platform", "0", "nan", "0.3", "--json"}, {"--platform"});
   expect_failure({"ik", "--pose", "0", "0", "inf", "--json"}, {"--pose"});
-  expect_failure({"ik", "--json"}, {"--platform", "--pose"});                          // missing
+  expect_failure({"ik", "--json"}, {"--platform", "--pose"});  // missing
   expect_failure({"workspace", "--resolution", "x", "--json"}, {"--resolution"});
   expect_failure({"workspace", "--resolution", "1", "--json"}, {"resolution"});
-  expect_failure({"frobnicate", "--json"}, {"frobnicate"});                           // subcommand
+  expect_failure({"frobnicate", "--json"}, {"frobnicate"});  // subcommand
   expect_failure({}, {"subcommand"});
 }
 

@@ -28,7 +28,6 @@
 #include <string>
 #include <vector>
 
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -36,12 +35,10 @@ using nlohmann::json;
 
 using namespace mpm_test;
 
-
 std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
   return a;
 }
-
 
 using Vec5 = Eigen::Matrix<double, 5, 1>;
 using Mat5 = Eigen::Matrix<double, 5, 5>;
@@ -66,8 +63,8 @@ const std::vector<std::string> kStartJoints = {"--joints", "0", "0", "1.3", "0.8
 // ---- profile ----------------------------------------------------------------------------------
 
 TEST(CliProfile, ThesisCaseMatchesErrata) {
-  const json j = run_json({"profile", "--from", "0", "0", "1.3", "0.8", "1.4", "--to", "1", "0.8", "1.1",
-                           "1.2", "1.1", "--json"});
+  const json j =
+      run_json({"profile", "--from", "0", "0", "1.3", "0.8", "1.4", "--to", "1", "0.8", "1.1", "1.2", "1.1", "--json"});
   ASSERT_TRUE(j.contains("duration") && j["duration"].is_number()) << j.dump().substr(0, 500);
   const double T = j["duration"].get<double>();
   EXPECT_NEAR(T, 1.1209982432796, 1e-9);
@@ -123,8 +120,8 @@ TEST(CliProfile, ThesisCaseMatchesErrata) {
 
 // A sample's torque equals what `mpm dynamics` says at the same state (two subcommands, one model).
 TEST(CliProfile, SampleTorqueEqualsDynamicsAtTheSameState) {
-  const json j = run_json(concat(concat(concat({"profile"}, five("--from", kStart)), five("--to", kGoal)),
-                                 {"--samples", "9", "--json"}));
+  const json j = run_json(
+      concat(concat(concat({"profile"}, five("--from", kStart)), five("--to", kGoal)), {"--samples", "9", "--json"}));
   ASSERT_TRUE(j.contains("samples"));
   ASSERT_EQ(j["samples"].size(), 9u);
   for (int k : {2, 5}) {
@@ -189,7 +186,8 @@ TEST(CliDynamics, EquationOfMotionAndQuadraticCoriolis) {
   EXPECT_LE((vec5(j2["gravity"]) - g).norm(), 1e-15);
   EXPECT_LE((mat(j2["mass_matrix"], 5, 5) - M).norm(), 1e-15);
   // Reversing qd leaves c unchanged (quadratic form); qdd = 0 leaves tau = c + g.
-  const json j3 = run_json(concat(concat({"dynamics"}, five("--joints", q)), concat(five("--qd", Vec5(-qd)), {"--json"})));
+  const json j3 =
+      run_json(concat(concat({"dynamics"}, five("--joints", q)), concat(five("--qd", Vec5(-qd)), {"--json"})));
   EXPECT_LE((vec5(j3["coriolis"]) - c).norm(), 1e-12 * c.norm());
   EXPECT_LE((vec5(j3["tau"]) - c - g).norm(), 1e-12 * (c + g).norm());
   // Kinetic energy 1/2 qd^T M qd.
@@ -234,8 +232,8 @@ void check_simulation(const std::string& scenario) {
     const auto p = vec(S[k]["pose"]), pd = vec(S[k]["pose_desired"]);
     ASSERT_EQ(p.size(), 4u);
     ASSERT_EQ(pd.size(), 4u);
-    const double e = std::sqrt((pd[0] - p[0]) * (pd[0] - p[0]) + (pd[1] - p[1]) * (pd[1] - p[1]) +
-                               (pd[2] - p[2]) * (pd[2] - p[2]));
+    const double e =
+        std::sqrt((pd[0] - p[0]) * (pd[0] - p[0]) + (pd[1] - p[1]) * (pd[1] - p[1]) + (pd[2] - p[2]) * (pd[2] - p[2]));
     EXPECT_NEAR(S[k]["position_error"].get<double>(), e, 1e-12);
   }
   // The base moves (nonholonomic base drives the locus).
@@ -256,12 +254,12 @@ TEST(CliDynamicsBadInput, NamesTheArgument) {
   expect_failure({"dynamics", "--joints", "0", "0", "1.3", "0.8", "1.4", "--qdd", "1", "inf", "3", "4", "5", "--json"},
                  {"--qdd"});
   expect_failure({"dynamics", "--joints", "0", "0", "1.3", "0.8", "3.0", "--json"}, {"--joints", "th3"});
-  expect_failure({"profile", "--from", "0", "0", "1.9", "0.8", "1.4", "--to", "1", "0.8", "1.1", "1.2", "1.1",
-                  "--json"},
-                 {"--from", "th1"});
-  expect_failure({"profile", "--from", "0", "0", "1.3", "0.8", "1.4", "--to", "1", "0.8", "1.1", "1.2", "nan",
-                  "--json"},
-                 {"--to"});
+  expect_failure(
+      {"profile", "--from", "0", "0", "1.9", "0.8", "1.4", "--to", "1", "0.8", "1.1", "1.2", "1.1", "--json"},
+      {"--from", "th1"});
+  expect_failure(
+      {"profile", "--from", "0", "0", "1.3", "0.8", "1.4", "--to", "1", "0.8", "1.1", "1.2", "nan", "--json"},
+      {"--to"});
   expect_failure({"simulate", "--scenario", "circle", "--json"}, {"--scenario", "circle"});
   expect_failure({"simulate", "--duration", "-1", "--json"}, {"duration"});
   expect_failure({"simulate", "--dt", "0", "--json"}, {"dt"});

@@ -96,10 +96,10 @@ void check_contract_fields(const json& j, int N) {
   for (const char* k : {"total", "time", "energy", "kinetic", "singularity"})
     ASSERT_TRUE(j["objective"].contains(k) && j["objective"][k].is_number()) << "objective." << k;
   const json& o = j["objective"];
-  EXPECT_TRUE(near(o["total"].get<double>(),
-                   o["time"].get<double>() + o["energy"].get<double>() + o["kinetic"].get<double>() +
-                       o["singularity"].get<double>(),
-                   1e-6, 1e-9))
+  EXPECT_TRUE(near(
+      o["total"].get<double>(),
+      o["time"].get<double>() + o["energy"].get<double>() + o["kinetic"].get<double>() + o["singularity"].get<double>(),
+      1e-6, 1e-9))
       << o.dump();
   for (const char* k : {"outer", "inner"}) {
     ASSERT_TRUE(j["iterations"].contains(k) && j["iterations"][k].is_number_integer()) << "iterations." << k;
@@ -189,9 +189,8 @@ void check_base(const json& j, const json& geometry) {
 void check_limits(const json& j, const json& L) {
   const json& K = j["knots"];
   const int N = static_cast<int>(K.size()) - 1;
-  const Vec5 qmin = vec5(L["q_min"]), qmax = vec5(L["q_max"]), qdmax = vec5(L["qd_max"]),
-             qddmax = vec5(L["qdd_max"]), qdddmax = vec5(L["qddd_max"]), tmin = vec5(L["tau_min"]),
-             tmax = vec5(L["tau_max"]);
+  const Vec5 qmin = vec5(L["q_min"]), qmax = vec5(L["q_max"]), qdmax = vec5(L["qd_max"]), qddmax = vec5(L["qdd_max"]),
+             qdddmax = vec5(L["qddd_max"]), tmin = vec5(L["tau_min"]), tmax = vec5(L["tau_max"]);
   auto slack = [](double bound) { return 1e-6 + 1e-5 * std::abs(bound); };
   for (int k = 0; k <= N; ++k) {
     const Vec5 q = vec5(K[k]["q"]), qd = vec5(K[k]["qd"]), qdd = vec5(K[k]["qdd"]), tau = vec5(K[k]["tau"]);

@@ -64,8 +64,7 @@ TEST(TaskSpaceDynamics, ForwardDynamicsSatisfiesTaskSpaceEquation) {
   double worst = 0, worst_jdot = 0, worst_inv = 0;
   for (int c = 0; c < 200 && checked < 60; ++c) {
     Vector5 q, qd, tau;
-    q << rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(0.8, 1.5), rng.uniform(0.8, 1.5),
-        rng.uniform(0.8, 1.5);
+    q << rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(0.8, 1.5), rng.uniform(0.8, 1.5), rng.uniform(0.8, 1.5);
     qd = rng.uniformN<5>(-1.5, 1.5);
     tau = rng.uniformN<5>(-3, 3);
     const mpm::BasePose base{rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-3, 3)};
@@ -85,8 +84,7 @@ TEST(TaskSpaceDynamics, ForwardDynamicsSatisfiesTaskSpaceEquation) {
     EXPECT_LE((ts.JE - JE).norm(), 1e-14 * JE.norm());
     EXPECT_LE((kin.J * kin.null_space).norm(), 1e-12 * kin.J.norm());
     EXPECT_NEAR(kin.null_space.norm(), 1.0, 1e-14);
-    const Eigen::Matrix<double, 5, 4> Jpinv =
-        kin.J.transpose() * (kin.J * kin.J.transpose()).inverse();
+    const Eigen::Matrix<double, 5, 4> Jpinv = kin.J.transpose() * (kin.J * kin.J.transpose()).inverse();
     EXPECT_LE((ts.JE_inv.leftCols<4>() - Jpinv).norm(), 1e-10 * Jpinv.norm());
     EXPECT_LE((ts.JE_inv.col(4) - kin.null_space).norm(), 1e-14);
     const double inv_err = (ts.JE * ts.JE_inv - Matrix5::Identity()).norm();
@@ -112,8 +110,7 @@ TEST(TaskSpaceDynamics, ForwardDynamicsSatisfiesTaskSpaceEquation) {
     const Matrix4x5 Jdot = mpm::jacobian_time_derivative(kin, qd, phidot);
     const double h = 1e-4;
     const Vector5 n0 = kin.null_space;
-    const Vector5 ndot =
-        mpm_test::central_diff([&](double t) -> Vector5 { return kin_at(base, q, qd, t, n0).n; }, h);
+    const Vector5 ndot = mpm_test::central_diff([&](double t) -> Vector5 { return kin_at(base, q, qd, t, n0).n; }, h);
     const Matrix4x5 Jdot_fd =
         mpm_test::central_diff([&](double t) -> Matrix4x5 { return kin_at(base, q, qd, t, n0).J; }, h);
     const double jd_err = (Jdot - Jdot_fd).norm() / std::max(1.0, Jdot.norm());
@@ -148,8 +145,7 @@ TEST(TaskSpaceControl, ClosedLoopTaskAccelerationIsTheCommand) {
   int checked = 0;
   for (int c = 0; c < 100 && checked < 30; ++c) {
     Vector5 q, qd;
-    q << rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(0.9, 1.4), rng.uniform(0.9, 1.4),
-        rng.uniform(0.9, 1.4);
+    q << rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(0.9, 1.4), rng.uniform(0.9, 1.4), rng.uniform(0.9, 1.4);
     qd = rng.uniformN<5>(-1, 1);
     const mpm::BasePose base{rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-3, 3)};
     mpm::Data kin(m);
@@ -213,9 +209,7 @@ mpm::SimulationOptions hold_options(double rate) {
 }
 
 // e(t) = (e0 + (edot0 + 5 e0) t) e^{-5t}: the solution of edd + 10 edot + 25 e = 0.
-double critically_damped(double e0, double edot0, double t) {
-  return (e0 + (edot0 + 5 * e0) * t) * std::exp(-5 * t);
-}
+double critically_damped(double e0, double edot0, double t) { return (e0 + (edot0 + 5 * e0) * t) * std::exp(-5 * t); }
 
 void check_error_dynamics(const mpm::SimulationResult& r, const mpm::SimulationOptions& o, const char* name) {
   ASSERT_FALSE(r.samples.empty());
@@ -240,8 +234,7 @@ void check_error_dynamics(const mpm::SimulationResult& r, const mpm::SimulationO
     EXPECT_NEAR(s.position_error, e.norm(), 1e-15);
     if (std::abs(s.t - 1.0) < 1e-9 || std::abs(s.t - 2.0) < 1e-9) {
       worst_12 = std::max({worst_12, dev, dev_h});
-      EXPECT_LT(dev, 1e-6) << name << " t = " << s.t << ": e = " << e.transpose()
-                           << ", analytic " << ref.transpose();
+      EXPECT_LT(dev, 1e-6) << name << " t = " << s.t << ": e = " << e.transpose() << ", analytic " << ref.transpose();
       EXPECT_LT(dev_h, 1e-6) << name << " heading at t = " << s.t;
     }
   }
@@ -297,7 +290,9 @@ void check_final(const mpm::SimulationResult& r, const mpm::SimulationOptions& o
 }
 
 TEST(Simulation, LineConvergesAfterTenSeconds) { check_final(line(), options(mpm::Scenario::line), "line"); }
-TEST(Simulation, ParabolaConvergesAfterTenSeconds) { check_final(parabola(), options(mpm::Scenario::parabola), "parabola"); }
+TEST(Simulation, ParabolaConvergesAfterTenSeconds) {
+  check_final(parabola(), options(mpm::Scenario::parabola), "parabola");
+}
 
 // The base pose is integrated from the wheel rates: it must move, and only along its heading.
 // Velocities by the five-point central difference of the recorded base poses (1 ms apart).
@@ -383,8 +378,8 @@ TEST(Simulation, ConditionNumberExperimentSelfMotion) {
     double travel = 0, turn = 0;
     for (size_t k = 1; k < r.samples.size(); ++k) {
       if (r.samples[k - 1].t < 5.0) continue;
-      travel += std::hypot(r.samples[k].base.x - r.samples[k - 1].base.x,
-                           r.samples[k].base.y - r.samples[k - 1].base.y);
+      travel +=
+          std::hypot(r.samples[k].base.x - r.samples[k - 1].base.x, r.samples[k].base.y - r.samples[k - 1].base.y);
       turn += std::abs(r.samples[k].base.phi - r.samples[k - 1].base.phi);
     }
     return travel + 0.5 * model().geometry.d * turn;

@@ -319,7 +319,7 @@ TEST(Dataset, BadOptionsAreInputErrors) {
 
 std::vector<std::string> cli_args(const std::string& out, int count = kCount) {
   return {"dataset", "--count", std::to_string(count), "--seed", std::to_string(kSeed), "--N", std::to_string(kN),
-          "--out", out};
+          "--out",   out};
 }
 
 std::vector<std::string> plus(std::vector<std::string> a, const std::vector<std::string>& b) {

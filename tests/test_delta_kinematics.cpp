@@ -104,9 +104,9 @@ TEST(DeltaKinematics, RoundTripRandomWithinLimits) {
     max_p = std::max(max_p, (fk2.platform - p).cwiseAbs().maxCoeff());
   }
   std::ostringstream msg;
-  msg << "samples " << n << ", used " << used << ", FK no assembly " << fk_failed << ", other branch "
-      << other_branch << "; max loop residual " << max_loop << " m, max |IK(FK(th)) - th| " << max_th
-      << " rad, max |FK(IK(p)) - p| " << max_p << " m";
+  msg << "samples " << n << ", used " << used << ", FK no assembly " << fk_failed << ", other branch " << other_branch
+      << "; max loop residual " << max_loop << " m, max |IK(FK(th)) - th| " << max_th << " rad, max |FK(IK(p)) - p| "
+      << max_p << " m";
   RecordProperty("round_trip_used", used);
   RecordProperty("round_trip_summary", msg.str());
   std::cout << "[ info     ] " << msg.str() << "\n";
@@ -204,7 +204,10 @@ TEST(DeltaKinematics, FkSucceedsIffSpheresMeet) {
 TEST(DeltaKinematics, FkOutsideWorkspaceFails) {
   const Geo g(model());
   // Limbs pulled apart (horizontal or lower): the centres are farther than a from any point.
-  const Vector3 cases[] = {{0, 0, 0}, {-0.4, -0.4, -0.4}, {0.1, 0.1, 0.1}, {0.2, 1.0, 0.2},
+  const Vector3 cases[] = {{0, 0, 0},
+                           {-0.4, -0.4, -0.4},
+                           {0.1, 0.1, 0.1},
+                           {0.2, 1.0, 0.2},
                            // limb 2 raised until the centres are nearly collinear (huge circle)
                            {1.0, 1.55, 1.0}};
   for (const Vector3& th : cases) {
@@ -381,8 +384,7 @@ TEST(Workspace, SampledPointsAreReachableAndConsistent) {
   const Vector3 start(-0.1176100603272921, 0.013369270243835036, 0.3332355759827128);
   const Vector3 target(0.03020109041653553, 0, 0.3265667178066222);
   for (const Vector3& p : {start, target}) {
-    EXPECT_TRUE((p.array() >= ws.box_min.array()).all() && (p.array() <= ws.box_max.array()).all())
-        << p.transpose();
+    EXPECT_TRUE((p.array() >= ws.box_min.array()).all() && (p.array() <= ws.box_max.array()).all()) << p.transpose();
   }
   // The box is the FK image of the joint corners at least: the corners map inside it.
   for (int c = 0; c < 8; ++c) {
@@ -433,8 +435,8 @@ TEST(Workspace, SampledPointsAreReachableAndConsistent) {
       EXPECT_EQ(wp.singularity, data.singularity);
     }
   }
-  std::cout << "[ info     ] workspace points " << ws.points.size() << " of " << ws.grid_points
-            << ", FK checked " << fk_checked << ", max |FK(th) - p| " << max_p << "\n";
+  std::cout << "[ info     ] workspace points " << ws.points.size() << " of " << ws.grid_points << ", FK checked "
+            << fk_checked << ", max |FK(th) - p| " << max_p << "\n";
   EXPECT_GT(fk_checked, static_cast<int>(ws.points.size()) / 2);
   EXPECT_LT(max_p, 1e-12);
   // Grid points that were left out are really unreachable within the limits.

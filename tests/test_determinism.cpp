@@ -86,7 +86,8 @@ INSTANTIATE_TEST_SUITE_P(solvers, PlannerDeterminism,
                          });
 
 TEST(OnlineDeterminism, SameQuerySameBitsAloneAndBesideAnotherThread) {
-  const auto om = mpm::planning::load_online_model(std::string(MPM_SOURCE_DIR) + "/examples/models/online_default.json");
+  const auto om =
+      mpm::planning::load_online_model(std::string(MPM_SOURCE_DIR) + "/examples/models/online_default.json");
   mpm::Vector5 q0, qT;
   q0 << 0, 0, 1.3, 0.8, 1.4;
   qT << 1, 0.8, 1.1, 1.2, 1.1;
@@ -105,8 +106,7 @@ json without_timings(json j) {
     if (v.is_object()) {
       for (auto it = v.begin(); it != v.end();) {
         const std::string& key = it.key();
-        if (key.find("time_ms") != std::string::npos || key.find("_us") != std::string::npos ||
-            key == "latency")
+        if (key.find("time_ms") != std::string::npos || key.find("_us") != std::string::npos || key == "latency")
           it = v.erase(it);
         else
           strip(*it++);

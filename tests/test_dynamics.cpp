@@ -149,8 +149,8 @@ TEST(DynamicsEnergy, WorkMinusDissipationEqualsChangeOfEnergyWithFriction) {
   EXPECT_GE(r.th_min, 0.7);
   EXPECT_LE(r.th_max, 1.6);
   const double err = std::abs(r.work - r.dissipation - r.dE) / std::max(std::abs(r.dE), r.abs_work);
-  std::printf("  friction: W = %.12f J, D = %.12f J, dE = %.12f J, relative error %.2e\n", r.work, r.dissipation,
-              r.dE, err);
+  std::printf("  friction: W = %.12f J, D = %.12f J, dE = %.12f J, relative error %.2e\n", r.work, r.dissipation, r.dE,
+              err);
   EXPECT_LT(err, 1e-6);
   EXPECT_GT(r.dissipation, 1e-4);  // friction dissipates
 }
@@ -291,10 +291,14 @@ TEST(DynamicsDerivatives, MatchFiniteDifferences) {
       Eigen::Matrix<double, 5, 3> Dth;
       Matrix5 Dqd, Dqdd;
       for (int k = 0; k < 3; ++k)
-        Dth.col(k) = central_diff([&](double t) { return Vector5(mpm::inverse_dynamics(m, fd, q + t * Vector5::Unit(2 + k), qd, qdd)); }, 1e-4);
+        Dth.col(k) = central_diff(
+            [&](double t) { return Vector5(mpm::inverse_dynamics(m, fd, q + t * Vector5::Unit(2 + k), qd, qdd)); },
+            1e-4);
       for (int j = 0; j < 5; ++j) {
-        Dqd.col(j) = central_diff([&](double t) { return Vector5(mpm::inverse_dynamics(m, fd, q, qd + t * Vector5::Unit(j), qdd)); }, 1e-4);
-        Dqdd.col(j) = central_diff([&](double t) { return Vector5(mpm::inverse_dynamics(m, fd, q, qd, qdd + t * Vector5::Unit(j))); }, 1e-3);
+        Dqd.col(j) = central_diff(
+            [&](double t) { return Vector5(mpm::inverse_dynamics(m, fd, q, qd + t * Vector5::Unit(j), qdd)); }, 1e-4);
+        Dqdd.col(j) = central_diff(
+            [&](double t) { return Vector5(mpm::inverse_dynamics(m, fd, q, qd, qdd + t * Vector5::Unit(j))); }, 1e-3);
       }
       const double e_th = rel_err(data.dtau_ds.rightCols<3>(), Dth), e_qd = rel_err(data.dtau_dqd, Dqd),
                    e_qdd = rel_err(data.dtau_dqdd, Dqdd);
@@ -362,8 +366,9 @@ TEST(DynamicsGravity, EqualsVirtualWorkAndGradientOfPotential) {
     EXPECT_LT(rel_err(data.gravity, vw), 1e-12);
     Vector5 dV = Vector5::Zero();
     for (int i = 0; i < 5; ++i)
-      dV[i] = central_diff([&](double t) { return mpm::energy(model(), data, q + t * Vector5::Unit(i), Vector5::Zero()).potential; },
-                    1e-4);
+      dV[i] = central_diff(
+          [&](double t) { return mpm::energy(model(), data, q + t * Vector5::Unit(i), Vector5::Zero()).potential; },
+          1e-4);
     mpm::dynamics_terms(model(), data, q, Vector5::Zero());
     worst_fd = std::max(worst_fd, rel_err(data.gravity, dV));
     EXPECT_LT(rel_err(data.gravity, dV), 1e-8);
@@ -406,8 +411,9 @@ TEST(DynamicsThesis, FullEqualsCoupledWhenBaseIsStill) {
     const Vector5 t_th = mpm::inverse_dynamics(th_m, b, q, qd, qdd);
     EXPECT_NEAR(t_th[0], model().inertia.I_f * qdd[0], 1e-15);
     EXPECT_NEAR(t_th[1], model().inertia.I_f * qdd[1], 1e-15);
-    max_diff_moving = std::max(
-        max_diff_moving, (t_th.tail<3>() - mpm::inverse_dynamics(model(), a, q, qd, qdd).tail<3>()).cwiseAbs().maxCoeff());
+    max_diff_moving =
+        std::max(max_diff_moving,
+                 (t_th.tail<3>() - mpm::inverse_dynamics(model(), a, q, qd, qdd).tail<3>()).cwiseAbs().maxCoeff());
     qd.head<2>().setZero();
     qdd.head<2>().setZero();
     const Vector5 tc = mpm::inverse_dynamics(model(), a, q, qd, qdd);

@@ -371,8 +371,8 @@ TEST(DynamicsBase, InverseDynamicsEqualsIndependentNewtonEuler) {
     const Vector5 tau = mpm::inverse_dynamics(model(), data, q, qd, qdd);
     const double e = (tau - ref).cwiseAbs().maxCoeff() / std::max(1.0, ref.cwiseAbs().maxCoeff());
     worst = std::max(worst, e);
-    EXPECT_LT(e, 1e-9) << "q = " << q.transpose() << "\nqd = " << qd.transpose() << "\nqdd = "
-                       << qdd.transpose() << "\ntau = " << tau.transpose() << "\nref = " << ref.transpose();
+    EXPECT_LT(e, 1e-9) << "q = " << q.transpose() << "\nqd = " << qd.transpose() << "\nqdd = " << qdd.transpose()
+                       << "\ntau = " << tau.transpose() << "\nref = " << ref.transpose();
     // The same motion started from another base pose gives the same torques.
     if (s % 10 == 0) {
       const BasePose b1{rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-kPi, kPi)};

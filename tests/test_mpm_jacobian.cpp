@@ -210,7 +210,10 @@ TEST(MpmJacobian, DerivativesMatchFiniteDifferences) {
       worst_j = std::max(worst_j, rel_err(data.dJ[k], dJ_fd));
     }
     const Matrix4x5 dphi_fd = central_diff(
-        [&](double h) { return Matrix4x5(J_at(BasePose{base.x, base.y, base.phi + h}, th).J); }, 1e-4);
+        [&](double h) {
+          return Matrix4x5(J_at(BasePose{base.x, base.y, base.phi + h}, th).J);
+        },
+        1e-4);
     worst_phi = std::max(worst_phi, rel_err(data.dJ_dphi, dphi_fd));
     // J along a motion with constant rates: base by the exact arc, th(t) = th0 + thdot t.
     const Vector5 qd = rng.uniformN<5>(-2, 2);
@@ -333,19 +336,20 @@ TEST(Singularity, FoldedLimbConfiguration) {
 // Type 1: the platform in the plane of the three sphere centres (circumradius = a). One-
 // parameter search over th2 with th1 = th3 fixed for the boundary where FK stops assembling.
 struct Type1Point {
-  Vector3 th;          // on the boundary (FK just fails beyond it)
-  Vector3 th_inside;   // the last angle where FK still assembles
-  Vector3 centre;      // circumcentre of the sphere centres at th
+  Vector3 th;         // on the boundary (FK just fails beyond it)
+  Vector3 th_inside;  // the last angle where FK still assembles
+  Vector3 centre;     // circumcentre of the sphere centres at th
 };
 Type1Point find_type1(double th13, double lo, double hi) {
   const Geo g(model());
   EXPECT_TRUE(mpm::delta_fk(model(), Vector3(th13, lo, th13)).ok);
   EXPECT_FALSE(mpm::delta_fk(model(), Vector3(th13, hi, th13)).ok);
   // Independent root of circumradius(th2) - a.
-  const double t = mpm_test::bisect_root([&](double t2) { return g.circumradius(Vector3(th13, t2, th13)) - g.a; }, lo, hi);
+  const double t =
+      mpm_test::bisect_root([&](double t2) { return g.circumradius(Vector3(th13, t2, th13)) - g.a; }, lo, hi);
   // The library's boundary (FK ok -> no assembly) by bisection.
-  const double tl = mpm_test::bisect_predicate(
-      [&](double t2) { return mpm::delta_fk(model(), Vector3(th13, t2, th13)).ok; }, lo, hi);
+  const double tl =
+      mpm_test::bisect_predicate([&](double t2) { return mpm::delta_fk(model(), Vector3(th13, t2, th13)).ok; }, lo, hi);
   EXPECT_NEAR(tl, t, 1e-12);  // the FK failure boundary is where the spheres stop meeting
   Type1Point r;
   r.th = Vector3(th13, t, th13);

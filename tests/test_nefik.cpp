@@ -19,9 +19,9 @@ namespace {
 
 using namespace mpm;
 using namespace mpm::learning;
+using mpm_test::expect_failure;
 using mpm_test::fresh_path;
 using mpm_test::run_json;
-using mpm_test::expect_failure;
 
 // One model trained once for the suite (a few seconds): the default options but a seed of its own.
 const NefikModel& trained() {
@@ -245,8 +245,8 @@ TEST(NefikCli, TrainEvalIkPrintJson) {
   // One query at a reachable position: the answer agrees with the closed form it prints.
   const Vector3 th(1.1, 0.9, 1.3);
   const Vector3 p = delta_fk(default_model(), th).platform;
-  const auto ik = run_json({"nefik", "ik", "--model", model, "--position", mpm_test::num(p.x()),
-                            mpm_test::num(p.y()), mpm_test::num(p.z()), "--refine-steps", "4", "--json"});
+  const auto ik = run_json({"nefik", "ik", "--model", model, "--position", mpm_test::num(p.x()), mpm_test::num(p.y()),
+                            mpm_test::num(p.z()), "--refine-steps", "4", "--json"});
   const auto t = mpm_test::vec(ik["theta"]), c = mpm_test::vec(ik["closed_form"]);
   ASSERT_EQ(t.size(), 3u);
   ASSERT_EQ(c.size(), 3u);

@@ -78,13 +78,18 @@ double recheck_violation(const PlanResult& r, int per = 40) {
       const IntervalState s = interval_state(Discretisation::piecewise_linear, a, b, static_cast<double>(i) / per);
       const Vector5 tau = inverse_dynamics(robot(), dyn, s.q, s.qd, s.qdd);
       for (int j = 0; j < 5; ++j) {
-        const double v[7] = {s.q[j] - L.q_max[j], L.q_min[j] - s.q[j], std::abs(s.qd[j]) - L.qd_max[j],
-                             std::abs(s.qdd[j]) - L.qdd_max[j], std::abs(s.qddd[j]) - L.qddd_max[j],
-                             tau[j] - L.tau_max[j], L.tau_min[j] - tau[j]};
+        const double v[7] = {s.q[j] - L.q_max[j],
+                             L.q_min[j] - s.q[j],
+                             std::abs(s.qd[j]) - L.qd_max[j],
+                             std::abs(s.qdd[j]) - L.qdd_max[j],
+                             std::abs(s.qddd[j]) - L.qddd_max[j],
+                             tau[j] - L.tau_max[j],
+                             L.tau_min[j] - tau[j]};
         for (int c = 0; c < 7; ++c)
           if (v[c] > worst) {
             worst = v[c];
-            static const char* const names[7] = {"q_max", "q_min", "qd_max", "qdd_max", "qddd_max", "tau_max", "tau_min"};
+            static const char* const names[7] = {"q_max",    "q_min",   "qd_max", "qdd_max",
+                                                 "qddd_max", "tau_max", "tau_min"};
             if (worst > 1e-9) std::printf("recheck: %s joint %d exceeded by %.3g at knot %zu\n", names[c], j, worst, k);
           }
       }
@@ -139,7 +144,8 @@ TEST(OnlineRealise, ReachesTheGoalExactlyAndHoldsEveryLimitDensely) {
     sh.q_start = a;
     sh.q_goal = b;
     // Anything from far too fast to leisurely, with a random residual.
-    sh.duration = cycloid_min_time(robot(), a, b).duration * std::exp(std::uniform_real_distribution<double>(-1, 1)(rng));
+    sh.duration =
+        cycloid_min_time(robot(), a, b).duration * std::exp(std::uniform_real_distribution<double>(-1, 1)(rng));
     sh.coefficients = Eigen::MatrixXd::Random(5, 8) * 4.0;  // up to ~0.3 rad: some leave the limits
     const OnlineResult r = realise_shape(robot(), om, ws, sh);
     ASSERT_EQ(r.plan.status, "converged") << r.plan.message;
@@ -153,7 +159,8 @@ TEST(OnlineRealise, ReachesTheGoalExactlyAndHoldsEveryLimitDensely) {
     EXPECT_LE(s1.qd.cwiseAbs().maxCoeff(), 1e-9);
     // Knots are consistent with each other (position continuity under the contract's interpolation).
     for (size_t k = 0; k + 1 < r.plan.knots.size(); ++k) {
-      const IntervalState s = interval_state(Discretisation::piecewise_linear, r.plan.knots[k], r.plan.knots[k + 1], 1.0);
+      const IntervalState s =
+          interval_state(Discretisation::piecewise_linear, r.plan.knots[k], r.plan.knots[k + 1], 1.0);
       EXPECT_LE((s.q - r.plan.knots[k + 1].q).cwiseAbs().maxCoeff(), 1e-9) << "knot " << k;
       EXPECT_LE((s.qd - r.plan.knots[k + 1].qd).cwiseAbs().maxCoeff(), 1e-9) << "knot " << k;
     }
@@ -240,7 +247,8 @@ TEST(OnlineRealise, JointRmseAndCostHelpers) {
   time_only.U.setZero();
   EXPECT_NEAR(trajectory_cost_integral(robot(), time_only, r.plan), time_only.w_t * r.plan.duration, 1e-9);
   // With torques it agrees with the knot sum to the order of the rectangle rule's error.
-  const double ci = trajectory_cost_integral(robot(), om.weights, r.plan), ck = trajectory_cost(om.weights, r.plan.knots);
+  const double ci = trajectory_cost_integral(robot(), om.weights, r.plan),
+               ck = trajectory_cost(om.weights, r.plan.knots);
   EXPECT_NEAR(ci, ck, 0.05 * ck);
 }
 
@@ -324,7 +332,7 @@ TEST(OnlineDomain, QueryOutsideTheTrainingBoxIsFlaggedAndStillSafe) {
 
 TEST(OnlineModelFile, RoundTripAndDeterminism) {
   const OnlineModel& om = shipped();
-  const std::string path = mpm_test::fresh_path("model") .string() + ".json";
+  const std::string path = mpm_test::fresh_path("model").string() + ".json";
   save_online_model(om, path);
   const OnlineModel back = load_online_model(path);
   OnlineWorkspace w1(om), w2(back);
@@ -369,9 +377,7 @@ TEST(OnlineModelFile, BadFilesAndOtherRobotsAreRefused) {
   // Truncated file.
   const std::string path = mpm_test::fresh_path("trunc").string() + ".json";
   const std::string text = j.dump();
-  {
-    std::ofstream(path) << text.substr(0, text.size() / 2);
-  }
+  { std::ofstream(path) << text.substr(0, text.size() / 2); }
   EXPECT_THROW(load_online_model(path), InputError);
   // A robot with another link length.
   Model other = robot();
@@ -386,8 +392,8 @@ TEST(OnlineModelFile, BadFilesAndOtherRobotsAreRefused) {
 // --------------------------------------------------------------------------- CLI
 
 TEST(OnlineCli, AnswersInThePlanResultContract) {
-  const std::vector<std::string> args = {"online", "--model", kShippedModel, "--from", "0", "0", "1.0", "1.1", "1.2",
-                                         "--to", "1.5", "-0.5", "1.3", "0.9", "1.0", "--json"};
+  const std::vector<std::string> args = {"online", "--model", kShippedModel, "--from", "0",   "0",   "1.0", "1.1",
+                                         "1.2",    "--to",    "1.5",         "-0.5",   "1.3", "0.9", "1.0", "--json"};
   const nlohmann::json j = mpm_test::run_json(args);
   ASSERT_TRUE(j.contains("knots"));
   EXPECT_EQ(j["status"], "converged");
@@ -409,12 +415,10 @@ TEST(OnlineCli, BadInputIsRefused) {
   };
   mpm_test::expect_failure(with({"online", "--model", "/nonexistent/m.json", "--from", "0", "0", "1", "1", "1"}),
                            {"/nonexistent/m.json"});
-  mpm_test::expect_failure(with({"online", "--model", kShippedModel, "--from", "0", "0", "1", "nan", "1"}),
-                           {"--from"});
-  mpm_test::expect_failure(with({"online", "--model", kShippedModel, "--from", "0", "0", "1", "3", "1"}),
-                           {"--from"});
-  const mpm_test::CliRun r = run_mpm(with({"online", "--model", kShippedModel, "--from", "0", "0", "1", "1", "1",
-                                 "--out", "/proc/forbidden"}));
+  mpm_test::expect_failure(with({"online", "--model", kShippedModel, "--from", "0", "0", "1", "nan", "1"}), {"--from"});
+  mpm_test::expect_failure(with({"online", "--model", kShippedModel, "--from", "0", "0", "1", "3", "1"}), {"--from"});
+  const mpm_test::CliRun r = run_mpm(
+      with({"online", "--model", kShippedModel, "--from", "0", "0", "1", "1", "1", "--out", "/proc/forbidden"}));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   mpm_test::expect_failure({"train", "--data", "/nonexistent.jsonl", "--out", mpm_test::fresh_path("m").string()},
                            {"/nonexistent.jsonl"});

@@ -48,7 +48,8 @@ TEST(AugmentedLagrangian, MinimumTimeDoubleIntegratorMatchesTheBangBangTime) {
     o.v_max = v_max;
     const Problem p = min_time_problem(o);
     const double T_star = min_time_analytic(o);
-    const SolverResults r = solve_augmented_lagrangian(p, min_time_warm_start(o, 1.5 * T_star), settings(InnerSolver::newton));
+    const SolverResults r =
+        solve_augmented_lagrangian(p, min_time_warm_start(o, 1.5 * T_star), settings(InnerSolver::newton));
     ASSERT_EQ(r.status, Status::converged) << "v_max " << v_max << ": " << r.message;
     EXPECT_NEAR(r.objective, T_star, 1e-6 * T_star) << "v_max " << v_max;
     EXPECT_LE(r.feasibility, 1e-7);
@@ -124,7 +125,8 @@ TEST(AugmentedLagrangian, AdjointGradientMatchesFiniteDifferences) {
       auto up = us, um = us;
       up[k][j] += e;
       um[k][j] -= e;
-      const double fd = (solver.al_value_and_gradient(up, nullptr) - solver.al_value_and_gradient(um, nullptr)) / (2 * e);
+      const double fd =
+          (solver.al_value_and_gradient(up, nullptr) - solver.al_value_and_gradient(um, nullptr)) / (2 * e);
       worst = std::max(worst, std::abs(fd - g[k][j]) / std::max(1.0, std::abs(fd)));
     }
   EXPECT_LT(worst, 1e-6);

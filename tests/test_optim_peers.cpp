@@ -22,13 +22,13 @@
 
 namespace {
 
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
 using mpm::optim::MultipleShooting;
 using mpm::optim::SingleShooting;
 using mpm::optim::SolverResults;
 using mpm::optim::SolverSettings;
 using mpm::optim::Status;
-using Eigen::MatrixXd;
-using Eigen::VectorXd;
 namespace toy = mpm_test::toy;
 
 // Central differences of a vector function of z.
@@ -119,11 +119,14 @@ TEST(peersSingleShooting, GradientMatchesFiniteDifferences) {
     const VectorXd z = random_controls(o.N, gen);
     VectorXd g(ss.n());
     ASSERT_TRUE(ss.gradient(z.data(), g.data()));
-    const MatrixXd fd = fd_jacobian([&](const VectorXd& y) {
-      probe.evaluate(y.data());
-      return VectorXd::Constant(1, probe.objective());
-    }, z);
-    for (int j = 0; j < ss.n(); ++j) EXPECT_NEAR(g[j], fd(0, j), 1e-7 * std::max(1.0, std::abs(fd(0, j)))) << "variable " << j;
+    const MatrixXd fd = fd_jacobian(
+        [&](const VectorXd& y) {
+          probe.evaluate(y.data());
+          return VectorXd::Constant(1, probe.objective());
+        },
+        z);
+    for (int j = 0; j < ss.n(); ++j)
+      EXPECT_NEAR(g[j], fd(0, j), 1e-7 * std::max(1.0, std::abs(fd(0, j)))) << "variable " << j;
   }
 }
 
@@ -136,10 +139,12 @@ TEST(peersSingleShooting, JacobianMatchesFiniteDifferencesAndIsBlockLowerTriangu
     const VectorXd z = random_controls(o.N, gen);
     ASSERT_TRUE(ss.jacobian(z.data()));
     const MatrixXd& J = ss.jacobian_matrix();
-    const MatrixXd fd = fd_jacobian([&](const VectorXd& y) {
-      probe.evaluate(y.data());
-      return VectorXd(probe.constraints());
-    }, z);
+    const MatrixXd fd = fd_jacobian(
+        [&](const VectorXd& y) {
+          probe.evaluate(y.data());
+          return VectorXd(probe.constraints());
+        },
+        z);
     ASSERT_EQ(J.rows(), fd.rows());
     ASSERT_EQ(J.cols(), fd.cols());
     EXPECT_LT((J - fd).cwiseAbs().maxCoeff(), 1e-7);
@@ -184,7 +189,9 @@ TEST(peersMultipleShooting, LayoutAndDefectsAtTheRollout) {
   for (int k = 0; k < o.N; ++k) {
     EXPECT_LT(ms.constraints().segment(ms.row_offset(k), 4).cwiseAbs().maxCoeff(), 1e-14);
     EXPECT_LT((ms.constraints().segment(ms.row_offset(k) + 4, 4) - ss.constraints().segment(ss.row_offset(k), 4))
-                  .cwiseAbs().maxCoeff(), 1e-14);
+                  .cwiseAbs()
+                  .maxCoeff(),
+              1e-14);
   }
   EXPECT_LT((ms.constraints().tail(4) - ss.constraints().tail(4)).cwiseAbs().maxCoeff(), 1e-14);
 }
@@ -205,10 +212,12 @@ TEST(peersMultipleShooting, GradientAndJacobianMatchFiniteDifferences) {
     }
     VectorXd g(ms.n());
     ASSERT_TRUE(ms.gradient(z.data(), g.data()));
-    const MatrixXd fdg = fd_jacobian([&](const VectorXd& y) {
-      probe.evaluate(y.data());
-      return VectorXd::Constant(1, probe.objective());
-    }, z);
+    const MatrixXd fdg = fd_jacobian(
+        [&](const VectorXd& y) {
+          probe.evaluate(y.data());
+          return VectorXd::Constant(1, probe.objective());
+        },
+        z);
     EXPECT_LT((g.transpose() - fdg).cwiseAbs().maxCoeff(), 1e-7);
 
     std::vector<int> rows(ms.jacobian_nnz()), cols(ms.jacobian_nnz());
@@ -227,10 +236,12 @@ TEST(peersMultipleShooting, GradientAndJacobianMatchFiniteDifferences) {
     }
     std::sort(seen.begin(), seen.end());
     EXPECT_EQ(std::adjacent_find(seen.begin(), seen.end()), seen.end()) << "duplicate triplet";
-    const MatrixXd fd = fd_jacobian([&](const VectorXd& y) {
-      probe.evaluate(y.data());
-      return VectorXd(probe.constraints());
-    }, z);
+    const MatrixXd fd = fd_jacobian(
+        [&](const VectorXd& y) {
+          probe.evaluate(y.data());
+          return VectorXd(probe.constraints());
+        },
+        z);
     EXPECT_LT((J - fd).cwiseAbs().maxCoeff(), 1e-7);
   }
 }
@@ -472,7 +483,8 @@ TEST_P(PeerTest, NonFiniteValuesGiveNumericalError) {
 }
 
 INSTANTIATE_TEST_SUITE_P(peers, PeerTest,
-                         ::testing::Values(Peer::ipopt_dense, Peer::ipopt_sparse, Peer::nlopt_auglag, Peer::nlopt_slsqp),
+                         ::testing::Values(Peer::ipopt_dense, Peer::ipopt_sparse, Peer::nlopt_auglag,
+                                           Peer::nlopt_slsqp),
                          [](const ::testing::TestParamInfo<Peer>& info) { return peer_name(info.param); });
 
 TEST(peers, AreAvailable) {
@@ -495,9 +507,10 @@ TEST(peers, VerboseOutputGoesToTheLogNotToStdout) {
     EXPECT_EQ(out, "");
     ASSERT_FALSE(lines.empty());
     EXPECT_EQ(lines.back().rfind(r.message, 0), 0u) << lines.back();  // the summary line comes last
-    if (p != Peer::nlopt_slsqp) {  // IPOPT's own summary came through the log
-      EXPECT_NE(std::find_if(lines.begin(), lines.end(),
-                             [](const std::string& l) { return l.find("EXIT: Optimal Solution Found") != std::string::npos; }),
+    if (p != Peer::nlopt_slsqp) {                                     // IPOPT's own summary came through the log
+      EXPECT_NE(std::find_if(
+                    lines.begin(), lines.end(),
+                    [](const std::string& l) { return l.find("EXIT: Optimal Solution Found") != std::string::npos; }),
                 lines.end());
     }
   }

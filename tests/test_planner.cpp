@@ -45,8 +45,8 @@ Task fd_task(Discretisation d, bool world) {
 
 // Central differences of x_next, cost and constraints of every stage and the terminal.
 TEST(Transcription, StageDerivativesMatchFiniteDifferences) {
-  for (auto disc : {Discretisation::piecewise_linear, Discretisation::piecewise_constant,
-                    Discretisation::adams_bashforth})
+  for (auto disc :
+       {Discretisation::piecewise_linear, Discretisation::piecewise_constant, Discretisation::adams_bashforth})
     for (bool world : {false, true}) {
       const Transcription tr = transcribe(robot(), fd_task(disc, world));
       const optim::Problem& pb = tr.problem;
@@ -84,7 +84,8 @@ TEST(Transcription, StageDerivativesMatchFiniteDifferences) {
           const VectorXd aF = i < nx ? VectorXd(d->Fx.col(i)) : VectorXd(d->Fu.col(i - nx));
           const VectorXd aC = i < nx ? VectorXd(d->Cx.col(i)) : VectorXd(d->Cu.col(i - nx));
           const double al = i < nx ? d->lx[i] : d->lu[i - nx];
-          worst = std::max({worst, (aF - dF).cwiseAbs().maxCoeff(), (aC - dC).cwiseAbs().maxCoeff(), std::abs(al - dl)});
+          worst =
+              std::max({worst, (aF - dF).cwiseAbs().maxCoeff(), (aC - dC).cwiseAbs().maxCoeff(), std::abs(al - dl)});
         }
         st.calc(*d, x, us[k]);
         x = d->x_next;
@@ -109,8 +110,8 @@ TEST(Transcription, StageDerivativesMatchFiniteDifferences) {
 // The DDP term: sum_i lambda_i d^2 f_i / dz^2 against central differences of lambda^T df/dz, for a
 // co-state with zero base entries (the base pose's second derivatives are deliberately left out).
 TEST(Transcription, TransitionHessianMatchesFiniteDifferencesOfTheJacobian) {
-  for (auto disc : {Discretisation::piecewise_linear, Discretisation::piecewise_constant,
-                    Discretisation::adams_bashforth}) {
+  for (auto disc :
+       {Discretisation::piecewise_linear, Discretisation::piecewise_constant, Discretisation::adams_bashforth}) {
     const Transcription tr = transcribe(robot(), fd_task(disc, false));
     const optim::Problem& pb = tr.problem;
     std::mt19937 rng(3);
@@ -181,7 +182,8 @@ TEST(Transcription, AugmentedLagrangianGradientMatchesFiniteDifferences) {
         auto up = us, um = us;
         up[k][j] += e;
         um[k][j] -= e;
-        const double fd = (solver.al_value_and_gradient(up, nullptr) - solver.al_value_and_gradient(um, nullptr)) / (2 * e);
+        const double fd =
+            (solver.al_value_and_gradient(up, nullptr) - solver.al_value_and_gradient(um, nullptr)) / (2 * e);
         worst = std::max(worst, std::abs(fd - g[k][j]) / std::max(1.0, std::abs(fd)));
       }
     EXPECT_LT(worst, 1e-5) << (world ? "world goal" : "joint goal");
@@ -228,8 +230,8 @@ TEST(BaseIntegration, PolynomialRatesAgreeWithTheLinearRateIntegratorAndFiniteDi
   Eigen::Matrix<double, 8, 1> in;
   in << p0.phi, qd, qdd, jerk, h;
   auto eval = [&](const Eigen::Matrix<double, 8, 1>& v) {
-    const BasePose q = integrate_base_polynomial(m, {p0.x, p0.y, v[0]}, v.segment<2>(1), v.segment<2>(3),
-                                                 v.segment<2>(5), v[7]);
+    const BasePose q =
+        integrate_base_polynomial(m, {p0.x, p0.y, v[0]}, v.segment<2>(1), v.segment<2>(3), v.segment<2>(5), v[7]);
     return Eigen::Vector3d(q.x, q.y, q.phi);
   };
   for (int i = 0; i < 8; ++i) {
@@ -250,9 +252,9 @@ double knot_violation(const Model& m, const PlanResult& r, Discretisation d) {
     const Knot& kn = r.knots[k];
     const Vector5 tau = inverse_dynamics(m, dyn, kn.q, kn.qd, kn.qdd);
     v = std::max(v, (tau - kn.tau).cwiseAbs().maxCoeff());  // the reported torques are the model's
-    v = std::max({v, (kn.q - L.q_max).maxCoeff(), (L.q_min - kn.q).maxCoeff(),
-                  (kn.qd.cwiseAbs() - L.qd_max).maxCoeff(), (kn.qdd.cwiseAbs() - L.qdd_max).maxCoeff(),
-                  (tau - L.tau_max).maxCoeff(), (L.tau_min - tau).maxCoeff()});
+    v = std::max({v, (kn.q - L.q_max).maxCoeff(), (L.q_min - kn.q).maxCoeff(), (kn.qd.cwiseAbs() - L.qd_max).maxCoeff(),
+                  (kn.qdd.cwiseAbs() - L.qdd_max).maxCoeff(), (tau - L.tau_max).maxCoeff(),
+                  (L.tau_min - tau).maxCoeff()});
     if (k + 1 < r.knots.size()) {
       v = std::max({v, L.h_min - kn.h, kn.h - L.h_max});
       if (d == Discretisation::piecewise_linear)
@@ -295,8 +297,8 @@ TEST(Planner, MinimumTimeEqualsTheAnalyticJerkLimitedTimeAndLimitsBindEverywhere
     const Knot& b = r.knots[k + 1];
     bool any = at(a.h, L.h_min) || at(a.h, L.h_max);
     for (int i = 0; i < 5 && !any; ++i)
-      any = at((b.qdd[i] - a.qdd[i]) / a.h, L.qddd_max[i]) || at(a.qdd[i], L.qdd_max[i]) ||
-            at(a.qd[i], L.qd_max[i]) || at(a.tau[i], a.tau[i] > 0 ? L.tau_max[i] : -L.tau_min[i]);
+      any = at((b.qdd[i] - a.qdd[i]) / a.h, L.qddd_max[i]) || at(a.qdd[i], L.qdd_max[i]) || at(a.qd[i], L.qd_max[i]) ||
+            at(a.tau[i], a.tau[i] > 0 ? L.tau_max[i] : -L.tau_min[i]);
     active += any;
   }
   EXPECT_GE(active, t.N - 2) << "intervals with an active limit";
@@ -325,9 +327,12 @@ TEST(Planner, KktConditionsHoldAtTheReturnedSolution) {
     for (int j = 0; j < 6; ++j) {
       const double u = r.us[k][j];
       const double scale = std::max(1.0, std::abs(u));
-      if (u <= st.u_lower[j] + 1e-6 * scale) stat = std::max(stat, -g[k][j]);      // at the lower bound
-      else if (u >= st.u_upper[j] - 1e-6 * scale) stat = std::max(stat, g[k][j]);  // at the upper bound
-      else stat = std::max(stat, std::abs(g[k][j]));
+      if (u <= st.u_lower[j] + 1e-6 * scale)
+        stat = std::max(stat, -g[k][j]);  // at the lower bound
+      else if (u >= st.u_upper[j] - 1e-6 * scale)
+        stat = std::max(stat, g[k][j]);  // at the upper bound
+      else
+        stat = std::max(stat, std::abs(g[k][j]));
     }
   }
   EXPECT_LT(stat, 1e-4);
@@ -427,8 +432,8 @@ TEST(Planner, ObjectiveIsNoWorseThanIpoptOnTheThesisCases) {
     ASSERT_EQ(peer.status, "converged") << peer.message;
     EXPECT_LE(knot_violation(m, ours, t.discretisation), 5e-5);
     const double rel = (ours.objective.total - peer.objective.total) / std::abs(peer.objective.total);
-    std::printf("case %d: ours %.8f, ipopt-sparse %.8f, relative %+.2e\n", static_cast<int>(c),
-                ours.objective.total, peer.objective.total, rel);
+    std::printf("case %d: ours %.8f, ipopt-sparse %.8f, relative %+.2e\n", static_cast<int>(c), ours.objective.total,
+                peer.objective.total, rel);
     EXPECT_LE(rel, c == ThesisCase::time_energy ? 1e-2 : 1e-4);
   }
 }
@@ -491,8 +496,8 @@ TEST(Planner, RandomStartGoalPairs) {
       std::printf("pair %d: %s (%s)\n", total, r.status.c_str(), r.message.c_str());
     }
   }
-  std::printf("random pairs: %d of %d feasible pairs converged (%d infeasible pairs rejected)\n", converged,
-              total, infeasible_pairs);
+  std::printf("random pairs: %d of %d feasible pairs converged (%d infeasible pairs rejected)\n", converged, total,
+              infeasible_pairs);
   EXPECT_GE(converged, 98) << converged << " of " << total;
   EXPECT_GT(infeasible_pairs, 0);  // the generator does reach the limits it filters
 }

@@ -42,15 +42,16 @@ TEST(Redundancy, PseudoInverseSatisfiesMoorePenrose) {
   double worst = 0;
   for (int s = 0; s < 300; ++s) {
     Data data(model());
-    ASSERT_TRUE(analyse(data, random_base(rng), make_q(rng.uniform(-5, 5), rng.uniform(-5, 5), random_regular_theta(rng))));
+    ASSERT_TRUE(
+        analyse(data, random_base(rng), make_q(rng.uniform(-5, 5), rng.uniform(-5, 5), random_regular_theta(rng))));
     const Matrix4x5& J = data.J;
     const Matrix5x4 P = mpm::pseudo_inverse(data);
     const double sJ = J.norm(), sP = P.norm();
-    worst = std::max(worst, (J * P - Eigen::Matrix4d::Identity()).norm());      // J J+ = I4 (full row rank)
-    worst = std::max(worst, (J * P * J - J).norm() / sJ);                       // J J+ J = J
-    worst = std::max(worst, (P * J * P - P).norm() / sP);                       // J+ J J+ = J+
-    worst = std::max(worst, ((J * P).transpose() - J * P).norm());              // (J J+)^T = J J+
-    worst = std::max(worst, ((P * J).transpose() - P * J).norm());              // (J+ J)^T = J+ J
+    worst = std::max(worst, (J * P - Eigen::Matrix4d::Identity()).norm());  // J J+ = I4 (full row rank)
+    worst = std::max(worst, (J * P * J - J).norm() / sJ);                   // J J+ J = J
+    worst = std::max(worst, (P * J * P - P).norm() / sP);                   // J+ J J+ = J+
+    worst = std::max(worst, ((J * P).transpose() - J * P).norm());          // (J J+)^T = J J+
+    worst = std::max(worst, ((P * J).transpose() - P * J).norm());          // (J+ J)^T = J+ J
     // I - J+ J is the projector onto the null space: n n^T with the unit null vector.
     const Vector5& n = data.null_space;
     worst = std::max(worst, (Matrix5::Identity() - P * J - n * n.transpose()).norm());
@@ -106,8 +107,8 @@ TEST(Redundancy, JointLimitCriterionAndGradient) {
     const Vector5 grad = mpm::joint_limit_gradient(model(), q);
     Vector5 fd;
     for (int i = 0; i < 5; ++i)
-      fd[i] = central_diff_scalar([&](double h) { return mpm::joint_limit_criterion(model(), q + h * Vector5::Unit(i)); },
-                                  1e-3);
+      fd[i] = central_diff_scalar(
+          [&](double h) { return mpm::joint_limit_criterion(model(), q + h * Vector5::Unit(i)); }, 1e-3);
     worst = std::max(worst, (grad - fd).norm() / fd.norm());
     // The gradient points to the range centres.
     for (int i = 0; i < 5; ++i) EXPECT_LE(grad[i] * (q[i] - mid[i]), 0.0);
@@ -134,7 +135,8 @@ TEST(Redundancy, ManipulabilityGradientMatchesFiniteDifferences) {
     };
     Vector3 fd;
     for (int k = 0; k < 3; ++k)
-      fd[k] = central_diff_scalar([&](double h) { return w_at(base, make_q(0.3, -0.2, th + h * Vector3::Unit(k))); }, 1e-4);
+      fd[k] =
+          central_diff_scalar([&](double h) { return w_at(base, make_q(0.3, -0.2, th + h * Vector3::Unit(k))); }, 1e-4);
     worst = std::max(worst, (grad.tail<3>() - fd).norm() / std::max(fd.norm(), 1e-3 * data.manipulability));
     // Invariance: neither the heading, the base position nor the wheel angles change w.
     const double w0 = manipulability_of(data.J);

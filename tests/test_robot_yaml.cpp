@@ -41,8 +41,7 @@ bool starts_with(const std::string& s, const std::string& p) { return s.rfind(p,
 
 // Index of the line holding `key` of `section` ("" = top level); -1 when absent.
 // Top-level keys start in column 0; keys of a section are indented under "section:".
-int find_key_line(const std::vector<std::string>& lines, const std::string& section,
-                  const std::string& key) {
+int find_key_line(const std::vector<std::string>& lines, const std::string& section, const std::string& key) {
   bool inside = section.empty();
   for (size_t i = 0; i < lines.size(); ++i) {
     const std::string& l = lines[i];
@@ -73,8 +72,7 @@ std::string with_value(const std::string& section, const std::string& key, const
 }
 
 // Removes section.key (a one-line entry) or a whole top-level section with its indented lines.
-std::string without_key(const std::string& section, const std::string& key,
-                        const std::string& text = base_yaml()) {
+std::string without_key(const std::string& section, const std::string& key, const std::string& text = base_yaml()) {
   auto lines = split_lines(text);
   const int i = find_key_line(lines, section, key);
   if (i < 0) {
@@ -106,8 +104,7 @@ std::string with_extra_line(const std::string& section, const std::string& line,
 }
 
 // Expects model_from_yaml(text) to throw InputError whose message contains every fragment.
-void expect_rejected(const std::string& text, const std::vector<std::string>& fragments,
-                     const std::string& what) {
+void expect_rejected(const std::string& text, const std::vector<std::string>& fragments, const std::string& what) {
   SCOPED_TRACE(what);
   try {
     mpm::Model m = mpm::model_from_yaml(text, kSource);
@@ -115,8 +112,7 @@ void expect_rejected(const std::string& text, const std::vector<std::string>& fr
   } catch (const mpm::InputError& e) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find(kSource), std::string::npos) << "message does not name the file: " << msg;
-    for (const auto& f : fragments)
-      EXPECT_NE(msg.find(f), std::string::npos) << "message lacks '" << f << "': " << msg;
+    for (const auto& f : fragments) EXPECT_NE(msg.find(f), std::string::npos) << "message lacks '" << f << "': " << msg;
   } catch (const std::exception& e) {
     ADD_FAILURE() << "threw a non-InputError for " << what << ": " << e.what();
   }
@@ -175,9 +171,7 @@ void expect_models_equal(const mpm::Model& x, const mpm::Model& y) {
   EXPECT_EQ(x.singularity_tolerance, y.singularity_tolerance);
 }
 
-std::string shipped_robot_path() {
-  return std::string(MPM_SOURCE_DIR) + "/examples/robots/thesis.yaml";
-}
+std::string shipped_robot_path() { return std::string(MPM_SOURCE_DIR) + "/examples/robots/thesis.yaml"; }
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path);
@@ -211,33 +205,26 @@ TEST(RobotYaml, EmptyOrNonMappingFileIsRejected) {
   expect_rejected("", {"empty"}, "an empty file");
   expect_rejected("# only a comment\n", {"empty"}, "a comment-only file");
   expect_rejected("- 1\n- 2\n", {"mapping"}, "a list at the top level");
-  expect_rejected(without_key("", "geometry") + "geometry: 5\n", {"geometry", "mapping"},
-                  "geometry as a number");
-  expect_rejected(without_key("", "limits") + "limits: [1, 2]\n", {"limits", "mapping"},
-                  "limits as a list");
+  expect_rejected(without_key("", "geometry") + "geometry: 5\n", {"geometry", "mapping"}, "geometry as a number");
+  expect_rejected(without_key("", "limits") + "limits: [1, 2]\n", {"limits", "mapping"}, "limits as a list");
 }
 
 TEST(RobotYaml, UnknownTopLevelKeyIsRejected) {
   expect_rejected(with_extra_line("", "foo: 1"), {"foo", "unknown key"}, "top-level key foo");
   // Near-misses of real keys are unknown too (no silent fallback to defaults).
-  expect_rejected(with_extra_line("", "gravitiy: 9.81"), {"gravitiy", "unknown key"},
-                  "misspelled gravity");
+  expect_rejected(with_extra_line("", "gravitiy: 9.81"), {"gravitiy", "unknown key"}, "misspelled gravity");
 }
 
 TEST(RobotYaml, UnknownNestedKeyIsRejected) {
-  expect_rejected(with_extra_line("geometry", "foo: 1"), {"geometry.foo", "unknown key"},
-                  "geometry.foo");
-  expect_rejected(with_extra_line("inertia", "m_x: 1"), {"inertia.m_x", "unknown key"},
-                  "inertia.m_x");
-  expect_rejected(with_extra_line("limits", "v_max: [1, 1, 1, 1, 1]"),
-                  {"limits.v_max", "unknown key"}, "limits.v_max");
+  expect_rejected(with_extra_line("geometry", "foo: 1"), {"geometry.foo", "unknown key"}, "geometry.foo");
+  expect_rejected(with_extra_line("inertia", "m_x: 1"), {"inertia.m_x", "unknown key"}, "inertia.m_x");
+  expect_rejected(with_extra_line("limits", "v_max: [1, 1, 1, 1, 1]"), {"limits.v_max", "unknown key"}, "limits.v_max");
   expect_rejected(with_extra_line("friction", "stiction: 1"), {"friction.stiction", "unknown key"},
                   "friction.stiction");
 }
 
 TEST(RobotYaml, DuplicateKeyIsRejected) {
-  expect_rejected(with_extra_line("geometry", "a: 0.3"), {"geometry.a", "duplicate"},
-                  "geometry.a given twice");
+  expect_rejected(with_extra_line("geometry", "a: 0.3"), {"geometry.a", "duplicate"}, "geometry.a given twice");
 }
 
 TEST(RobotYaml, NonScalarKeyIsAnInputError) {
@@ -252,8 +239,7 @@ TEST(RobotYaml, EveryRequiredKeyIsRequired) {
     for (const auto& key : *keys) {
       const std::string text = without_key(section, key);
       EXPECT_EQ(find_key_line(split_lines(text), section, key), -1);
-      expect_rejected(text, {section + "." + key, "missing required key"},
-                      "no " + section + "." + key);
+      expect_rejected(text, {section + "." + key, "missing required key"}, "no " + section + "." + key);
       ++variants;
     }
     // The whole section missing.
@@ -264,9 +250,7 @@ TEST(RobotYaml, EveryRequiredKeyIsRequired) {
 
 TEST(RobotYaml, OptionalKeysMayBeOmitted) {
   mpm::Model m = mpm::model_from_yaml(
-      without_key("", "friction",
-                  without_key("", "dynamics",
-                              without_key("", "gravity", without_key("", "name")))),
+      without_key("", "friction", without_key("", "dynamics", without_key("", "gravity", without_key("", "name")))),
       kSource);
   EXPECT_EQ(m.gravity, 9.81);
   EXPECT_EQ(m.dynamics, mpm::DynamicsVariant::coupled);
@@ -280,8 +264,8 @@ TEST(RobotYaml, NonFiniteAndNonNumericValuesAreRejected) {
     expect_rejected(with_value("inertia", "m_c", bad), {"inertia.m_c", "finite"}, "inertia.m_c = " + bad);
     expect_rejected(with_value("limits", "h_max", bad), {"limits.h_max", "finite"}, "limits.h_max = " + bad);
     expect_rejected(with_value("", "gravity", bad), {"gravity", "finite"}, "gravity = " + bad);
-    expect_rejected(with_value("limits", "q_max", "[10, 10, " + bad + ", 1.65, 1.65]"),
-                    {"limits.q_max[2]", "finite"}, "limits.q_max[2] = " + bad);
+    expect_rejected(with_value("limits", "q_max", "[10, 10, " + bad + ", 1.65, 1.65]"), {"limits.q_max[2]", "finite"},
+                    "limits.q_max[2] = " + bad);
   }
   for (const std::string bad : {"abc", "0.2.3", "true", "[0.2]", "{x: 1}", ""}) {
     expect_rejected(with_value("geometry", "b", bad), {"geometry.b", "expected a number"},
@@ -289,8 +273,7 @@ TEST(RobotYaml, NonFiniteAndNonNumericValuesAreRejected) {
   }
   expect_rejected(with_value("limits", "tau_max", "[1, 1, abc, 3, 3]"),
                   {"limits.tau_max[2]", "expected a number", "abc"}, "tau_max[2] = abc");
-  expect_rejected(with_value("limits", "qd_max", "2"), {"limits.qd_max", "list"},
-                  "qd_max as a scalar");
+  expect_rejected(with_value("limits", "qd_max", "2"), {"limits.qd_max", "list"}, "qd_max as a scalar");
 }
 
 TEST(RobotYaml, NonPositiveLengthsAndMassesAreRejected) {
@@ -304,37 +287,34 @@ TEST(RobotYaml, NonPositiveLengthsAndMassesAreRejected) {
     for (const std::string key : {"qd_max", "qdd_max", "qddd_max"})
       expect_rejected(with_value("limits", key, "[1, 1, " + bad + ", 1, 1]"),
                       {"limits." + key + "[2]", "must be positive"}, "limits." + key + "[2] = " + bad);
-    expect_rejected(with_value("limits", "h_min", bad), {"limits.h_min", "positive"},
-                    "limits.h_min = " + bad);
+    expect_rejected(with_value("limits", "h_min", bad), {"limits.h_min", "positive"}, "limits.h_min = " + bad);
   }
 }
 
 TEST(RobotYaml, MassCentreOffsetsMayBeZeroOrNegative) {
   // l_a and l_b are signed offsets along -X_M (docs/robot-file.md), not lengths.
-  mpm::Model m = mpm::model_from_yaml(
-      with_value("geometry", "l_b", "0", with_value("geometry", "l_a", "-0.05")), kSource);
+  mpm::Model m =
+      mpm::model_from_yaml(with_value("geometry", "l_b", "0", with_value("geometry", "l_a", "-0.05")), kSource);
   EXPECT_EQ(m.geometry.l_a, -0.05);
   EXPECT_EQ(m.geometry.l_b, 0.0);
 }
 
 TEST(RobotYaml, InvertedLimitsAreRejected) {
   // q_min >= q_max, equal and crossed, on a wheel and on a Delta joint.
-  expect_rejected(with_value("limits", "q_min", "[-10, -10, 1.65, 0.65, 0.65]"),
-                  {"limits.q_min[2]", "inverted"}, "q_min[2] == q_max[2]");
-  expect_rejected(with_value("limits", "q_min", "[-10, -10, 0.65, 0.65, 2.0]"),
-                  {"limits.q_min[4]", "inverted"}, "q_min[4] > q_max[4]");
+  expect_rejected(with_value("limits", "q_min", "[-10, -10, 1.65, 0.65, 0.65]"), {"limits.q_min[2]", "inverted"},
+                  "q_min[2] == q_max[2]");
+  expect_rejected(with_value("limits", "q_min", "[-10, -10, 0.65, 0.65, 2.0]"), {"limits.q_min[4]", "inverted"},
+                  "q_min[4] > q_max[4]");
   expect_rejected(with_value("limits", "q_max", "[-11, 10, 1.65, 1.65, 1.65]"),
                   {"limits.q_min[0]", "inverted", "q_max"}, "q_max[0] < q_min[0]");
   // tau_min >= tau_max.
-  expect_rejected(with_value("limits", "tau_min", "[-1, 1, -3, -3, -3]"),
-                  {"limits.tau_min[1]", "inverted"}, "tau_min[1] == tau_max[1]");
-  expect_rejected(with_value("limits", "tau_max", "[1, 1, 3, -4, 3]"),
-                  {"limits.tau_min[3]", "inverted", "tau_max"}, "tau_max[3] < tau_min[3]");
+  expect_rejected(with_value("limits", "tau_min", "[-1, 1, -3, -3, -3]"), {"limits.tau_min[1]", "inverted"},
+                  "tau_min[1] == tau_max[1]");
+  expect_rejected(with_value("limits", "tau_max", "[1, 1, 3, -4, 3]"), {"limits.tau_min[3]", "inverted", "tau_max"},
+                  "tau_max[3] < tau_min[3]");
   // h_max <= h_min.
-  expect_rejected(with_value("limits", "h_max", "0.001"), {"limits.h_max", "inverted"},
-                  "h_max == h_min");
-  expect_rejected(with_value("limits", "h_max", "0.0005"), {"limits.h_max", "inverted"},
-                  "h_max < h_min");
+  expect_rejected(with_value("limits", "h_max", "0.001"), {"limits.h_max", "inverted"}, "h_max == h_min");
+  expect_rejected(with_value("limits", "h_max", "0.0005"), {"limits.h_max", "inverted"}, "h_max < h_min");
 }
 
 TEST(RobotYaml, WrongVectorLengthIsRejected) {
@@ -349,12 +329,10 @@ TEST(RobotYaml, WrongVectorLengthIsRejected) {
 }
 
 TEST(RobotYaml, BadDynamicsValueIsRejected) {
-  expect_rejected(with_value("", "dynamics", "rigid"), {"dynamics", "coupled", "thesis", "rigid"},
-                  "dynamics: rigid");
+  expect_rejected(with_value("", "dynamics", "rigid"), {"dynamics", "coupled", "thesis", "rigid"}, "dynamics: rigid");
   expect_rejected(with_value("", "dynamics", "Coupled"), {"dynamics"}, "dynamics: Coupled");
   expect_rejected(with_value("", "dynamics", "[coupled]"), {"dynamics"}, "dynamics as a list");
-  EXPECT_EQ(mpm::model_from_yaml(with_value("", "dynamics", "thesis"), kSource).dynamics,
-            mpm::DynamicsVariant::thesis);
+  EXPECT_EQ(mpm::model_from_yaml(with_value("", "dynamics", "thesis"), kSource).dynamics, mpm::DynamicsVariant::thesis);
 }
 
 TEST(RobotYaml, OtherScalarRulesAreEnforced) {
@@ -363,8 +341,8 @@ TEST(RobotYaml, OtherScalarRulesAreEnforced) {
                   "zero singularity tolerance");
   expect_rejected(with_value("", "singularity_tolerance", "1.5"), {"singularity_tolerance"},
                   "singularity tolerance above 1");
-  expect_rejected(with_value("friction", "viscous", "[0, 0, -0.1, 0, 0]"),
-                  {"friction.viscous[2]"}, "negative viscous friction");
+  expect_rejected(with_value("friction", "viscous", "[0, 0, -0.1, 0, 0]"), {"friction.viscous[2]"},
+                  "negative viscous friction");
   expect_rejected(with_value("friction", "coulomb_velocity", "0"), {"friction.coulomb_velocity"},
                   "zero coulomb velocity");
 }
@@ -391,8 +369,7 @@ TEST(RobotYaml, LoadModelOnMissingFileNamesThePath) {
 }
 
 TEST(RobotYaml, LoadModelNamesTheFileInValidationErrors) {
-  const auto path = std::filesystem::temp_directory_path() /
-                    ("mpm-test-robot-" + std::to_string(::getpid()) + ".yaml");
+  const auto path = std::filesystem::temp_directory_path() / ("mpm-test-robot-" + std::to_string(::getpid()) + ".yaml");
   {
     std::ofstream out(path);
     out << with_value("geometry", "u", "-1");
@@ -510,8 +487,7 @@ TEST(RobotYaml, RoundTripKeepsAwkwardNames) {
 
 // ---- validate_model on models built in code -------------------------------------------------------
 
-void expect_invalid(const mpm::Model& m, const std::vector<std::string>& fragments,
-                    const std::string& what) {
+void expect_invalid(const mpm::Model& m, const std::vector<std::string>& fragments, const std::string& what) {
   SCOPED_TRACE(what);
   try {
     mpm::validate_model(m, "code-model");
@@ -519,8 +495,7 @@ void expect_invalid(const mpm::Model& m, const std::vector<std::string>& fragmen
   } catch (const mpm::InputError& e) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("code-model"), std::string::npos) << msg;
-    for (const auto& f : fragments)
-      EXPECT_NE(msg.find(f), std::string::npos) << "message lacks '" << f << "': " << msg;
+    for (const auto& f : fragments) EXPECT_NE(msg.find(f), std::string::npos) << "message lacks '" << f << "': " << msg;
   }
 }
 

@@ -18,6 +18,8 @@
 
 namespace {
 
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
 using mpm::optim::AlSettings;
 using mpm::optim::InnerSolver;
 using mpm::optim::Problem;
@@ -27,8 +29,6 @@ using mpm::optim::StageData;
 using mpm::optim::StageModel;
 using mpm::optim::Status;
 using mpm::optim::VecRef;
-using Eigen::MatrixXd;
-using Eigen::VectorXd;
 namespace toy = mpm_test::toy;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -55,7 +55,10 @@ class PoisonedStage final : public StageModel {
   PoisonedStage(std::shared_ptr<const StageModel> inner, Poison poison, long healthy_calls,
                 std::shared_ptr<std::atomic<long>> calls)
       : StageModel(inner->nx(), inner->nu(), inner->n_eq(), inner->n_in()),
-        inner_(std::move(inner)), poison_(poison), healthy_(healthy_calls), calls_(std::move(calls)) {
+        inner_(std::move(inner)),
+        poison_(poison),
+        healthy_(healthy_calls),
+        calls_(std::move(calls)) {
     u_lower = inner_->u_lower;
     u_upper = inner_->u_upper;
   }
@@ -152,8 +155,7 @@ class PoisonTest : public ::testing::TestWithParam<std::tuple<Solver, Poison>> {
 TEST_P(PoisonTest, NonFiniteValueMidSolveIsANumericalError) {
   const auto [solver, poison] = GetParam();
   auto calls = std::make_shared<std::atomic<long>>(0);
-  const SolverResults healthy =
-      run(solver, poisoned_problem(poison, std::numeric_limits<long>::max(), calls), tight());
+  const SolverResults healthy = run(solver, poisoned_problem(poison, std::numeric_limits<long>::max(), calls), tight());
   ASSERT_EQ(healthy.status, Status::converged) << solver_name(solver) << ": " << healthy.message;
   const long healthy_calls = calls->load();
   ASSERT_GE(healthy_calls, 8) << "too few evaluations to poison mid-solve";
@@ -164,15 +166,16 @@ TEST_P(PoisonTest, NonFiniteValueMidSolveIsANumericalError) {
   expect_no_trajectory_passed_off(r);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    all, PoisonTest,
-    ::testing::Combine(::testing::Values(Solver::al_newton, Solver::al_lbfgs, Solver::ipopt_dense,
-                                         Solver::ipopt_sparse, Solver::nlopt_auglag, Solver::nlopt_slsqp),
-                       ::testing::Values(Poison::cost_nan, Poison::state_nan, Poison::constraint_inf,
-                                         Poison::jacobian_inf)),
-    [](const ::testing::TestParamInfo<std::tuple<Solver, Poison>>& info) {
-      return std::string(solver_name(std::get<0>(info.param))) + "_" + poison_name(std::get<1>(info.param));
-    });
+INSTANTIATE_TEST_SUITE_P(all, PoisonTest,
+                         ::testing::Combine(::testing::Values(Solver::al_newton, Solver::al_lbfgs, Solver::ipopt_dense,
+                                                              Solver::ipopt_sparse, Solver::nlopt_auglag,
+                                                              Solver::nlopt_slsqp),
+                                            ::testing::Values(Poison::cost_nan, Poison::state_nan,
+                                                              Poison::constraint_inf, Poison::jacobian_inf)),
+                         [](const ::testing::TestParamInfo<std::tuple<Solver, Poison>>& info) {
+                           return std::string(solver_name(std::get<0>(info.param))) + "_" +
+                                  poison_name(std::get<1>(info.param));
+                         });
 
 class CapTest : public ::testing::TestWithParam<Solver> {};
 

@@ -72,8 +72,8 @@ std::string validate_error(const Task& t, const mpm::Model& m = mpm::default_mod
 class TempDir {
  public:
   TempDir() {
-    path_ = fs::temp_directory_path() / ("mpm-task-test-" + std::to_string(::getpid()) + "-" +
-                                         std::to_string(counter_++));
+    path_ =
+        fs::temp_directory_path() / ("mpm-task-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter_++));
     fs::create_directories(path_);
   }
   ~TempDir() {
@@ -351,8 +351,8 @@ TEST(task_yaml, AcceptedSpellings) {
     const Task t = parse(kMinimal + "discretisation: " + d + "\n");
     EXPECT_STREQ(mpm::planning::to_string(t.discretisation), d);
   }
-  for (const char* s : {"default", "newton", "lbfgs", "ipopt", "ipopt-dense", "ipopt-sparse", "nlopt-auglag",
-                        "nlopt-slsqp"})
+  for (const char* s :
+       {"default", "newton", "lbfgs", "ipopt", "ipopt-dense", "ipopt-sparse", "nlopt-auglag", "nlopt-slsqp"})
     EXPECT_EQ(parse(kMinimal + "solver: {name: " + s + "}\n").solver.solver, s);
   // N written as a float without fraction, the extremes of its range.
   EXPECT_EQ(parse(kMinimal + "N: 1e3\n").N, 1000);
@@ -388,11 +388,19 @@ void expect_same(const Task& a, const Task& b) {
   for (std::size_t i = 0; i < a.via_points.size(); ++i) {
     const ViaPoint &x = a.via_points[i], &y = b.via_points[i];
     EXPECT_EQ(x.kind, y.kind);
-    if (x.kind == ViaPoint::Kind::joints) { EXPECT_EQ(x.q, y.q); }
-    if (x.kind == ViaPoint::Kind::pose) { EXPECT_EQ(x.pose, y.pose); }
-    if (x.kind == ViaPoint::Kind::position) { EXPECT_EQ(x.pose.head<3>(), y.pose.head<3>()); }
+    if (x.kind == ViaPoint::Kind::joints) {
+      EXPECT_EQ(x.q, y.q);
+    }
+    if (x.kind == ViaPoint::Kind::pose) {
+      EXPECT_EQ(x.pose, y.pose);
+    }
+    if (x.kind == ViaPoint::Kind::position) {
+      EXPECT_EQ(x.pose.head<3>(), y.pose.head<3>());
+    }
     EXPECT_EQ(x.timed(), y.timed());
-    if (x.timed()) { EXPECT_EQ(x.time, y.time); }
+    if (x.timed()) {
+      EXPECT_EQ(x.time, y.time);
+    }
     EXPECT_EQ(x.knot, y.knot);
   }
   EXPECT_EQ(a.weights.U, b.weights.U);
@@ -403,7 +411,9 @@ void expect_same(const Task& a, const Task& b) {
   EXPECT_EQ(a.discretisation, b.discretisation);
   auto same_opt = [](const auto& x, const auto& y, const char* k) {
     EXPECT_EQ(x.has_value(), y.has_value()) << k;
-    if (x && y) { EXPECT_EQ(*x, *y) << k; }
+    if (x && y) {
+      EXPECT_EQ(*x, *y) << k;
+    }
   };
   same_opt(a.limits.q_min, b.limits.q_min, "q_min");
   same_opt(a.limits.q_max, b.limits.q_max, "q_max");
@@ -464,9 +474,9 @@ TEST(task_yaml, RoundTripOfEveryField) {
   const Task back = parse(text);
   expect_same(t, back);
   // And a joint goal with no via-points and no overrides; the thesis cases.
-  for (const Task& x : {mpm::planning::thesis_case(ThesisCase::min_time, 20),
-                        mpm::planning::thesis_case(ThesisCase::min_energy),
-                        mpm::planning::thesis_case(ThesisCase::time_energy, 100)}) {
+  for (const Task& x :
+       {mpm::planning::thesis_case(ThesisCase::min_time, 20), mpm::planning::thesis_case(ThesisCase::min_energy),
+        mpm::planning::thesis_case(ThesisCase::time_energy, 100)}) {
     SCOPED_TRACE(x.name);
     expect_same(x, parse(mpm::task_to_yaml(x)));
   }
@@ -515,7 +525,7 @@ TEST(task_yaml, UnreadableFilesNameTheFile) {
 // ---- malformed files: table-driven -----------------------------------------------------------
 
 struct Bad {
-  const char* what;    // nullptr: "non-finite <key> <value>"
+  const char* what;  // nullptr: "non-finite <key> <value>"
   std::string text;
   std::string key;     // "" = the file itself
   std::string reason;  // a part of the message
@@ -542,8 +552,7 @@ std::vector<Bad> malformed_cases() {
       {"unknown start key", "start: {q: [0, 0, 1.3, 0.8, 1.4], qdot: [0, 0, 0, 0, 0]}\n" + G, "start.qdot",
        "unknown key"},
       {"unknown goal key", S + "goal: {q: [1, 0.8, 1.1, 1.2, 1.1], qd: [0, 0, 0, 0, 0]}\n", "goal.qd", "unknown key"},
-      {"unknown via key", M + "via_points: [{position: [0, 0, 0.5], when: 1}]\n", "via_points[0].when",
-       "unknown key"},
+      {"unknown via key", M + "via_points: [{position: [0, 0, 0.5], when: 1}]\n", "via_points[0].when", "unknown key"},
       {"unknown weights key", M + "weights: {R: 1}\n", "weights.R", "unknown key"},
       {"unknown limits key", M + "limits: {qd_min: [0, 0, 0, 0, 0]}\n", "limits.qd_min", "unknown key"},
       {"unknown solver key", M + "solver: {method: lbfgs}\n", "solver.method", "unknown key"},
@@ -613,8 +622,8 @@ std::vector<Bad> malformed_cases() {
       {"all-zero weights, all given", M + "weights: {U: [0, 0, 0, 0, 0], w_t: 0, Q: 0, delta: 0}\n", "weights",
        "the cost is identically zero"},
       // limit overrides
-      {"inverted q override", M + "limits: {q_min: [0, 0, 1.0, 1, 1], q_max: [1, 1, 0.9, 2, 2]}\n",
-       "limits.q_min[2]", "inverted limits"},
+      {"inverted q override", M + "limits: {q_min: [0, 0, 1.0, 1, 1], q_max: [1, 1, 0.9, 2, 2]}\n", "limits.q_min[2]",
+       "inverted limits"},
       {"inverted tau override", M + "limits: {tau_min: [0, 0, 0, 0, 1], tau_max: [1, 1, 1, 1, 0.5]}\n",
        "limits.tau_min[4]", "inverted limits"},
       {"h_min > h_max", M + "limits: {h_min: 0.3, h_max: 0.2}\n", "limits.h_min", "inverted limits"},
@@ -692,7 +701,8 @@ std::vector<Bad> malformed_cases() {
 // Unique test names: the index and the description (or the key and value), alphanumerics only.
 std::string case_name(const ::testing::TestParamInfo<Bad>& info) {
   const Bad& b = info.param;
-  const std::string text = b.what ? std::string(b.what) : "non finite " + b.key + " " + b.reason.substr(b.reason.find('\'') + 1);
+  const std::string text =
+      b.what ? std::string(b.what) : "non finite " + b.key + " " + b.reason.substr(b.reason.find('\'') + 1);
   std::string name = std::to_string(info.index) + "_";
   bool gap = false;
   for (char c : text) {
@@ -964,7 +974,9 @@ TEST(task_validate, ReachabilityAgreesWithABruteForceScanOverHeights) {
     } catch (const InputError&) {
       ok = false;
     }
-    if (brute) { EXPECT_TRUE(ok) << "z_p = " << z_p; }
+    if (brute) {
+      EXPECT_TRUE(ok) << "z_p = " << z_p;
+    }
   }
   ASSERT_LT(lo, hi);
   for (double z_p : {lo - 0.03, hi + 0.03}) {

@@ -307,8 +307,8 @@ TEST(TrackingCli, JsonObjectAndOutFolder) {
   EXPECT_EQ(j["kd"].get<double>(), 40);
   EXPECT_EQ(j["plan_status"], case3().status);
   EXPECT_NEAR(j["plan_duration"].get<double>(), case3().duration, 1e-12);
-  for (const char* k : {"joint_error_rms", "joint_error_max", "final_joint_error", "max_abs_tau",
-                        "max_torque_excess", "max_feedback_torque", "tau_min", "tau_max"})
+  for (const char* k : {"joint_error_rms", "joint_error_max", "final_joint_error", "max_abs_tau", "max_torque_excess",
+                        "max_feedback_torque", "tau_min", "tau_max"})
     EXPECT_EQ(vec(j[k]).size(), 5u) << k;
   EXPECT_TRUE(j["torque_limits_exceeded"].is_boolean());
   // The files: the same object, and a CSV with one row per sample.
@@ -328,11 +328,12 @@ TEST(TrackingCli, JsonObjectAndOutFolder) {
 
 TEST(TrackingCli, HeavierRobotGivesLargerErrorAndGainsAreTaken) {
   const json base = run_json({"simulate", "--trajectory", plan_file(), "--json"});
-  const json heavy = run_json({"simulate", "--trajectory", plan_file(), "--robot", heavy_robot_file(), "--kp",
-                               "100", "--kd", "20", "--json"});
-  const json stiff = run_json({"simulate", "--trajectory", plan_file(), "--robot", heavy_robot_file(), "--kp",
-                               "1600", "--kd", "80", "--json"});
-  ASSERT_TRUE(heavy.contains("max_joint_error") && stiff.contains("max_joint_error") && base.contains("max_joint_error"));
+  const json heavy = run_json(
+      {"simulate", "--trajectory", plan_file(), "--robot", heavy_robot_file(), "--kp", "100", "--kd", "20", "--json"});
+  const json stiff = run_json(
+      {"simulate", "--trajectory", plan_file(), "--robot", heavy_robot_file(), "--kp", "1600", "--kd", "80", "--json"});
+  ASSERT_TRUE(heavy.contains("max_joint_error") && stiff.contains("max_joint_error") &&
+              base.contains("max_joint_error"));
   EXPECT_GT(heavy["max_joint_error"].get<double>(), 1e3 * base["max_joint_error"].get<double>());
   EXPECT_LT(stiff["max_joint_error"].get<double>(), heavy["max_joint_error"].get<double>() / 8);
   EXPECT_EQ(stiff["kp"].get<double>(), 1600);

@@ -82,9 +82,7 @@ inline mpm::Vector5 make_q(double l, double r, const Eigen::Vector3d& th) {
   return q;
 }
 
-inline mpm::BasePose random_base(Rng& rng) {
-  return {rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-kPi, kPi)};
-}
+inline mpm::BasePose random_base(Rng& rng) { return {rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-kPi, kPi)}; }
 
 // Full kinematic analysis at (base, q): FK, J, derivatives, indices; false if FK fails.
 inline bool analyse(const mpm::Model& m, mpm::Data& data, const mpm::BasePose& base, const mpm::Vector5& q) {
@@ -123,8 +121,14 @@ Eigen::Vector3d random_regular_theta(const mpm::Model& m, Draw&& draw, NearSingu
 struct Geo {
   double a, b, e, u, d, h, r, l_b;
   explicit Geo(const mpm::Model& m)
-      : a(m.geometry.a), b(m.geometry.b), e(m.geometry.e), u(m.geometry.u), d(m.geometry.d),
-        h(m.geometry.h), r(m.geometry.r), l_b(m.geometry.l_b) {}
+      : a(m.geometry.a),
+        b(m.geometry.b),
+        e(m.geometry.e),
+        u(m.geometry.u),
+        d(m.geometry.d),
+        h(m.geometry.h),
+        r(m.geometry.r),
+        l_b(m.geometry.l_b) {}
 
   // limb = 0..2 stands for i = 1..3.
   static double phi(int limb) { return (limb + 1) * kPi / 2; }

@@ -103,16 +103,16 @@ mpm::planning::PlanResult synthetic_result() {
   k.q << 0, 0, 1.3, 0.8, 1.4;
   r.knots = {k, k, k};
   r.knots[0].t = 0;
-  r.knots[0].h = L.h_min;                    // on h_min
-  r.knots[0].tau[3] = L.tau_max[3];          // on tau_max th2
+  r.knots[0].h = L.h_min;                        // on h_min
+  r.knots[0].tau[3] = L.tau_max[3];              // on tau_max th2
   r.knots[0].qd[0] = -L.qd_max[0] * (1 - 1e-6);  // |qd| on qd_max thL, from below
-  r.knots[0].q[2] = L.q_min[2];              // on q_min th1
+  r.knots[0].q[2] = L.q_min[2];                  // on q_min th1
   r.knots[1].t = L.h_min;
   r.knots[1].h = 0.5 * (L.h_min + L.h_max);
-  r.knots[1].qd[4] = L.qd_max[4] + 0.25;     // beyond qd_max th3
-  r.knots[1].tau[1] = L.tau_min[1] - 1.0;    // beyond tau_min thR
+  r.knots[1].qd[4] = L.qd_max[4] + 0.25;   // beyond qd_max th3
+  r.knots[1].tau[1] = L.tau_min[1] - 1.0;  // beyond tau_min thR
   r.knots[2].t = r.knots[1].t + r.knots[1].h;
-  r.knots[2].h = 0;                          // last knot: no period checked
+  r.knots[2].h = 0;  // last knot: no period checked
   r.duration = r.knots[2].t;
   return r;
 }
@@ -307,7 +307,8 @@ void expect_view_error(const std::vector<std::string>& args, const std::vector<s
   const CliRun r = run_mpm(args);
   EXPECT_EQ(r.exit_code, 2) << describe(args, r);
   EXPECT_EQ(r.err.rfind("mpm: error: ", 0), 0u) << describe(args, r);
-  for (const auto& n : names) EXPECT_NE(r.err.find(n), std::string::npos) << "stderr lacks '" << n << "': " << describe(args, r);
+  for (const auto& n : names)
+    EXPECT_NE(r.err.find(n), std::string::npos) << "stderr lacks '" << n << "': " << describe(args, r);
   EXPECT_EQ(slurp(page), "previous page") << describe(args, r);
   // No temporary file is left next to it.
   size_t entries = 0;

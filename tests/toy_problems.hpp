@@ -35,14 +35,14 @@
 
 namespace mpm_test::toy {
 
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
 using mpm::optim::Problem;
 using mpm::optim::StageData;
 using mpm::optim::StageModel;
 using mpm::optim::TerminalData;
 using mpm::optim::TerminalModel;
 using mpm::optim::VecRef;
-using Eigen::MatrixXd;
-using Eigen::VectorXd;
 
 inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -53,8 +53,8 @@ struct MinTimeOptions {
   int N = 10;
   double h_min = 0.01, h_max = 1.0;
   double a_max = 1.0;
-  double v_max = kInf;        ///< finite: 4 inequality rows per stage (|v_i| <= v_max)
-  double energy_weight = 0;   ///< eps in l = h + eps h |a|^2 (min_time_analytic needs 0)
+  double v_max = kInf;       ///< finite: 4 inequality rows per stage (|v_i| <= v_max)
+  double energy_weight = 0;  ///< eps in l = h + eps h |a|^2 (min_time_analytic needs 0)
   VectorXd target = (VectorXd(4) << 1, 0, 0.5, 0).finished();  ///< (p1, v1, p2, v2) at the end
 };
 
@@ -136,7 +136,8 @@ class DoubleIntegratorStage final : public StageModel {
 /// Terminal equalities x_N = target (no terminal cost).
 class TargetTerminal final : public TerminalModel {
  public:
-  explicit TargetTerminal(const VectorXd& target) : TerminalModel(static_cast<int>(target.size()), static_cast<int>(target.size()), 0), target_(target) {}
+  explicit TargetTerminal(const VectorXd& target)
+      : TerminalModel(static_cast<int>(target.size()), static_cast<int>(target.size()), 0), target_(target) {}
   void calc(TerminalData& d, const VecRef& x) const override {
     d.cost = 0;
     d.c = x - target_;
@@ -164,14 +165,13 @@ inline Problem min_time_problem(const MinTimeOptions& o = {}) {
 inline double rest_to_rest_time(double d, double a_max, double v_max) {
   d = std::abs(d);
   if (std::sqrt(d * a_max) <= v_max) return 2 * std::sqrt(d / a_max);  // bang-bang
-  return d / v_max + v_max / a_max;                                   // trapezoid
+  return d / v_max + v_max / a_max;                                    // trapezoid
 }
 
 /// T* of min_time_problem for eps = 0 and a target at rest (the slowest axis). Meaningful when
 /// N h_min <= T* <= N h_max and N >= 3.
 inline double min_time_analytic(const MinTimeOptions& o) {
-  return std::max(rest_to_rest_time(o.target[0], o.a_max, o.v_max),
-                  rest_to_rest_time(o.target[2], o.a_max, o.v_max));
+  return std::max(rest_to_rest_time(o.target[0], o.a_max, o.v_max), rest_to_rest_time(o.target[2], o.a_max, o.v_max));
 }
 
 /// A target out of reach: T* = 2 but N h_max = 1.

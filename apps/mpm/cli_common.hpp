@@ -46,8 +46,7 @@ inline mpm::Model resolve_model(const Common& c) {
 // Finite-value check for numeric options (CLI11 accepts "nan" and "inf" as doubles).
 inline void require_finite(const std::vector<double>& v, const std::string& name) {
   for (size_t i = 0; i < v.size(); ++i)
-    if (!std::isfinite(v[i]))
-      throw InputError(name + "[" + std::to_string(i) + "]", "value must be finite");
+    if (!std::isfinite(v[i])) throw InputError(name + "[" + std::to_string(i) + "]", "value must be finite");
 }
 
 inline mpm::Vector5 joints_arg(const std::vector<double>& v, const mpm::Model& model, const std::string& name) {
@@ -134,16 +133,15 @@ inline void write_outputs(const std::string& dir, const std::vector<std::pair<st
 /// The human summary of a plan result (mpm plan, mpm online without --json).
 inline void print_plan_summary(const mpm::planning::PlanResult& r) {
   std::cout << "status:        " << r.status << (r.message.empty() ? "" : " (" + r.message + ")") << "\n"
-            << "solver:        " << r.solver << ", " << r.discretisation << ", N = "
-            << (r.knots.empty() ? 0 : r.knots.size() - 1) << "\n"
+            << "solver:        " << r.solver << ", " << r.discretisation
+            << ", N = " << (r.knots.empty() ? 0 : r.knots.size() - 1) << "\n"
             << "duration:      " << r.duration << " s" << (r.duration_at_max ? " (capped: every h at h_max)" : "")
             << "\n"
             << "objective:     " << r.objective.total << " (time " << r.objective.time << ", energy "
-            << r.objective.energy << ", kinetic " << r.objective.kinetic << ", singularity "
-            << r.objective.singularity << ")\n"
-            << "max violation: " << r.max_violation
-            << (r.worst_violation.empty() ? "" : " (" + r.worst_violation + ")") << "; at the knots "
-            << r.max_violation_knots << "\n"
+            << r.objective.energy << ", kinetic " << r.objective.kinetic << ", singularity " << r.objective.singularity
+            << ")\n"
+            << "max violation: " << r.max_violation << (r.worst_violation.empty() ? "" : " (" + r.worst_violation + ")")
+            << "; at the knots " << r.max_violation_knots << "\n"
             << "solve time:    " << r.solve_time_ms << " ms, " << r.outer_iterations << " outer / "
             << r.inner_iterations << " inner iterations\n"
             << "binding:       ";

@@ -48,8 +48,7 @@ long long parse_integer(const std::string& text, const std::string& name, long l
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used == 0 || used != text.size())
-    throw InputError(name, "expected an integer, got '" + text + "'");
+  if (used == 0 || used != text.size()) throw InputError(name, "expected an integer, got '" + text + "'");
   if (v < lo || v > hi)
     throw InputError(name, "must lie in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + text);
   return v;
@@ -233,8 +232,8 @@ int run_dataset(const DatasetArgs& a) {
     std::printf("dataset: %zu records of %d (shard %d/%d) -> %s\n", data.records.size(), o.count, o.shard_index,
                 o.shard_count, a.out.c_str());
     std::printf("  status:  %s\n", counts_text(counts).c_str());
-    std::printf("  solved %d now (%zu kept from an interrupted run), %d pairs redrawn\n", solved,
-                kept.records.size(), redraws);
+    std::printf("  solved %d now (%zu kept from an interrupted run), %d pairs redrawn\n", solved, kept.records.size(),
+                redraws);
     std::printf("  %.2f s on %d threads, %.2f records/s\n", elapsed, threads, elapsed > 0 ? solved / elapsed : 0.0);
   });
   return 0;

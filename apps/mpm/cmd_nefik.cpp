@@ -71,9 +71,9 @@ int run_train(const NefikArgs& a, const CLI::App& sub) {
   nlohmann::json j = report_json(rep, m);
   j["model"] = a.out;
   print(j, a.common.json, [&] {
-    std::cout << "NeFIK trained on " << rep.samples << " positions (" << rep.limb_samples << " limb samples): "
-              << rep.anfis.rules << " rules, " << m.anfis.parameters() << " parameters, " << rep.anfis.epochs
-              << " epochs (" << rep.anfis.stop_reason << ")\n"
+    std::cout << "NeFIK trained on " << rep.samples << " positions (" << rep.limb_samples
+              << " limb samples): " << rep.anfis.rules << " rules, " << m.anfis.parameters() << " parameters, "
+              << rep.anfis.epochs << " epochs (" << rep.anfis.stop_reason << ")\n"
               << "ANFIS RMSE (rad): train " << rep.anfis.train_rmse << ", validation " << rep.anfis.validation_rmse
               << ", test " << rep.anfis.test_rmse << "\n"
               << "refine steps: " << m.refine_steps << "; " << rep.seconds << " s; written to " << a.out << "\n";
@@ -161,7 +161,8 @@ void add_nefik_command(CLI::App& app, std::vector<Command>& out) {
       ->check(non_negative_seed)
       ->each([args](const std::string&) { args->seed_given = true; });
   train->add_option("--refine-steps", args->refine_steps, "Newton steps stored in the model (default 2)");
-  train->add_option("--margin", args->margin, "widening of the joint limits for the training samples, rad (default 0.1)");
+  train->add_option("--margin", args->margin,
+                    "widening of the joint limits for the training samples, rad (default 0.1)");
   train->add_option("--radius", args->radius, "subtractive clustering radius (default 0.15)");
   train->add_option("--epochs", args->epochs, "maximum LM epochs (default 60)");
   add_common(train, args->common);

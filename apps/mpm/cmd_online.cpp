@@ -75,9 +75,8 @@ int run_train(const TrainArgs& a) {
   j["anfis_rules"] = om.anfis.rules();
   j["anfis_parameters"] = om.anfis.parameters();
   print(j, a.common.json, [&] {
-    std::printf("trained on %d pairs (%d held out): %d rules, %d parameters, %.1f s\n",
-                j["train_pairs"].get<int>(), j["test_pairs"].get<int>(), om.anfis.rules(), om.anfis.parameters(),
-                j["seconds"].get<double>());
+    std::printf("trained on %d pairs (%d held out): %d rules, %d parameters, %.1f s\n", j["train_pairs"].get<int>(),
+                j["test_pairs"].get<int>(), om.anfis.rules(), om.anfis.parameters(), j["seconds"].get<double>());
     std::printf("held-out pairs: joint RMSE mean %.4g rad (p95 %.4g, max %.4g), cost ratio mean %.4f (max %.4f)\n",
                 acc.joint_rmse_mean, acc.joint_rmse_p95, acc.joint_rmse_max, acc.cost_ratio_mean, acc.cost_ratio_max);
     std::printf("  %d scaled, %d out of domain, %d not converged; the basis alone: %.4g rad\n", acc.scaled,
@@ -111,15 +110,16 @@ int run_online(const OnlineArgs& a) {
   if (!a.out.empty()) {
     const std::string samples =
         r.plan.knots.size() >= 2 ? mpm::samples_csv(pl::sample_plan(model, r.plan, a.rate)) : mpm::plan_csv_header();
-    write_outputs(a.out, {{"trajectory.json", j.dump(2) + "\n"}, {"knots.csv", mpm::knots_csv(r.plan)},
-                          {"samples.csv", samples}});
+    write_outputs(
+        a.out,
+        {{"trajectory.json", j.dump(2) + "\n"}, {"knots.csv", mpm::knots_csv(r.plan)}, {"samples.csv", samples}});
   }
   print(j, a.common.json, [&] {
     print_plan_summary(r.plan);
-    std::printf("online:        predicted T %.4g s, stretched x%.4g%s, residual x%.3g, %s; %.1f us (prediction %.1f us)\n",
-                r.predicted_duration, r.time_scale, r.scaled ? (" by " + r.scaled_by).c_str() : "",
-                r.residual_scale, r.in_domain ? "inside the training domain" : r.domain_message.c_str(), r.total_us,
-                r.predict_us);
+    std::printf(
+        "online:        predicted T %.4g s, stretched x%.4g%s, residual x%.3g, %s; %.1f us (prediction %.1f us)\n",
+        r.predicted_duration, r.time_scale, r.scaled ? (" by " + r.scaled_by).c_str() : "", r.residual_scale,
+        r.in_domain ? "inside the training domain" : r.domain_message.c_str(), r.total_us, r.predict_us);
   });
   return r.plan.status == "converged" ? 0 : 1;
 }
@@ -134,7 +134,8 @@ void add_online_commands(CLI::App& app, std::vector<Command>& out) {
   tr->add_option("--data", ta->data, "dataset file(s) written by mpm dataset (same robot, N and weights)")->required();
   tr->add_option("--out", ta->out, "model file to write (JSON, atomically)")->required();
   tr->add_option("--basis", ta->basis, "shape functions per joint (default 8)");
-  tr->add_option("--radius", ta->radius, "subtractive-clustering radius in the unit box of the features (default 0.8): smaller, more rules");
+  tr->add_option("--radius", ta->radius,
+                 "subtractive-clustering radius in the unit box of the features (default 0.8): smaller, more rules");
   tr->add_option("--epochs", ta->epochs, "most ANFIS training epochs (default 1000; early stopping on validation)");
   tr->add_option("--method", ta->method, "ANFIS training: hybrid (default) or lm");
   tr->add_option("--test-fraction", ta->test_fraction, "records held out for the accuracy report (default 0.15)");

@@ -9,7 +9,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <cerrno>   // mpm plot: execv
+#include <cerrno>  // mpm plot: execv
 #include <cstdlib>
 #include <cstring>
 #include <unistd.h>
@@ -73,8 +73,7 @@ struct Resolved {
 Resolved resolve_task(const PlanArgs& a, const Common& c) {
   Resolved r;
   if (a.task.empty()) {
-    r.task = mpm::planning::thesis_case(mpm::planning::ThesisCase::time_energy,
-                                        a.N.empty() ? 50 : parse_knots(a.N));
+    r.task = mpm::planning::thesis_case(mpm::planning::ThesisCase::time_energy, a.N.empty() ? 50 : parse_knots(a.N));
   } else {
     const int n = a.N.empty() ? 0 : parse_knots(a.N);  // bad --N reported before the file is read
     r.task = mpm::load_task(a.task);
@@ -96,8 +95,8 @@ void add_plan_args(CLI::App* sub, PlanArgs& a, const std::string& out_files) {
   sub->add_option("TASK", a.task, "task YAML file (default: the thesis's case 3, time and energy)")->check(non_empty);
   sub->add_option("--solver", a.solver, "solver: " + solver_list() + " (default: the task's)");
   sub->add_option("--N", a.N, "number of intervals (default: the task's; >= 2)");
-  sub->add_option("--out", a.out, "folder (created if needed) for " + out_files +
-                                      "; written only after a solve, all or none")
+  sub->add_option("--out", a.out,
+                  "folder (created if needed) for " + out_files + "; written only after a solve, all or none")
       ->check(non_empty);
 }
 
@@ -144,8 +143,8 @@ struct PlotArgs {
   ::setenv("MPM_CLI", exe.c_str(), 1);
   ::setenv("MPM_PLOT_PROG", "mpm", 1);
   const std::string python = "/usr/bin/python3";
-  std::vector<std::string> args = {python, "-m", "mpmplan.plot", a.result, "--out", a.out,
-                                   "--model-json", model.dump()};
+  std::vector<std::string> args = {python,  "-m",  "mpmplan.plot", a.result,
+                                   "--out", a.out, "--model-json", model.dump()};
   if (!a.name.empty()) args.insert(args.end(), {"--name", a.name});
   if (!a.format.empty()) args.insert(args.end(), {"--format", a.format});
   if (c.json) args.push_back("--json");
@@ -174,8 +173,10 @@ int run_view(const ViewArgs& a, const Common& c) {
   std::error_code ec;
   if (fs::is_directory(a.out, ec)) throw InputError("--out " + a.out, "is a folder, expected an .html file name");
   const fs::path parent = fs::absolute(a.out, ec).parent_path();
-  if (!fs::is_directory(parent, ec)) throw InputError("--out " + a.out, "folder " + parent.string() + " does not exist");
-  if (fs::is_directory(a.result, ec)) throw InputError(a.result, "is a directory, expected a result file (DIR/trajectory.json)");
+  if (!fs::is_directory(parent, ec))
+    throw InputError("--out " + a.out, "folder " + parent.string() + " does not exist");
+  if (fs::is_directory(a.result, ec))
+    throw InputError(a.result, "is a directory, expected a result file (DIR/trajectory.json)");
   const mpm::planning::PlanResult result = mpm::read_plan_result_file(a.result);
   if (result.knots.size() < 2)
     throw InputError(a.result, "has no trajectory (" + std::to_string(result.knots.size()) + " knots; status " +
@@ -202,7 +203,8 @@ int run_view(const ViewArgs& a, const Common& c) {
                             std::to_string(result.duration) + " s)";
   const std::string html = mpm::viewer_html(scene, three, orbit, title);
   mpm::write_file_atomic(a.out, html);
-  for (const auto& w : scene["warnings"]) std::cerr << "mpm: warning: " << a.result << ": " << w.get<std::string>() << "\n";
+  for (const auto& w : scene["warnings"])
+    std::cerr << "mpm: warning: " << a.result << ": " << w.get<std::string>() << "\n";
   nlohmann::json j;
   j["out"] = a.out;
   j["bytes"] = html.size();
@@ -214,9 +216,9 @@ int run_view(const ViewArgs& a, const Common& c) {
   j["knots_violated"] = scene["summary"]["knots_violated"];
   j["warnings"] = scene["warnings"];
   print(j, c.json, [&] {
-    std::cout << "wrote " << a.out << ": " << j["frames"] << " frames at " << a.rate << " Hz over "
-              << result.duration << " s; " << j["knots_active"] << " of " << j["knots"]
-              << " knots with a limit active, " << j["knots_violated"] << " violated\n";
+    std::cout << "wrote " << a.out << ": " << j["frames"] << " frames at " << a.rate << " Hz over " << result.duration
+              << " s; " << j["knots_active"] << " of " << j["knots"] << " knots with a limit active, "
+              << j["knots_violated"] << " violated\n";
   });
   return 0;
 }
@@ -250,8 +252,8 @@ int main(int argc, char** argv) {
   // --- ik ------------------------------------------------------------------------------------
   Common ik_opt;
   std::vector<double> ik_platform, ik_pose, ik_base{0, 0, 0};
-  CLI::App* ik_cmd = app.add_subcommand(
-      "ik", "inverse kinematics of the Delta from a platform position (frame B) or a world point");
+  CLI::App* ik_cmd =
+      app.add_subcommand("ik", "inverse kinematics of the Delta from a platform position (frame B) or a world point");
   add_common(ik_cmd, ik_opt);
   auto* plat_o = ik_cmd->add_option("--platform", ik_platform, "xp yp zp in frame B (m)")->expected(3);
   auto* pose_o = ik_cmd->add_option("--pose", ik_pose, "x y z of P in the world (m)")->expected(3);
@@ -262,8 +264,8 @@ int main(int argc, char** argv) {
   Common ws_opt;
   int ws_resolution = 15;
   bool ws_summary = false;
-  CLI::App* ws_cmd = app.add_subcommand(
-      "workspace", "sample the reachable platform positions (frame B) with their condition numbers");
+  CLI::App* ws_cmd =
+      app.add_subcommand("workspace", "sample the reachable platform positions (frame B) with their condition numbers");
   add_common(ws_cmd, ws_opt);
   ws_cmd->add_option("--resolution", ws_resolution, "grid points per axis (2..400)");
   ws_cmd->add_flag("--summary", ws_summary, "omit the list of points");
@@ -272,8 +274,8 @@ int main(int argc, char** argv) {
   Common pr_opt;
   std::vector<double> pr_from, pr_to;
   int pr_samples = 81;
-  CLI::App* pr_cmd = app.add_subcommand(
-      "profile", "minimum-time cycloidal profile between two configurations, with its torques");
+  CLI::App* pr_cmd =
+      app.add_subcommand("profile", "minimum-time cycloidal profile between two configurations, with its torques");
   add_common(pr_cmd, pr_opt);
   pr_cmd->add_option("--from", pr_from, "start thL thR th1 th2 th3 (rad)")->expected(5)->required();
   pr_cmd->add_option("--to", pr_to, "goal thL thR th1 th2 th3 (rad)")->expected(5)->required();
@@ -282,8 +284,8 @@ int main(int argc, char** argv) {
   // --- dynamics ------------------------------------------------------------------------------
   Common dy_opt;
   std::vector<double> dy_joints, dy_qd{0, 0, 0, 0, 0}, dy_qdd{0, 0, 0, 0, 0}, dy_base{0, 0, 0};
-  CLI::App* dy_cmd = app.add_subcommand(
-      "dynamics", "inverse dynamics, mass matrix, gravity, Coriolis and energy at one state");
+  CLI::App* dy_cmd =
+      app.add_subcommand("dynamics", "inverse dynamics, mass matrix, gravity, Coriolis and energy at one state");
   add_common(dy_cmd, dy_opt);
   dy_cmd->add_option("--joints", dy_joints, "thL thR th1 th2 th3 (rad)")->expected(5)->required();
   dy_cmd->add_option("--qd", dy_qd, "joint rates x5 (rad/s; default 0)")->expected(5);
@@ -294,8 +296,7 @@ int main(int argc, char** argv) {
   Common si_opt;
   std::string si_scenario = "line";
   mpm::SimulationOptions si;
-  CLI::App* si_cmd = app.add_subcommand(
-      "simulate", "closed-loop task-space control of the thesis scenarios (RK4)");
+  CLI::App* si_cmd = app.add_subcommand("simulate", "closed-loop task-space control of the thesis scenarios (RK4)");
   add_common(si_cmd, si_opt);
   si_cmd->add_option("--scenario", si_scenario, "line | parabola | hold")
       ->check(CLI::IsMember({"line", "parabola", "hold"}));
@@ -312,20 +313,24 @@ int main(int argc, char** argv) {
   std::string si_trajectory, si_plan_robot, si_out;
   std::vector<double> si_offset;
   double si_hold = 0;
-  si_cmd->add_option("--trajectory", si_trajectory,
-                     "track a plan result (DIR/trajectory.json of mpm plan --out DIR) with joint-space computed "
-                     "torque instead of a scenario; --robot is then the simulated robot")
+  si_cmd
+      ->add_option("--trajectory", si_trajectory,
+                   "track a plan result (DIR/trajectory.json of mpm plan --out DIR) with joint-space computed "
+                   "torque instead of a scenario; --robot is then the simulated robot")
       ->check(non_empty);
-  si_cmd->add_option("--plan-robot", si_plan_robot,
-                     "with --trajectory: the robot the plan was made with (default: the embedded robot)")
+  si_cmd
+      ->add_option("--plan-robot", si_plan_robot,
+                   "with --trajectory: the robot the plan was made with (default: the embedded robot)")
       ->check(non_empty);
-  si_cmd->add_option("--initial-offset", si_offset,
-                     "with --trajectory: q(0) - q_d(0) as thL thR th1 th2 th3 (rad; default 0)")
+  si_cmd
+      ->add_option("--initial-offset", si_offset,
+                   "with --trajectory: q(0) - q_d(0) as thL thR th1 th2 th3 (rad; default 0)")
       ->expected(5);
   si_cmd->add_option("--hold", si_hold, "with --trajectory: seconds simulated after the plan's end (default 0)");
-  si_cmd->add_option("--out", si_out,
-                     "with --trajectory: folder (created if needed) for tracking.json (the --json object) and "
-                     "tracking.csv; all or none")
+  si_cmd
+      ->add_option("--out", si_out,
+                   "with --trajectory: folder (created if needed) for tracking.json (the --json object) and "
+                   "tracking.csv; all or none")
       ->check(non_empty);
 
   // --- plan ----------------------------------------------------------------------------------
@@ -333,11 +338,11 @@ int main(int argc, char** argv) {
   PlanArgs pl_args;
   double pl_rate = 1000;
   bool pl_verbose = false;
-  CLI::App* pl_cmd = app.add_subcommand(
-      "plan",
-      "optimal trajectory of a task (thesis Ch. 6-7): limits, torques, the time-energy cost.\n"
-      "Exit code: 0 when the solve converged, 1 when it did not (max_iterations, infeasible, ...;\n"
-      "the result is still printed and written), 2 for bad input.");
+  CLI::App* pl_cmd =
+      app.add_subcommand("plan",
+                         "optimal trajectory of a task (thesis Ch. 6-7): limits, torques, the time-energy cost.\n"
+                         "Exit code: 0 when the solve converged, 1 when it did not (max_iterations, infeasible, ...;\n"
+                         "the result is still printed and written), 2 for bad input.");
   add_common(pl_cmd, pl_opt);
   add_plan_args(pl_cmd, pl_args, "trajectory.json (the --json object), knots.csv, samples.csv");
   pl_cmd->add_option("--rate", pl_rate, "sampling rate of DIR/samples.csv in Hz (default 1000)");
@@ -347,10 +352,10 @@ int main(int argc, char** argv) {
   Common pa_opt;
   PlanArgs pa_args;
   int pa_points = 0;
-  CLI::App* pa_cmd = app.add_subcommand(
-      "pareto",
-      "time-energy Pareto front of a task: K plans weighting T/T* and E/E* by alpha and 1 - alpha.\n"
-      "Exit code: 0 when every point converged, 1 otherwise, 2 for bad input.");
+  CLI::App* pa_cmd =
+      app.add_subcommand("pareto",
+                         "time-energy Pareto front of a task: K plans weighting T/T* and E/E* by alpha and 1 - alpha.\n"
+                         "Exit code: 0 when every point converged, 1 otherwise, 2 for bad input.");
   add_common(pa_cmd, pa_opt);
   add_plan_args(pa_cmd, pa_args, "pareto.json (the --json object), pareto.csv");
   pa_cmd->add_option("--points", pa_points, "number of points K >= 2, from alpha = 1 to 0")->required();
@@ -366,22 +371,24 @@ int main(int argc, char** argv) {
   add_common(vw_cmd, vw_opt);
   vw_cmd->add_option("RESULT", vw_args.result, "result file (DIR/trajectory.json of mpm plan --out DIR)")->required();
   vw_cmd->add_option("--out", vw_args.out, "the HTML file to write (atomically)")->required();
-  vw_cmd->add_option("--task", vw_args.task, "the plan's task file: its robot and limit overrides give the limits marked")
+  vw_cmd
+      ->add_option("--task", vw_args.task, "the plan's task file: its robot and limit overrides give the limits marked")
       ->check(non_empty);
   vw_cmd->add_option("--rate", vw_args.rate, "frames per second computed for the page (default 60)");
 
   // --- plot ----------------------------------------------------------------------------------
   Common pt_opt;
   PlotArgs pt_args;
-  CLI::App* pt_cmd = app.add_subcommand(
-      "plot",
-      "figures (PNG and SVG) of a result file: a plan (trajectory.json, knots.csv, samples.csv), a\n"
-      "Pareto front (pareto.json), mpm simulate or mpm profile --json output (docs/figures.md).\n"
-      "Runs /usr/bin/python3 -m mpmplan.plot. Exit code 2 for bad input (nothing written).");
+  CLI::App* pt_cmd =
+      app.add_subcommand("plot",
+                         "figures (PNG and SVG) of a result file: a plan (trajectory.json, knots.csv, samples.csv), a\n"
+                         "Pareto front (pareto.json), mpm simulate or mpm profile --json output (docs/figures.md).\n"
+                         "Runs /usr/bin/python3 -m mpmplan.plot. Exit code 2 for bad input (nothing written).");
   add_common(pt_cmd, pt_opt);
   pt_cmd->add_option("RESULT", pt_args.result, "result file")->required();
   pt_cmd->add_option("--out", pt_args.out, "folder (created if needed) for NAME_<figure>.png/.svg (default .)");
-  pt_cmd->add_option("--task", pt_args.task, "the plan's task file: its robot and limit overrides give the limits drawn")
+  pt_cmd
+      ->add_option("--task", pt_args.task, "the plan's task file: its robot and limit overrides give the limits drawn")
       ->check(non_empty);
   pt_cmd->add_option("--name", pt_args.name, "file-name prefix (default: the result file's name, or its folder's)");
   pt_cmd->add_option("--format", pt_args.format, "comma-separated: png, svg, pdf (default png,svg)");
@@ -399,8 +406,7 @@ int main(int argc, char** argv) {
     // would not name `foo`: name the first word it could not place instead.
     if (app.get_subcommands().empty() && !app.remaining().empty()) {
       std::string names;
-      for (const CLI::App* sub : app.get_subcommands({}))
-        names += (names.empty() ? "" : ", ") + sub->get_name();
+      for (const CLI::App* sub : app.get_subcommands({})) names += (names.empty() ? "" : ", ") + sub->get_name();
       std::cerr << "mpm: error: unknown subcommand or argument '" << app.remaining().front()
                 << "' (subcommands: " << names << "; run with --help for more information)\n";
       return 2;
@@ -436,9 +442,10 @@ int main(int argc, char** argv) {
                   << "pose [x y z phi]:   " << fmt_vec(j["pose"]) << "\n"
                   << "det A = " << data.det_a << ", det B = " << data.det_b
                   << ", singularity: " << mpm::to_string(data.singularity) << "\n"
-                  << "condition number of J = " << data.condition_number
-                  << ", manipulability = " << data.manipulability << "\n"
-                  << "J =\n" << data.J << "\n";
+                  << "condition number of J = " << data.condition_number << ", manipulability = " << data.manipulability
+                  << "\n"
+                  << "J =\n"
+                  << data.J << "\n";
       });
     } else if (*ik_cmd) {
       const mpm::Model model = resolve_model(ik_opt);
@@ -464,8 +471,8 @@ int main(int argc, char** argv) {
         for (auto b : ik.branch) br.push_back(b == mpm::LimbBranch::working ? "working" : "other");
         j["branch"] = br;
       } else {
-        j["reason"] = ik.failed_limb >= 0 ? std::string("limb ") + std::to_string(ik.failed_limb + 1) +
-                                                ": " + mpm::to_string(ik.failure)
+        j["reason"] = ik.failed_limb >= 0 ? std::string("limb ") + std::to_string(ik.failed_limb + 1) + ": " +
+                                                mpm::to_string(ik.failure)
                                           : std::string(mpm::to_string(ik.failure));
       }
       print(j, ik_opt.json, [&] {
@@ -482,8 +489,8 @@ int main(int argc, char** argv) {
       print(j, ws_opt.json, [&] {
         std::cout << ws.points.size() << " of " << ws.grid_points << " grid points reachable in box "
                   << fmt_vec(j["box_min"]) << " .. " << fmt_vec(j["box_max"]) << "\n"
-                  << "condition number of J in [" << j["condition_number_min"] << ", "
-                  << j["condition_number_max"] << "]\n";
+                  << "condition number of J in [" << j["condition_number_min"] << ", " << j["condition_number_max"]
+                  << "]\n";
       });
     } else if (*pr_cmd) {
       const mpm::Model model = resolve_model(pr_opt);
@@ -499,8 +506,8 @@ int main(int argc, char** argv) {
       const nlohmann::json j = mpm::profile_to_json(prof, tq);
       print(j, pr_opt.json, [&] {
         std::cout << "duration T = " << prof.duration << " s (binding: joint "
-                  << j["binding"]["joint"].get<std::string>() << ", "
-                  << j["binding"]["limit"].get<std::string>() << " limit)\n"
+                  << j["binding"]["joint"].get<std::string>() << ", " << j["binding"]["limit"].get<std::string>()
+                  << " limit)\n"
                   << "per joint T_j = " << fmt_vec(j["per_joint"]) << "\n"
                   << "max |tau| = " << fmt_vec(j["max_abs_tau"]) << " N m; "
                   << (tq.feasible ? "within the torque limits" : "CLAMPED to the torque limits") << "\n";
@@ -524,7 +531,8 @@ int main(int argc, char** argv) {
         std::cout << "tau      = " << fmt_vec(j["tau"]) << " N m\n"
                   << "gravity  = " << fmt_vec(j["gravity"]) << "\n"
                   << "coriolis = " << fmt_vec(j["coriolis"]) << "\n"
-                  << "M =\n" << dyn.M << "\n";
+                  << "M =\n"
+                  << dyn.M << "\n";
       });
     } else if (*si_cmd && !si_trajectory.empty()) {
       for (const char* o : {"--scenario", "--duration", "--self-motion", "--joint-limit-gain"})
@@ -578,10 +586,10 @@ int main(int argc, char** argv) {
       const nlohmann::json j = mpm::simulation_to_json(si, r);
       print(j, si_opt.json, [&] {
         std::cout << "scenario " << si_scenario << ", " << si.duration << " s: max position error "
-                  << r.max_position_error << " m, final " << r.final_position_error
-                  << " m, final heading error " << r.final_heading_error << " rad\n"
-                  << "condition number of J: max " << r.max_condition_number << ", final "
-                  << r.final_condition_number << "\n"
+                  << r.max_position_error << " m, final " << r.final_position_error << " m, final heading error "
+                  << r.final_heading_error << " rad\n"
+                  << "condition number of J: max " << r.max_condition_number << ", final " << r.final_condition_number
+                  << "\n"
                   << (r.max_joint_limit_violation <= 0
                           ? std::string("joint limits held")
                           : "JOINT LIMITS VIOLATED by up to " + std::to_string(r.max_joint_limit_violation) + " rad")
@@ -612,8 +620,7 @@ int main(int argc, char** argv) {
         throw InputError("--points", "must lie in [2, 1000], got " + std::to_string(pa_points));
       if (!pa_args.out.empty()) check_out_dir(pa_args.out);
       const Resolved rs = resolve_task(pa_args, pa_opt);
-      const std::vector<mpm::planning::ParetoPoint> front =
-          mpm::planning::pareto_front(rs.model, rs.task, pa_points);
+      const std::vector<mpm::planning::ParetoPoint> front = mpm::planning::pareto_front(rs.model, rs.task, pa_points);
       const nlohmann::json j = mpm::pareto_to_json(front);
       if (!pa_args.out.empty())
         write_outputs(pa_args.out, {{"pareto.json", j.dump(2) + "\n"}, {"pareto.csv", mpm::pareto_csv(front)}});
@@ -624,8 +631,8 @@ int main(int argc, char** argv) {
                   << "  alpha   duration [s]   energy      status\n";
         for (const auto& p : front) {
           char line[160];
-          std::snprintf(line, sizeof line, "  %5.3f   %12.6g   %10.6g  %s\n", p.weight_time, p.duration,
-                        p.energy, p.status.c_str());
+          std::snprintf(line, sizeof line, "  %5.3f   %12.6g   %10.6g  %s\n", p.weight_time, p.duration, p.energy,
+                        p.status.c_str());
           std::cout << line;
         }
       });
@@ -637,9 +644,8 @@ int main(int argc, char** argv) {
     }
   } catch (const InputError& e) {
     // Library options are named without dashes; say them as the user typed them.
-    static const char* kOptionInputs[] = {"duration", "dt", "kp", "kd", "self-motion",
-                                          "joint-limit-gain", "sample_every", "samples", "resolution",
-                                          "points"};
+    static const char* kOptionInputs[] = {"duration",         "dt",           "kp",      "kd",         "self-motion",
+                                          "joint-limit-gain", "sample_every", "samples", "resolution", "points"};
     for (const char* name : kOptionInputs)
       if (e.input() == name) {
         std::string flag = name;

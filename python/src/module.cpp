@@ -51,9 +51,7 @@ py::object record_from_arrays(const py::dict& fields) {
   return py::module_::import("mpmplan._records").attr("Record")(fields);
 }
 
-py::object json_loads(const nlohmann::json& j) {
-  return py::module_::import("json").attr("loads")(j.dump());
-}
+py::object json_loads(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
 // ---- array arguments -----------------------------------------------------------------------
 
@@ -97,8 +95,8 @@ Rows rows_arg(const py::object& obj, int k, const std::string& name) {
     r.n = r.a.shape(0);
     return r;
   }
-  throw InputError(name, "expected shape (" + std::to_string(k) + ",) or (n, " + std::to_string(k) +
-                             "), got " + shape_text(r.a));
+  throw InputError(
+      name, "expected shape (" + std::to_string(k) + ",) or (n, " + std::to_string(k) + "), got " + shape_text(r.a));
 }
 
 // A row argument that may be None (then `fallback`, e.g. zeros, for every row).
@@ -115,8 +113,8 @@ py::ssize_t batch_size(std::initializer_list<const Rows*> args, bool& single) {
   for (const Rows* r : args) {
     if (r->single) continue;
     if (first && r->n != n)
-      throw InputError(r->name, "has " + std::to_string(r->n) + " rows but " + first->name + " has " +
-                                    std::to_string(n));
+      throw InputError(r->name,
+                       "has " + std::to_string(r->n) + " rows but " + first->name + " has " + std::to_string(n));
     first = r;
     n = r->n;
     single = false;
@@ -163,7 +161,6 @@ void put(Array& a, py::ssize_t i, const M& m) {
 
 void put_scalar(Array& a, py::ssize_t i, double v) { a.mutable_data()[i] = v; }
 
-
 // ---- model ---------------------------------------------------------------------------------
 
 const char* const kModelDoc =
@@ -208,25 +205,34 @@ void bind_model(py::module_& m) {
                           "Joint, rate and torque limits: 5-vectors in joint order [thL, thR, th1, th2, th3]\n"
                           "(NumPy views: model.limits.tau_max[2] = 4.0 edits the model), and the\n"
                           "planner's sampling-period bounds h_min, h_max (s).")
-      .def_property("q_min", vector_view<mpm::Limits, &mpm::Limits::q_min>(), vector_set<mpm::Limits, &mpm::Limits::q_min>(), "lower joint limits (rad)")
-      .def_property("q_max", vector_view<mpm::Limits, &mpm::Limits::q_max>(), vector_set<mpm::Limits, &mpm::Limits::q_max>(), "upper joint limits (rad)")
-      .def_property("qd_max", vector_view<mpm::Limits, &mpm::Limits::qd_max>(), vector_set<mpm::Limits, &mpm::Limits::qd_max>(), "rate limits (rad/s)")
-      .def_property("qdd_max", vector_view<mpm::Limits, &mpm::Limits::qdd_max>(), vector_set<mpm::Limits, &mpm::Limits::qdd_max>(), "acceleration limits (rad/s^2)")
-      .def_property("qddd_max", vector_view<mpm::Limits, &mpm::Limits::qddd_max>(), vector_set<mpm::Limits, &mpm::Limits::qddd_max>(), "jerk limits (rad/s^3)")
-      .def_property("tau_min", vector_view<mpm::Limits, &mpm::Limits::tau_min>(), vector_set<mpm::Limits, &mpm::Limits::tau_min>(), "lower torque limits (N m)")
-      .def_property("tau_max", vector_view<mpm::Limits, &mpm::Limits::tau_max>(), vector_set<mpm::Limits, &mpm::Limits::tau_max>(), "upper torque limits (N m)")
+      .def_property("q_min", vector_view<mpm::Limits, &mpm::Limits::q_min>(),
+                    vector_set<mpm::Limits, &mpm::Limits::q_min>(), "lower joint limits (rad)")
+      .def_property("q_max", vector_view<mpm::Limits, &mpm::Limits::q_max>(),
+                    vector_set<mpm::Limits, &mpm::Limits::q_max>(), "upper joint limits (rad)")
+      .def_property("qd_max", vector_view<mpm::Limits, &mpm::Limits::qd_max>(),
+                    vector_set<mpm::Limits, &mpm::Limits::qd_max>(), "rate limits (rad/s)")
+      .def_property("qdd_max", vector_view<mpm::Limits, &mpm::Limits::qdd_max>(),
+                    vector_set<mpm::Limits, &mpm::Limits::qdd_max>(), "acceleration limits (rad/s^2)")
+      .def_property("qddd_max", vector_view<mpm::Limits, &mpm::Limits::qddd_max>(),
+                    vector_set<mpm::Limits, &mpm::Limits::qddd_max>(), "jerk limits (rad/s^3)")
+      .def_property("tau_min", vector_view<mpm::Limits, &mpm::Limits::tau_min>(),
+                    vector_set<mpm::Limits, &mpm::Limits::tau_min>(), "lower torque limits (N m)")
+      .def_property("tau_max", vector_view<mpm::Limits, &mpm::Limits::tau_max>(),
+                    vector_set<mpm::Limits, &mpm::Limits::tau_max>(), "upper torque limits (N m)")
       .def_readwrite("h_min", &mpm::Limits::h_min, "smallest sampling period of the planner (s)")
       .def_readwrite("h_max", &mpm::Limits::h_max, "largest sampling period of the planner (s)");
-  py::class_<mpm::Friction>(m, "Friction",
-                            "Joint friction f = viscous*qd + coulomb*tanh(qd/coulomb_velocity).")
-      .def_property("viscous", vector_view<mpm::Friction, &mpm::Friction::viscous>(), vector_set<mpm::Friction, &mpm::Friction::viscous>(), "viscous coefficients (N m s/rad), 5-vector")
-      .def_property("coulomb", vector_view<mpm::Friction, &mpm::Friction::coulomb>(), vector_set<mpm::Friction, &mpm::Friction::coulomb>(), "Coulomb torques (N m), 5-vector")
+  py::class_<mpm::Friction>(m, "Friction", "Joint friction f = viscous*qd + coulomb*tanh(qd/coulomb_velocity).")
+      .def_property("viscous", vector_view<mpm::Friction, &mpm::Friction::viscous>(),
+                    vector_set<mpm::Friction, &mpm::Friction::viscous>(), "viscous coefficients (N m s/rad), 5-vector")
+      .def_property("coulomb", vector_view<mpm::Friction, &mpm::Friction::coulomb>(),
+                    vector_set<mpm::Friction, &mpm::Friction::coulomb>(), "Coulomb torques (N m), 5-vector")
       .def_readwrite("coulomb_velocity", &mpm::Friction::coulomb_velocity, "smoothing velocity of the tanh (rad/s)");
 
   py::class_<mpm::Model>(m, "Model", kModelDoc)
       .def(py::init<const mpm::Model&>(), py::arg("other"), "A copy of another model.")
       .def("__copy__", [](const mpm::Model& self) { return mpm::Model(self); })
-      .def("__deepcopy__", [](const mpm::Model& self, const py::dict&) { return mpm::Model(self); }, py::arg("memo"))
+      .def(
+          "__deepcopy__", [](const mpm::Model& self, const py::dict&) { return mpm::Model(self); }, py::arg("memo"))
       .def_readwrite("name", &mpm::Model::name, "Name of the robot (the robot file's `name`).")
       .def_readwrite("geometry", &mpm::Model::geometry, "Lengths (Geometry).")
       .def_readwrite("inertia", &mpm::Model::inertia, "Masses and inertias (Inertia).")
@@ -238,8 +244,8 @@ void bind_model(py::module_& m) {
       .def_property(
           "dynamics", [](const mpm::Model& self) { return std::string(mpm::to_string(self.dynamics)); },
           [](mpm::Model& self, const std::string& v) {
-            for (auto d : {mpm::DynamicsVariant::coupled, mpm::DynamicsVariant::thesis,
-                           mpm::DynamicsVariant::thesis_simplified})
+            for (auto d :
+                 {mpm::DynamicsVariant::coupled, mpm::DynamicsVariant::thesis, mpm::DynamicsVariant::thesis_simplified})
               if (v == mpm::to_string(d)) {
                 self.dynamics = d;
                 return;
@@ -247,15 +253,19 @@ void bind_model(py::module_& m) {
             throw InputError("dynamics", "expected coupled, thesis or thesis_simplified, got '" + v + "'");
           },
           "Dynamic model: 'coupled' (exact, default), 'thesis' or 'thesis_simplified' (docs/dynamics.md).")
-      .def("validate", [](const mpm::Model& self, const std::string& source) { mpm::validate_model(self, source); },
-           py::arg("source") = "model",
-           "Checks the fields with the robot-file rules; raises InputError naming `source` and the key.")
-      .def("to_yaml", [](const mpm::Model& self) { return mpm::model_to_yaml(self); },
-           "The model as robot-file YAML (model_from_yaml reads it back to the same model).")
-      .def("to_dict", [](const mpm::Model& self) { return json_loads(mpm::model_to_json(self)); },
-           "The resolved robot as a dict: exactly the object `mpm model --json` prints.")
-      .def("to_json", [](const mpm::Model& self) { return mpm::model_to_json(self).dump(2) + "\n"; },
-           "The text `mpm model --json` prints for this robot.")
+      .def(
+          "validate", [](const mpm::Model& self, const std::string& source) { mpm::validate_model(self, source); },
+          py::arg("source") = "model",
+          "Checks the fields with the robot-file rules; raises InputError naming `source` and the key.")
+      .def(
+          "to_yaml", [](const mpm::Model& self) { return mpm::model_to_yaml(self); },
+          "The model as robot-file YAML (model_from_yaml reads it back to the same model).")
+      .def(
+          "to_dict", [](const mpm::Model& self) { return json_loads(mpm::model_to_json(self)); },
+          "The resolved robot as a dict: exactly the object `mpm model --json` prints.")
+      .def(
+          "to_json", [](const mpm::Model& self) { return mpm::model_to_json(self).dump(2) + "\n"; },
+          "The text `mpm model --json` prints for this robot.")
       .def("__repr__", [](const mpm::Model& self) { return "<mpmplan.Model '" + self.name + "'>"; });
 
   m.def(
@@ -263,9 +273,10 @@ void bind_model(py::module_& m) {
       "Reads a robot file (YAML, docs/robot-file.md). Raises InputError naming the file and key.");
   m.def("model_from_yaml", &mpm::model_from_yaml, py::arg("text"), py::arg("source") = "<string>",
         "Parses robot-file YAML text; `source` names it in error messages.");
-  m.def("default_model", []() { return mpm::default_model(); },
-        "The embedded thesis robot (examples/robots/thesis.yaml, compiled in): what the CLI uses\n"
-        "without --robot.");
+  m.def(
+      "default_model", []() { return mpm::default_model(); },
+      "The embedded thesis robot (examples/robots/thesis.yaml, compiled in): what the CLI uses\n"
+      "without --robot.");
   m.def("default_model_yaml", &mpm::default_model_yaml, "The exact YAML text of the embedded robot.");
   m.attr("joint_names") = py::make_tuple("thL", "thR", "th1", "th2", "th3");
 }
@@ -351,8 +362,8 @@ py::object ik(const mpm::Model& model, const py::object& platform_obj, const py:
   auto solve = [&](py::ssize_t i) {
     require_finite(p, i);
     const mpm::Vector3 x = p.vec<3>(i);
-    const mpm::DeltaIkResult r = world ? mpm::inverse_kinematics_world(model, base_at(base, i), x)
-                                       : mpm::delta_ik(model, x);
+    const mpm::DeltaIkResult r =
+        world ? mpm::inverse_kinematics_world(model, base_at(base, i), x) : mpm::delta_ik(model, x);
     if (check && !r.reachable) throw InputError(p.row_name(i), "unreachable (" + ik_reason(r) + ")");
     return r;
   };
@@ -397,8 +408,7 @@ py::object ik(const mpm::Model& model, const py::object& platform_obj, const py:
   py::dict d;
   if (world) {
     d["pose"] = p.a;
-    d["base"] = base.single ? np.attr("broadcast_to")(base.a, py::make_tuple(n, 3)).attr("copy")()
-                            : py::object(base.a);
+    d["base"] = base.single ? np.attr("broadcast_to")(base.a, py::make_tuple(n, 3)).attr("copy")() : py::object(base.a);
   } else {
     d["platform"] = p.a;
   }
@@ -578,8 +588,8 @@ py::object energy(const mpm::Model& model, const py::object& q_obj, const py::ob
   return record_from_arrays(d);
 }
 
-py::object inverse_dynamics_derivatives(const mpm::Model& model, const py::object& q_obj,
-                                        const py::object& qd_obj, const py::object& qdd_obj) {
+py::object inverse_dynamics_derivatives(const mpm::Model& model, const py::object& q_obj, const py::object& qd_obj,
+                                        const py::object& qdd_obj) {
   check_model(model);
   const Rows q = rows_arg(q_obj, 5, "q"), qd = rows_arg_or(qd_obj, 5, "qd", kZero5),
              qdd = rows_arg_or(qdd_obj, 5, "qdd", kZero5);
@@ -605,8 +615,8 @@ py::object inverse_dynamics_derivatives(const mpm::Model& model, const py::objec
   return record_from_arrays(d);
 }
 
-py::object forward_dynamics_derivatives(const mpm::Model& model, const py::object& q_obj,
-                                        const py::object& qd_obj, const py::object& tau_obj) {
+py::object forward_dynamics_derivatives(const mpm::Model& model, const py::object& q_obj, const py::object& qd_obj,
+                                        const py::object& tau_obj) {
   check_model(model);
   const Rows q = rows_arg(q_obj, 5, "q"), qd = rows_arg_or(qd_obj, 5, "qd", kZero5),
              tau = rows_arg_or(tau_obj, 5, "tau", kZero5);
@@ -801,8 +811,8 @@ struct Resolved {
   mpm::Model model;
 };
 
-Resolved resolve(const py::object& task_obj, const py::object& robot, const py::object& solver,
-                 const py::object& N, bool verbose) {
+Resolved resolve(const py::object& task_obj, const py::object& robot, const py::object& solver, const py::object& N,
+                 bool verbose) {
   Resolved r;
   const int n = N.is_none() ? 0 : knots_arg(N);
   if (task_obj.is_none())
@@ -865,8 +875,9 @@ void bind_planning(py::module_& m) {
                                   "task_from_yaml(text), task_from_dict(d) or thesis_case(k).")
       .def(py::init<const mpm::planning::Task&>(), py::arg("other"), "A copy of another task.")
       .def("__copy__", [](const mpm::planning::Task& t) { return mpm::planning::Task(t); })
-      .def("__deepcopy__", [](const mpm::planning::Task& t, const py::dict&) { return mpm::planning::Task(t); },
-           py::arg("memo"))
+      .def(
+          "__deepcopy__", [](const mpm::planning::Task& t, const py::dict&) { return mpm::planning::Task(t); },
+          py::arg("memo"))
       .def_readwrite("name", &mpm::planning::Task::name, "name used in messages (the file name when loaded)")
       .def_readwrite("robot", &mpm::planning::Task::robot, "robot file named by the task ('' = embedded default)")
       .def_property(
@@ -881,9 +892,11 @@ void bind_planning(py::module_& m) {
           },
           "solver name (mpmplan.solver_names)")
       .def_property_readonly(
-          "discretisation", [](const mpm::planning::Task& t) { return std::string(mpm::planning::to_string(t.discretisation)); },
+          "discretisation",
+          [](const mpm::planning::Task& t) { return std::string(mpm::planning::to_string(t.discretisation)); },
           "piecewise_linear | piecewise_constant | adams_bashforth")
-      .def_property_readonly("start_q", [](const mpm::planning::Task& t) { return t.start_q; }, "start configuration")
+      .def_property_readonly(
+          "start_q", [](const mpm::planning::Task& t) { return t.start_q; }, "start configuration")
       .def("to_yaml", &mpm::task_to_yaml, "Every field as task-file YAML (task_from_yaml reads it back).")
       .def("__repr__", [](const mpm::planning::Task& t) { return "<mpmplan.Task '" + t.name + "'>"; });
 
@@ -913,8 +926,7 @@ void bind_planning(py::module_& m) {
 
   m.def(
       "_plan",
-      [](const py::object& task, const py::object& robot, const py::object& solver, const py::object& N,
-         bool verbose) {
+      [](const py::object& task, const py::object& robot, const py::object& solver, const py::object& N, bool verbose) {
         const Resolved rs = resolve(task, robot, solver, N, verbose);
         mpm::planning::PlanResult r;
         {
@@ -1028,17 +1040,19 @@ PYBIND11_MODULE(_core, m) {
   input_error.doc() =
       "Bad input: a file, a key, a value. str(e) is the CLI's message without 'mpm: error: ':\n"
       "the input (file and key, or the argument's name) and the reason.";
-  py::register_exception_translator([](std::exception_ptr p) {  // NOLINT(performance-unnecessary-value-param): pybind11 takes void(*)(std::exception_ptr)
-    try {
-      if (p) std::rethrow_exception(p);
-    } catch (const InputError& e) {
-      // A message may quote bytes of a damaged file that are not UTF-8: replaced, not lost (an
-      // undecodable message became an empty one).
-      const auto msg = py::reinterpret_steal<py::object>(
-          PyUnicode_DecodeUTF8(e.what(), static_cast<py::ssize_t>(std::strlen(e.what())), "replace"));
-      PyErr_SetObject(input_error.ptr(), msg.ptr());
-    }
-  });
+  py::register_exception_translator(
+      [](std::exception_ptr
+             p) {  // NOLINT(performance-unnecessary-value-param): pybind11 takes void(*)(std::exception_ptr)
+        try {
+          if (p) std::rethrow_exception(p);
+        } catch (const InputError& e) {
+          // A message may quote bytes of a damaged file that are not UTF-8: replaced, not lost (an
+          // undecodable message became an empty one).
+          const auto msg = py::reinterpret_steal<py::object>(
+              PyUnicode_DecodeUTF8(e.what(), static_cast<py::ssize_t>(std::strlen(e.what())), "replace"));
+          PyErr_SetObject(input_error.ptr(), msg.ptr());
+        }
+      });
 
   bind_model(m);
 
@@ -1049,24 +1063,31 @@ PYBIND11_MODULE(_core, m) {
          "(default 0). Returns a Record: platform (3,) in frame B, pose [x, y, z, phi] (4,),\n"
          "jacobian (4, 5), jacobian_parallel (3, 3), det_a, det_b, singularity ('none' | 'type1'\n"
          "| 'type2' | 'type3'), condition_number, manipulability, null_space (5,). Raises\n"
-         "InputError when q is outside the limits or the Delta cannot be assembled." + batch).c_str());
+         "InputError when q is outside the limits or the Delta cannot be assembled." +
+         batch)
+            .c_str());
   m.def("ik", &ik, py::arg("model"), py::arg("platform") = py::none(), py::kw_only(), py::arg("pose") = py::none(),
         py::arg("base") = py::none(), py::arg("check") = false,
         ("Inverse kinematics of the Delta (`mpm ik --json`): from a platform position in frame B\n"
          "(platform=[xp, yp, zp]) or a world point (pose=[x, y, z], base=[x_m, y_m, phi_m]).\n\n"
          "Returns a Record: reachable, delta [th1, th2, th3] (None/NaN when unreachable), branch\n"
          "('working' | 'other' per limb) or reason (e.g. 'limb 1: out_of_reach'), and the input\n"
-         "echoed. check=True raises InputError for an unreachable point instead." + batch).c_str());
+         "echoed. check=True raises InputError for an unreachable point instead." +
+         batch)
+            .c_str());
   m.def("jacobian_derivatives", &jacobian_derivatives, py::arg("model"), py::arg("q"), py::arg("qd") = py::none(),
         py::arg("base") = py::none(),
         ("Analytic derivatives of the Jacobians: Record with jacobian (4, 5), dJ (3, 4, 5) = dJ/dth_k,\n"
          "dJ_dphi (4, 5), dJp (3, 3, 3) = dJp/dth_k and jacobian_dot (4, 5) = dJ/dt along qd (the base\n"
-         "yaw rate from the wheel rates)." + batch).c_str());
-  m.def("dynamics", &dynamics, py::arg("model"), py::arg("q"), py::arg("qd") = py::none(),
-        py::arg("qdd") = py::none(),
+         "yaw rate from the wheel rates)." +
+         batch)
+            .c_str());
+  m.def("dynamics", &dynamics, py::arg("model"), py::arg("q"), py::arg("qd") = py::none(), py::arg("qdd") = py::none(),
         ("Inverse dynamics and its terms at one state (`mpm dynamics --json`): Record with model, tau,\n"
          "mass_matrix (5, 5), gravity, coriolis, friction, energy, kinetic_energy, potential_energy\n"
-         "(energy None/NaN for the thesis variants). tau = M qdd + coriolis + gravity + friction." + batch).c_str());
+         "(energy None/NaN for the thesis variants). tau = M qdd + coriolis + gravity + friction." +
+         batch)
+            .c_str());
   m.def("inverse_dynamics", &inverse_dynamics, py::arg("model"), py::arg("q"), py::arg("qd") = py::none(),
         py::arg("qdd") = py::none(), ("tau = M(q) qdd + c(q, qd) + g(q) + f(qd) (N m)." + batch).c_str());
   m.def("forward_dynamics", &forward_dynamics, py::arg("model"), py::arg("q"), py::arg("qd") = py::none(),
@@ -1078,20 +1099,23 @@ PYBIND11_MODULE(_core, m) {
         py::arg("qd") = py::none(), py::arg("qdd") = py::none(),
         ("Exact derivatives of inverse dynamics (forward-mode AD in the library): Record with tau,\n"
          "dtau_ds (5, 8) over s = (x_m, y_m, phi_m, thL, thR, th1, th2, th3), dtau_dq (5, 5) (its last\n"
-         "five columns), dtau_dqd (5, 5) and dtau_dqdd (5, 5) = M." + batch).c_str());
+         "five columns), dtau_dqd (5, 5) and dtau_dqdd (5, 5) = M." +
+         batch)
+            .c_str());
   m.def("forward_dynamics_derivatives", &forward_dynamics_derivatives, py::arg("model"), py::arg("q"),
         py::arg("qd") = py::none(), py::arg("tau") = py::none(),
         ("Derivatives of forward dynamics from those of inverse dynamics (implicit function theorem):\n"
-         "Record with qdd, dqdd_dq (5, 5), dqdd_dqd (5, 5), dqdd_dtau (5, 5) = M^{-1}." + batch).c_str());
+         "Record with qdd, dqdd_dq (5, 5), dqdd_dqd (5, 5), dqdd_dtau (5, 5) = M^{-1}." +
+         batch)
+            .c_str());
 
   bind_cycloid(m);
 
   const mpm::SimulationOptions d;
   m.def("simulate", &simulate, py::arg("model"), py::arg("scenario") = "line", py::kw_only(),
-        py::arg("duration") = d.duration, py::arg("dt") = d.dt, py::arg("kp") = d.gains.kp,
-        py::arg("kd") = d.gains.kd, py::arg("self_motion") = d.self_motion_rate,
-        py::arg("joint_limit_gain") = d.joint_limit_gain, py::arg("sample_every") = d.sample_every,
-        py::arg("q_home") = py::none(), py::arg("initial_error") = py::none(),
+        py::arg("duration") = d.duration, py::arg("dt") = d.dt, py::arg("kp") = d.gains.kp, py::arg("kd") = d.gains.kd,
+        py::arg("self_motion") = d.self_motion_rate, py::arg("joint_limit_gain") = d.joint_limit_gain,
+        py::arg("sample_every") = d.sample_every, py::arg("q_home") = py::none(), py::arg("initial_error") = py::none(),
         "Closed-loop task-space control of a thesis scenario (`mpm simulate --json`): 'line',\n"
         "'parabola' or 'hold'; RK4 with step dt for `duration` s, gains K_P = kp I, K_D = kd I,\n"
         "secondary self-motion rate and joint-limit-avoidance gain, every sample_every-th step\n"

@@ -89,8 +89,7 @@ struct Stepper {
     const Vector5 q = y.segment<5>(3), qd = y.segment<5>(8);
     task_space_dynamics(model, kin, dyn, base, q, qd, ts);
     TaskReference ref = scenario_reference(model, o, t);
-    const Vector5 qs = Vector5::Constant(o.self_motion_rate) +
-                       o.joint_limit_gain * joint_limit_gradient(model, q);
+    const Vector5 qs = Vector5::Constant(o.self_motion_rate) + o.joint_limit_gain * joint_limit_gradient(model, q);
     ref.x[4] = y[14];
     ref.xd[4] = kin.null_space.dot(qs);
     Evaluation ev;
@@ -144,9 +143,8 @@ SimulationResult simulate(const Model& model, const SimulationOptions& o) {
     res.max_heading_error = std::max(res.max_heading_error, std::abs(head_err));
     res.max_condition_number = std::max(res.max_condition_number, e1.condition_number);
     const Vector5 qk = y.segment<5>(3);
-    res.max_joint_limit_violation =
-        std::max({res.max_joint_limit_violation, (qk - model.limits.q_max).maxCoeff(),
-                  (model.limits.q_min - qk).maxCoeff()});
+    res.max_joint_limit_violation = std::max(
+        {res.max_joint_limit_violation, (qk - model.limits.q_max).maxCoeff(), (model.limits.q_min - qk).maxCoeff()});
     if (k % o.sample_every == 0 || k == steps) {
       SimulationSample s;
       s.t = t;

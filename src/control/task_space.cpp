@@ -7,8 +7,8 @@
 
 namespace mpm {
 
-void task_space_dynamics(const Model& model, Data& kin, DynamicsData& dyn, const BasePose& base,
-                         const Vector5& q, const Vector5& qd, TaskSpaceDynamics& out) {
+void task_space_dynamics(const Model& model, Data& kin, DynamicsData& dyn, const BasePose& base, const Vector5& q,
+                         const Vector5& qd, TaskSpaceDynamics& out) {
   const FkFailure f = kinematic_analysis(model, kin, base, q);
   if (f != FkFailure::none) throw InputError("task-space dynamics", to_string(f));
   jacobian_derivatives(model, kin, base, q);
@@ -31,8 +31,8 @@ void task_space_dynamics(const Model& model, Data& kin, DynamicsData& dyn, const
   out.G_bar = out.JE_inv.transpose() * dyn.gravity;
 }
 
-Vector5 task_space_control(const TaskSpaceDynamics& ts, const Vector4& pose, double x_n,
-                           const TaskReference& ref, const ControllerGains& gains) {
+Vector5 task_space_control(const TaskSpaceDynamics& ts, const Vector4& pose, double x_n, const TaskReference& ref,
+                           const ControllerGains& gains) {
   Vector5 e;
   e.head<4>() = ref.x.head<4>() - pose;
   e[3] = std::remainder(e[3], 2 * M_PI);

@@ -29,10 +29,9 @@ Discretisation discretisation_of(const PlanResult& plan, const std::string& sour
   const auto d = planning::discretisation_from_string(plan.discretisation);
   if (!d)
     throw InputError(source + ": discretisation",
-                     plan.discretisation.empty()
-                         ? std::string("missing (needed to interpolate between the knots)")
-                         : "unknown '" + plan.discretisation +
-                               "' (piecewise_linear, piecewise_constant or adams_bashforth)");
+                     plan.discretisation.empty() ? std::string("missing (needed to interpolate between the knots)")
+                                                 : "unknown '" + plan.discretisation +
+                                                       "' (piecewise_linear, piecewise_constant or adams_bashforth)");
   return *d;
 }
 
@@ -87,8 +86,7 @@ void validate_plan_for_tracking(const Model& plan_model, const PlanResult& plan,
   const auto& K = plan.knots;
   if (K.size() < 2)
     throw InputError(source + ": knots", "has " + std::to_string(K.size()) +
-                                             " knots; a trajectory needs at least two (status '" +
-                                             plan.status + "')");
+                                             " knots; a trajectory needs at least two (status '" + plan.status + "')");
   const Discretisation d = discretisation_of(plan, source);
   for (size_t k = 0; k < K.size(); ++k) {
     const std::string p = source + ": knots[" + std::to_string(k) + "]";
@@ -106,8 +104,8 @@ void validate_plan_for_tracking(const Model& plan_model, const PlanResult& plan,
     if (!(K[k].h > 0)) throw InputError(p, "must be > 0 before the last knot, got " + std::to_string(K[k].h));
     const double gap = K[k + 1].t - K[k].t;
     if (std::abs(gap - K[k].h) > 1e-9 * std::max(1.0, K[k + 1].t))
-      throw InputError(p, "is " + std::to_string(K[k].h) + " s but the next knot is " + std::to_string(gap) +
-                              " s later");
+      throw InputError(p,
+                       "is " + std::to_string(K[k].h) + " s but the next knot is " + std::to_string(gap) + " s later");
   }
   // The interpolation must join the knots, or the desired motion would jump.
   for (size_t k = 0; k + 1 < K.size(); ++k) {

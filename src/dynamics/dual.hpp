@@ -43,21 +43,40 @@ struct Dual {
 };
 
 template <int N>
-inline Dual<N> operator+(Dual<N> a, const Dual<N>& b) { return a += b; }
+inline Dual<N> operator+(Dual<N> a, const Dual<N>& b) {
+  return a += b;
+}
 template <int N>
-inline Dual<N> operator-(Dual<N> a, const Dual<N>& b) { return a -= b; }
+inline Dual<N> operator-(Dual<N> a, const Dual<N>& b) {
+  return a -= b;
+}
 template <int N>
-inline Dual<N> operator*(Dual<N> a, const Dual<N>& b) { return a *= b; }
+inline Dual<N> operator*(Dual<N> a, const Dual<N>& b) {
+  return a *= b;
+}
 template <int N>
-inline Dual<N> operator/(Dual<N> a, const Dual<N>& b) { return a /= b; }
+inline Dual<N> operator/(Dual<N> a, const Dual<N>& b) {
+  return a /= b;
+}
 template <int N>
-inline Dual<N> operator+(Dual<N> a, double b) { a.v += b; return a; }
+inline Dual<N> operator+(Dual<N> a, double b) {
+  a.v += b;
+  return a;
+}
 template <int N>
-inline Dual<N> operator+(double b, Dual<N> a) { a.v += b; return a; }
+inline Dual<N> operator+(double b, Dual<N> a) {
+  a.v += b;
+  return a;
+}
 template <int N>
-inline Dual<N> operator-(Dual<N> a, double b) { a.v -= b; return a; }
+inline Dual<N> operator-(Dual<N> a, double b) {
+  a.v -= b;
+  return a;
+}
 template <int N>
-inline Dual<N> operator-(double b, const Dual<N>& a) { return Dual<N>(b) - a; }
+inline Dual<N> operator-(double b, const Dual<N>& a) {
+  return Dual<N>(b) - a;
+}
 template <int N>
 inline Dual<N> operator*(Dual<N> a, double b) {
   a.v *= b;
@@ -65,11 +84,17 @@ inline Dual<N> operator*(Dual<N> a, double b) {
   return a;
 }
 template <int N>
-inline Dual<N> operator*(double b, Dual<N> a) { return a * b; }
+inline Dual<N> operator*(double b, Dual<N> a) {
+  return a * b;
+}
 template <int N>
-inline Dual<N> operator/(Dual<N> a, double b) { return a * (1.0 / b); }
+inline Dual<N> operator/(Dual<N> a, double b) {
+  return a * (1.0 / b);
+}
 template <int N>
-inline Dual<N> operator/(double b, const Dual<N>& a) { return Dual<N>(b) / a; }
+inline Dual<N> operator/(double b, const Dual<N>& a) {
+  return Dual<N>(b) / a;
+}
 template <int N>
 inline Dual<N> operator-(Dual<N> a) {
   a.v = -a.v;
@@ -77,15 +102,23 @@ inline Dual<N> operator-(Dual<N> a) {
   return a;
 }
 template <int N>
-inline Dual<N> operator+(const Dual<N>& a) { return a; }
+inline Dual<N> operator+(const Dual<N>& a) {
+  return a;
+}
 
-#define MPM_DUAL_COMPARE(op)                                                              \
-  template <int N>                                                                        \
-  inline bool operator op(const Dual<N>& a, const Dual<N>& b) { return a.v op b.v; }      \
-  template <int N>                                                                        \
-  inline bool operator op(const Dual<N>& a, double b) { return a.v op b; }                \
-  template <int N>                                                                        \
-  inline bool operator op(double a, const Dual<N>& b) { return a op b.v; }
+#define MPM_DUAL_COMPARE(op)                                    \
+  template <int N>                                              \
+  inline bool operator op(const Dual<N>& a, const Dual<N>& b) { \
+    return a.v op b.v;                                          \
+  }                                                             \
+  template <int N>                                              \
+  inline bool operator op(const Dual<N>& a, double b) {         \
+    return a.v op b;                                            \
+  }                                                             \
+  template <int N>                                              \
+  inline bool operator op(double a, const Dual<N>& b) {         \
+    return a op b.v;                                            \
+  }
 MPM_DUAL_COMPARE(<)
 MPM_DUAL_COMPARE(>)
 MPM_DUAL_COMPARE(<=)
@@ -101,18 +134,26 @@ inline Dual<N> chain(const Dual<N>& a, double value, double slope) {
   return r;
 }
 template <int N>
-inline Dual<N> sin(const Dual<N>& a) { return chain(a, std::sin(a.v), std::cos(a.v)); }
+inline Dual<N> sin(const Dual<N>& a) {
+  return chain(a, std::sin(a.v), std::cos(a.v));
+}
 template <int N>
-inline Dual<N> cos(const Dual<N>& a) { return chain(a, std::cos(a.v), -std::sin(a.v)); }
+inline Dual<N> cos(const Dual<N>& a) {
+  return chain(a, std::cos(a.v), -std::sin(a.v));
+}
 template <int N>
 inline Dual<N> sqrt(const Dual<N>& a) {
   const double s = std::sqrt(a.v);
   return chain(a, s, 0.5 / s);
 }
 template <int N>
-inline double value_of(const Dual<N>& a) { return a.v; }
+inline double value_of(const Dual<N>& a) {
+  return a.v;
+}
 template <int N>
-inline Dual<N> abs(const Dual<N>& a) { return a.v < 0 ? -a : a; }
+inline Dual<N> abs(const Dual<N>& a) {
+  return a.v < 0 ? -a : a;
+}
 
 }  // namespace mpm::detail
 

@@ -14,12 +14,10 @@ namespace {
 using Elements = detail::MassElements<double>;
 
 void build_or_throw(const Model& model, const Vector5& q, const Vector5& qd, Elements& E) {
-  if (!q.allFinite() || !qd.allFinite())
-    throw InputError("dynamics", "non-finite joint position or velocity");
+  if (!q.allFinite() || !qd.allFinite()) throw InputError("dynamics", "non-finite joint position or velocity");
   if (!detail::build_mass_elements<double>(model, q.tail<3>(), qd, E))
-    throw InputError("dynamics", "the Delta cannot be assembled at th = (" +
-                                     std::to_string(q[2]) + ", " + std::to_string(q[3]) + ", " +
-                                     std::to_string(q[4]) + ")");
+    throw InputError("dynamics", "the Delta cannot be assembled at th = (" + std::to_string(q[2]) + ", " +
+                                     std::to_string(q[3]) + ", " + std::to_string(q[4]) + ")");
 }
 
 }  // namespace
@@ -27,13 +25,12 @@ void build_or_throw(const Model& model, const Vector5& q, const Vector5& qd, Ele
 Vector5 friction_torque(const Model& model, const Vector5& qd) {
   const Friction& f = model.friction;
   Vector5 out;
-  for (int i = 0; i < 5; ++i)
-    out[i] = f.viscous[i] * qd[i] + f.coulomb[i] * std::tanh(qd[i] / f.coulomb_velocity);
+  for (int i = 0; i < 5; ++i) out[i] = f.viscous[i] * qd[i] + f.coulomb[i] * std::tanh(qd[i] / f.coulomb_velocity);
   return out;
 }
 
-const Vector5& inverse_dynamics(const Model& model, DynamicsData& data, const Vector5& q,
-                                const Vector5& qd, const Vector5& qdd) {
+const Vector5& inverse_dynamics(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd,
+                                const Vector5& qdd) {
   Elements E;
   build_or_throw(model, q, qd, E);
   if (!qdd.allFinite()) throw InputError("dynamics", "non-finite joint acceleration");
@@ -45,8 +42,7 @@ const Vector5& inverse_dynamics(const Model& model, DynamicsData& data, const Ve
 namespace {
 // M for the coupled model directly; for the thesis variants (not symmetric) read it off tau,
 // which is affine in qddot: M e_j = tau(e_j) - tau(0) at zero gravity (c0 = tau(0)).
-void fill_mass_matrix(const Model& model, const Elements& E, const Vector3& th, const Vector5& c0,
-                      Matrix5& M) {
+void fill_mass_matrix(const Model& model, const Elements& E, const Vector3& th, const Vector5& c0, Matrix5& M) {
   if (model.dynamics == DynamicsVariant::coupled) {
     M = detail::coupled_mass_matrix(model, E);
     return;
@@ -81,8 +77,8 @@ const Matrix5& mass_matrix(const Model& model, DynamicsData& data, const Vector5
   return data.M;
 }
 
-const Vector5& forward_dynamics(const Model& model, DynamicsData& data, const Vector5& q,
-                                const Vector5& qd, const Vector5& tau) {
+const Vector5& forward_dynamics(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd,
+                                const Vector5& tau) {
   if (!tau.allFinite()) throw InputError("forward dynamics", "non-finite torque");
   dynamics_terms(model, data, q, qd);
   const Vector5 rhs = tau - data.coriolis - data.gravity - data.friction;
@@ -93,8 +89,8 @@ const Vector5& forward_dynamics(const Model& model, DynamicsData& data, const Ve
   return data.qdd;
 }
 
-void inverse_dynamics_derivatives(const Model& model, DynamicsData& data, const Vector5& q,
-                                  const Vector5& qd, const Vector5& qdd) {
+void inverse_dynamics_derivatives(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd,
+                                  const Vector5& qdd) {
   using AD = detail::Dual<8>;
   // Seeds: directions 0..2 = th1..th3, 3..7 = qdot.
   detail::Vec3<AD> th;

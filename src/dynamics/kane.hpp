@@ -30,7 +30,7 @@ struct MassElements {
   Mat35<S> W[kBodies];
   Vec3<S> w[kBodies];
   Vec3<S> alpha0[kBodies];
-  Vec3<S> platform;        // ^B p
+  Vec3<S> platform;  // ^B p
   Mat3<S> Jp;
 };
 
@@ -41,8 +41,7 @@ Vec3<S> z_cross(const Vec3<S>& a) {
 
 /// Builds the mass elements at (th, qd). Returns false if the Delta cannot be assembled.
 template <class S>
-bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& qd,
-                         MassElements<S>& E) {
+bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& qd, MassElements<S>& E) {
   using std::cos;
   using std::sin;
   const Geometry& g = model.geometry;
@@ -92,8 +91,8 @@ bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& q
     const Vec3<S> rd = Jr * thd;
     // beta = (0, v om, 0) - om^2 (r_x, r_y, 0) + 2 om e_z x rd + rdd0
     const S om2 = om * om, two_om = om * 2.0;
-    E.beta[k] = Vec3<S>(rdd0.x() - om2 * r.x() - two_om * rd.y(),
-                        rdd0.y() + v * om - om2 * r.y() + two_om * rd.x(), rdd0.z());
+    E.beta[k] =
+        Vec3<S>(rdd0.x() - om2 * r.x() - two_om * rd.y(), rdd0.y() + v * om - om2 * r.y() + two_om * rd.x(), rdd0.z());
   };
   const Vec3<S> B0(S(-g.l_b), S(0.0), S(g.h));
   point(0, in.m_c, Vec3<S>(S(-g.l_a), S(0.0), S(0.0)), Mat3<S>::Zero(), Vec3<S>::Zero());
@@ -178,8 +177,8 @@ Eigen::Matrix<double, 5, 5> coupled_mass_matrix(const Model& model, const MassEl
 /// The thesis's model (Ch. 5, sign of lambda fixed, ERRATA D3): tau = H qdd + G, plus for the
 /// `thesis` variant the platform load (m_p + 3 m_a)(a_P + g e_z) through Jp^T on the Delta joints.
 template <class S>
-Vec5<S> thesis_tau(const Model& model, const MassElements<S>& E, const Vec3<S>& th,
-                   const Vec5<double>& qdd, double grav, bool with_constraint_forces) {
+Vec5<S> thesis_tau(const Model& model, const MassElements<S>& E, const Vec3<S>& th, const Vec5<double>& qdd,
+                   double grav, bool with_constraint_forces) {
   using std::cos;
   const Geometry& g = model.geometry;
   const Inertia& in = model.inertia;
@@ -187,8 +186,7 @@ Vec5<S> thesis_tau(const Model& model, const MassElements<S>& E, const Vec3<S>& 
   tau[0] = S(in.I_f * qdd[0]);
   tau[1] = S(in.I_f * qdd[1]);
   const double H = (in.m_b / 3 + in.m_a) * g.b * g.b;
-  for (int i = 0; i < 3; ++i)
-    tau[2 + i] = S(H * qdd[2 + i]) + S((in.m_b / 2 + in.m_a) * grav * g.b) * cos(th[i]);
+  for (int i = 0; i < 3; ++i) tau[2 + i] = S(H * qdd[2 + i]) + S((in.m_b / 2 + in.m_a) * grav * g.b) * cos(th[i]);
   if (with_constraint_forces) {
     const Vec3<S> aP = E.V[1] * qdd + E.beta[1] + Vec3<S>(S(0.0), S(0.0), S(grav));
     tau.template tail<3>() += E.Jp.transpose() * (aP * S(in.m_p + 3 * in.m_a));
@@ -197,8 +195,8 @@ Vec5<S> thesis_tau(const Model& model, const MassElements<S>& E, const Vec3<S>& 
 }
 
 template <class S>
-Vec5<S> model_tau(const Model& model, const MassElements<S>& E, const Vec3<S>& th,
-                  const Vec5<double>& qdd, double grav) {
+Vec5<S> model_tau(const Model& model, const MassElements<S>& E, const Vec3<S>& th, const Vec5<double>& qdd,
+                  double grav) {
   switch (model.dynamics) {
     case DynamicsVariant::coupled: return coupled_tau<S>(model, E, qdd, grav);
     case DynamicsVariant::thesis: return thesis_tau<S>(model, E, th, qdd, grav, true);

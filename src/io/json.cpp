@@ -31,16 +31,20 @@ nlohmann::json model_to_json(const Model& m) {
   const Limits& L = m.limits;
   nlohmann::json j;
   j["name"] = m.name;
-  j["geometry"] = {{"a", g.a}, {"b", g.b}, {"e", g.e}, {"u", g.u}, {"d", g.d},
+  j["geometry"] = {{"a", g.a}, {"b", g.b}, {"e", g.e},     {"u", g.u},    {"d", g.d},
                    {"h", g.h}, {"r", g.r}, {"l_a", g.l_a}, {"l_b", g.l_b}};
   j["inertia"] = {{"m_a", in.m_a}, {"m_b", in.m_b}, {"m_p", in.m_p}, {"m_c", in.m_c},
                   {"I_p", in.I_p}, {"I_c", in.I_c}, {"I_f", in.I_f}};
   j["masses"] = {{"m_a", in.m_a}, {"m_b", in.m_b}, {"m_p", in.m_p}, {"m_c", in.m_c}};
   j["gravity"] = m.gravity;
-  j["limits"] = {{"q_min", json_vector(L.q_min)},     {"q_max", json_vector(L.q_max)},
-                 {"qd_max", json_vector(L.qd_max)},   {"qdd_max", json_vector(L.qdd_max)},
-                 {"qddd_max", json_vector(L.qddd_max)}, {"tau_min", json_vector(L.tau_min)},
-                 {"tau_max", json_vector(L.tau_max)}, {"h_min", L.h_min},
+  j["limits"] = {{"q_min", json_vector(L.q_min)},
+                 {"q_max", json_vector(L.q_max)},
+                 {"qd_max", json_vector(L.qd_max)},
+                 {"qdd_max", json_vector(L.qdd_max)},
+                 {"qddd_max", json_vector(L.qddd_max)},
+                 {"tau_min", json_vector(L.tau_min)},
+                 {"tau_max", json_vector(L.tau_max)},
+                 {"h_min", L.h_min},
                  {"h_max", L.h_max}};
   j["friction"] = {{"viscous", json_vector(m.friction.viscous)},
                    {"coulomb", json_vector(m.friction.coulomb)},
@@ -119,8 +123,8 @@ nlohmann::json profile_to_json(const CycloidProfile& prof, const ProfileTorques&
   return j;
 }
 
-nlohmann::json dynamics_to_json(const Model& model, DynamicsData& dyn, const Vector5& q,
-                                const Vector5& qd, const Vector5& tau) {
+nlohmann::json dynamics_to_json(const Model& model, DynamicsData& dyn, const Vector5& q, const Vector5& qd,
+                                const Vector5& tau) {
   nlohmann::json j;
   j["model"] = to_string(model.dynamics);
   j["tau"] = json_vector(tau);
@@ -181,12 +185,11 @@ void write_file_atomic(const std::string& path, const std::string& text) {
     std::error_code ec;
     const fs::file_status st = fs::status(target, ec);
     if (fs::exists(st) && !fs::is_regular_file(st))
-      throw InputError(path, fs::is_directory(st) ? "is a folder, expected a file name"
-                                                  : "exists and is not a regular file");
+      throw InputError(path,
+                       fs::is_directory(st) ? "is a folder, expected a file name" : "exists and is not a regular file");
   }
   std::random_device rd;
-  const fs::path tmp = target.parent_path() /
-                       (target.filename().string() + ".tmp" + std::to_string(rd()));
+  const fs::path tmp = target.parent_path() / (target.filename().string() + ".tmp" + std::to_string(rd()));
   {
     std::ofstream out(tmp, std::ios::binary);
     if (!out) throw InputError(path, "cannot create file");

@@ -67,8 +67,7 @@ class Reader {
   double number(const json& obj, const std::string& path, const std::string& key) const {
     return number(member(obj, path, key), join(path, key));
   }
-  double optional_number(const json& obj, const std::string& path, const std::string& key,
-                         double fallback) const {
+  double optional_number(const json& obj, const std::string& path, const std::string& key, double fallback) const {
     return obj.contains(key) ? number(obj, path, key) : fallback;
   }
 
@@ -91,8 +90,7 @@ class Reader {
   }
 
   template <int Size>
-  Eigen::Matrix<double, Size, 1> vector(const json& obj, const std::string& path,
-                                        const std::string& key) const {
+  Eigen::Matrix<double, Size, 1> vector(const json& obj, const std::string& path, const std::string& key) const {
     const json& v = member(obj, path, key);
     const std::string field = join(path, key);
     if (!v.is_array() || v.size() != static_cast<size_t>(Size))
@@ -290,15 +288,13 @@ std::string samples_csv(const std::vector<Knot>& samples) { return rows_csv(samp
 
 double pareto_min_time(const std::vector<planning::ParetoPoint>& points) {
   for (const auto& p : points)
-    if (p.weight_time == 1 && p.result.objective.time > 0)
-      return p.duration / p.result.objective.time;
+    if (p.weight_time == 1 && p.result.objective.time > 0) return p.duration / p.result.objective.time;
   return kNaN;
 }
 
 double pareto_min_energy(const std::vector<planning::ParetoPoint>& points) {
   for (const auto& p : points)
-    if (p.weight_energy == 1 && p.result.objective.energy > 0)
-      return p.energy / p.result.objective.energy;
+    if (p.weight_energy == 1 && p.result.objective.energy > 0) return p.energy / p.result.objective.energy;
   return kNaN;
 }
 

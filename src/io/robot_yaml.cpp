@@ -24,10 +24,9 @@ void check_positive(const Reader& rd, double v, const std::string& key) {
 void validate_model(const Model& m, const std::string& source) {
   Reader rd(source);
   const Geometry& g = m.geometry;
-  const std::pair<double, const char*> lengths[] = {{g.a, "geometry.a"}, {g.b, "geometry.b"},
-                                                   {g.e, "geometry.e"}, {g.u, "geometry.u"},
-                                                   {g.d, "geometry.d"}, {g.h, "geometry.h"},
-                                                   {g.r, "geometry.r"}};
+  const std::pair<double, const char*> lengths[] = {{g.a, "geometry.a"}, {g.b, "geometry.b"}, {g.e, "geometry.e"},
+                                                    {g.u, "geometry.u"}, {g.d, "geometry.d"}, {g.h, "geometry.h"},
+                                                    {g.r, "geometry.r"}};
   for (auto [v, k] : lengths) {
     if (!std::isfinite(v)) rd.fail(k, "value must be finite");
     check_positive(rd, v, k);
@@ -37,9 +36,8 @@ void validate_model(const Model& m, const std::string& source) {
   if (!std::isfinite(g.l_b)) rd.fail("geometry.l_b", "value must be finite");
   const Inertia& in = m.inertia;
   const std::pair<double, const char*> masses[] = {
-      {in.m_a, "inertia.m_a"}, {in.m_b, "inertia.m_b"}, {in.m_p, "inertia.m_p"},
-      {in.m_c, "inertia.m_c"}, {in.I_p, "inertia.I_p"}, {in.I_c, "inertia.I_c"},
-      {in.I_f, "inertia.I_f"}};
+      {in.m_a, "inertia.m_a"}, {in.m_b, "inertia.m_b"}, {in.m_p, "inertia.m_p"}, {in.m_c, "inertia.m_c"},
+      {in.I_p, "inertia.I_p"}, {in.I_c, "inertia.I_c"}, {in.I_f, "inertia.I_f"}};
   for (auto [v, k] : masses) {
     if (!std::isfinite(v)) rd.fail(k, "value must be finite");
     check_positive(rd, v, k);
@@ -60,10 +58,10 @@ void validate_model(const Model& m, const std::string& source) {
     const std::string idx = "[" + std::to_string(i) + "]";
     if (!(L.q_min[i] < L.q_max[i]))
       rd.fail(std::string("limits.q_min").append(idx), "inverted limits: q_min " + std::to_string(L.q_min[i]) +
-                                         " must be < q_max " + std::to_string(L.q_max[i]));
+                                                           " must be < q_max " + std::to_string(L.q_max[i]));
     if (!(L.tau_min[i] < L.tau_max[i]))
       rd.fail(std::string("limits.tau_min").append(idx), "inverted limits: tau_min " + std::to_string(L.tau_min[i]) +
-                                           " must be < tau_max " + std::to_string(L.tau_max[i]));
+                                                             " must be < tau_max " + std::to_string(L.tau_max[i]));
     check_positive(rd, L.qd_max[i], std::string("limits.qd_max").append(idx));
     check_positive(rd, L.qdd_max[i], std::string("limits.qdd_max").append(idx));
     check_positive(rd, L.qddd_max[i], std::string("limits.qddd_max").append(idx));
@@ -77,8 +75,7 @@ void validate_model(const Model& m, const std::string& source) {
     rd.fail("limits.h_max", "inverted limits: h_max must be > h_min");
   if (!std::isfinite(m.friction.coulomb_velocity) || !(m.friction.coulomb_velocity > 0))
     rd.fail("friction.coulomb_velocity", "must be positive");
-  if (!std::isfinite(m.singularity_tolerance) || !(m.singularity_tolerance > 0) ||
-      m.singularity_tolerance >= 1)
+  if (!std::isfinite(m.singularity_tolerance) || !(m.singularity_tolerance > 0) || m.singularity_tolerance >= 1)
     rd.fail("singularity_tolerance", "must lie in (0, 1)");
 }
 
@@ -99,8 +96,7 @@ Model model_from_yaml(const std::string& text, const std::string& source) {
     rd.fail("", "holds " + std::to_string(documents) + " YAML documents (separated by ---), expected one");
   if (!root || root.IsNull()) rd.fail("", "empty robot file");
   rd.check_keys(root, "",
-                {"name", "geometry", "inertia", "gravity", "limits", "friction", "dynamics",
-                 "singularity_tolerance"});
+                {"name", "geometry", "inertia", "gravity", "limits", "friction", "dynamics", "singularity_tolerance"});
   Model m;
   if (root["name"]) {
     if (!root["name"].IsScalar()) rd.fail("name", "expected a string");
@@ -110,8 +106,7 @@ Model model_from_yaml(const std::string& text, const std::string& source) {
     const YAML::Node g = rd.require(root, "", "geometry");
     rd.check_keys(g, "geometry", {"a", "b", "e", "u", "d", "h", "r", "l_a", "l_b"});
     auto get = [&](const char* k) { return rd.number(rd.require(g, "geometry", k), std::string("geometry.") + k); };
-    m.geometry = {get("a"), get("b"), get("e"), get("u"), get("d"),
-                  get("h"), get("r"), get("l_a"), get("l_b")};
+    m.geometry = {get("a"), get("b"), get("e"), get("u"), get("d"), get("h"), get("r"), get("l_a"), get("l_b")};
   }
   {
     const YAML::Node n = rd.require(root, "", "inertia");
@@ -123,8 +118,7 @@ Model model_from_yaml(const std::string& text, const std::string& source) {
   {
     const YAML::Node n = rd.require(root, "", "limits");
     rd.check_keys(n, "limits",
-                  {"q_min", "q_max", "qd_max", "qdd_max", "qddd_max", "tau_min", "tau_max", "h_min",
-                   "h_max"});
+                  {"q_min", "q_max", "qd_max", "qdd_max", "qddd_max", "tau_min", "tau_max", "h_min", "h_max"});
     auto vec = [&](const char* k) { return rd.vector5(rd.require(n, "limits", k), std::string("limits.") + k); };
     m.limits.q_min = vec("q_min");
     m.limits.q_max = vec("q_max");
@@ -163,8 +157,7 @@ Model model_from_yaml(const std::string& text, const std::string& source) {
 Model load_model(const std::string& path) {
   // An ifstream opens a directory without error on Linux; reading it then yields no text.
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError(path, "cannot open robot file: is a directory");
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path, "cannot open robot file: is a directory");
   std::ifstream in(path);
   if (!in) throw InputError(path, "cannot open robot file");
   std::stringstream ss;
@@ -198,18 +191,27 @@ std::string model_to_yaml(const Model& m) {
   out << YAML::Key << "gravity" << YAML::Value << m.gravity;
   const Limits& L = m.limits;
   out << YAML::Key << "limits" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "q_min" << YAML::Value; vec(L.q_min);
-  out << YAML::Key << "q_max" << YAML::Value; vec(L.q_max);
-  out << YAML::Key << "qd_max" << YAML::Value; vec(L.qd_max);
-  out << YAML::Key << "qdd_max" << YAML::Value; vec(L.qdd_max);
-  out << YAML::Key << "qddd_max" << YAML::Value; vec(L.qddd_max);
-  out << YAML::Key << "tau_min" << YAML::Value; vec(L.tau_min);
-  out << YAML::Key << "tau_max" << YAML::Value; vec(L.tau_max);
+  out << YAML::Key << "q_min" << YAML::Value;
+  vec(L.q_min);
+  out << YAML::Key << "q_max" << YAML::Value;
+  vec(L.q_max);
+  out << YAML::Key << "qd_max" << YAML::Value;
+  vec(L.qd_max);
+  out << YAML::Key << "qdd_max" << YAML::Value;
+  vec(L.qdd_max);
+  out << YAML::Key << "qddd_max" << YAML::Value;
+  vec(L.qddd_max);
+  out << YAML::Key << "tau_min" << YAML::Value;
+  vec(L.tau_min);
+  out << YAML::Key << "tau_max" << YAML::Value;
+  vec(L.tau_max);
   out << YAML::Key << "h_min" << YAML::Value << L.h_min;
   out << YAML::Key << "h_max" << YAML::Value << L.h_max << YAML::EndMap;
   out << YAML::Key << "friction" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "viscous" << YAML::Value; vec(m.friction.viscous);
-  out << YAML::Key << "coulomb" << YAML::Value; vec(m.friction.coulomb);
+  out << YAML::Key << "viscous" << YAML::Value;
+  vec(m.friction.viscous);
+  out << YAML::Key << "coulomb" << YAML::Value;
+  vec(m.friction.coulomb);
   out << YAML::Key << "coulomb_velocity" << YAML::Value << m.friction.coulomb_velocity << YAML::EndMap;
   out << YAML::Key << "dynamics" << YAML::Value << to_string(m.dynamics);
   out << YAML::Key << "singularity_tolerance" << YAML::Value << m.singularity_tolerance;

@@ -21,7 +21,7 @@ using planning::Goal;
 using planning::Task;
 using planning::ViaPoint;
 
-constexpr int kMaxKnots = 2000;           // upper bound on N
+constexpr int kMaxKnots = 2000;            // upper bound on N
 constexpr int kMaxIterations = 100000000;  // upper bound on solver.max_iterations
 
 void read_start(const Reader& rd, const YAML::Node& n, Task& t) {
@@ -121,16 +121,15 @@ void read_limits(const Reader& rd, const YAML::Node& n, Task& t) {
   for (int i = 0; i < 5; ++i) {
     const std::string ix = "[" + std::to_string(i) + "]";
     if (o.q_min && o.q_max && (*o.q_min)[i] > (*o.q_max)[i])
-      rd.fail("limits.q_min" + ix, "inverted limits: q_min " + std::to_string((*o.q_min)[i]) + " > q_max " +
-                                       std::to_string((*o.q_max)[i]));
+      rd.fail("limits.q_min" + ix,
+              "inverted limits: q_min " + std::to_string((*o.q_min)[i]) + " > q_max " + std::to_string((*o.q_max)[i]));
     if (o.tau_min && o.tau_max && (*o.tau_min)[i] > (*o.tau_max)[i])
-      rd.fail("limits.tau_min" + ix, "inverted limits: tau_min " + std::to_string((*o.tau_min)[i]) +
-                                         " > tau_max " + std::to_string((*o.tau_max)[i]));
+      rd.fail("limits.tau_min" + ix, "inverted limits: tau_min " + std::to_string((*o.tau_min)[i]) + " > tau_max " +
+                                         std::to_string((*o.tau_max)[i]));
     const std::pair<const std::optional<Vector5>*, const char*> rates[] = {
         {&o.qd_max, "limits.qd_max"}, {&o.qdd_max, "limits.qdd_max"}, {&o.qddd_max, "limits.qddd_max"}};
     for (auto [v, k] : rates)
-      if (*v && !((**v)[i] > 0))
-        rd.fail(std::string(k) + ix, "must be positive, got " + std::to_string((**v)[i]));
+      if (*v && !((**v)[i] > 0)) rd.fail(std::string(k) + ix, "must be positive, got " + std::to_string((**v)[i]));
   }
   if (o.h_min && !(*o.h_min > 0)) rd.fail("limits.h_min", "must be positive, got " + std::to_string(*o.h_min));
   if (o.h_max && !(*o.h_max > 0)) rd.fail("limits.h_max", "must be positive, got " + std::to_string(*o.h_max));
@@ -158,8 +157,7 @@ void read_solver(const Reader& rd, const YAML::Node& n, Task& t) {
     s.max_iterations = rd.integer(n["max_iterations"], "solver.max_iterations", 1, kMaxIterations);
   if (n["time_limit"]) {
     s.time_limit = rd.number(n["time_limit"], "solver.time_limit");
-    if (!(s.time_limit > 0))
-      rd.fail("solver.time_limit", "must be positive, got '" + n["time_limit"].Scalar() + "'");
+    if (!(s.time_limit > 0)) rd.fail("solver.time_limit", "must be positive, got '" + n["time_limit"].Scalar() + "'");
   }
   if (n["verbose"]) s.verbose = rd.boolean(n["verbose"], "solver.verbose");
 }
@@ -248,27 +246,43 @@ std::string task_to_yaml(const planning::Task& t) {
   if (!t.name.empty()) key("name") << t.name;
   if (!t.robot.empty()) key("robot") << t.robot;
   key("start") << YAML::BeginMap;
-  key("q"); seq(t.start_q);
-  key("qd"); seq(t.start_qd);
-  key("qdd"); seq(t.start_qdd);
-  key("base"); seq(Vector3(t.start_base.x, t.start_base.y, t.start_base.phi));
+  key("q");
+  seq(t.start_q);
+  key("qd");
+  seq(t.start_qd);
+  key("qdd");
+  seq(t.start_qdd);
+  key("base");
+  seq(Vector3(t.start_base.x, t.start_base.y, t.start_base.phi));
   out << YAML::EndMap;
   key("goal") << YAML::BeginMap;
   if (t.goal.kind == Goal::Kind::joints) {
-    key("q"); seq(t.goal.q);
+    key("q");
+    seq(t.goal.q);
   } else {
-    key("pose"); seq(t.goal.pose);
+    key("pose");
+    seq(t.goal.pose);
   }
-  key("qdd"); seq(t.goal.qdd);
+  key("qdd");
+  seq(t.goal.qdd);
   out << YAML::EndMap;
   if (!t.via_points.empty()) {
     key("via_points") << YAML::BeginSeq;
     for (const ViaPoint& v : t.via_points) {
       out << YAML::BeginMap;
       switch (v.kind) {
-        case ViaPoint::Kind::position: key("position"); seq(Vector3(v.pose.head<3>())); break;
-        case ViaPoint::Kind::pose: key("pose"); seq(v.pose); break;
-        case ViaPoint::Kind::joints: key("q"); seq(v.q); break;
+        case ViaPoint::Kind::position:
+          key("position");
+          seq(Vector3(v.pose.head<3>()));
+          break;
+        case ViaPoint::Kind::pose:
+          key("pose");
+          seq(v.pose);
+          break;
+        case ViaPoint::Kind::joints:
+          key("q");
+          seq(v.q);
+          break;
       }
       if (v.timed()) key("time") << v.time;
       if (v.knot != -1) key("knot") << v.knot;
@@ -277,22 +291,26 @@ std::string task_to_yaml(const planning::Task& t) {
     out << YAML::EndSeq;
   }
   key("weights") << YAML::BeginMap;
-  key("U"); seq(t.weights.U);
+  key("U");
+  seq(t.weights.U);
   key("w_t") << t.weights.w_t;
-  key("Q"); seq(t.weights.Q);
+  key("Q");
+  seq(t.weights.Q);
   key("delta") << t.weights.delta;
   out << YAML::EndMap;
   key("N") << t.N;
   key("discretisation") << planning::to_string(t.discretisation);
   const planning::LimitOverrides& o = t.limits;
-  if (o.q_min || o.q_max || o.qd_max || o.qdd_max || o.qddd_max || o.tau_min || o.tau_max || o.h_min ||
-      o.h_max) {
+  if (o.q_min || o.q_max || o.qd_max || o.qdd_max || o.qddd_max || o.tau_min || o.tau_max || o.h_min || o.h_max) {
     key("limits") << YAML::BeginMap;
     const std::pair<const char*, const std::optional<Vector5>*> vecs[] = {
-        {"q_min", &o.q_min},     {"q_max", &o.q_max},     {"qd_max", &o.qd_max},  {"qdd_max", &o.qdd_max},
+        {"q_min", &o.q_min},       {"q_max", &o.q_max},     {"qd_max", &o.qd_max},  {"qdd_max", &o.qdd_max},
         {"qddd_max", &o.qddd_max}, {"tau_min", &o.tau_min}, {"tau_max", &o.tau_max}};
     for (auto [k, v] : vecs)
-      if (*v) { key(k); seq(**v); }
+      if (*v) {
+        key(k);
+        seq(**v);
+      }
     if (o.h_min) key("h_min") << *o.h_min;
     if (o.h_max) key("h_max") << *o.h_max;
     out << YAML::EndMap;

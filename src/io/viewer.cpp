@@ -25,10 +25,9 @@ extern const std::string_view kViewerJs;
 
 namespace mpm {
 
-FkFailure robot_points(const Model& model, const BasePose& base, const Vector5& q,
-                       double parallelogram_half_width, RobotPoints& out) {
-  if (!std::isfinite(base.x) || !std::isfinite(base.y) || !std::isfinite(base.phi))
-    return FkFailure::not_finite;
+FkFailure robot_points(const Model& model, const BasePose& base, const Vector5& q, double parallelogram_half_width,
+                       RobotPoints& out) {
+  if (!std::isfinite(base.x) || !std::isfinite(base.y) || !std::isfinite(base.phi)) return FkFailure::not_finite;
   const DeltaFkResult fk = delta_fk(model, q.tail<3>());
   if (!fk.ok) return fk.failure;
   const Geometry& g = model.geometry;
@@ -56,8 +55,7 @@ FkFailure robot_points(const Model& model, const BasePose& base, const Vector5& 
   return FkFailure::none;
 }
 
-KnotLimitStatus knot_limit_status(const Model& model, const planning::PlanResult& result, size_t k,
-                                  double tolerance) {
+KnotLimitStatus knot_limit_status(const Model& model, const planning::PlanResult& result, size_t k, double tolerance) {
   KnotLimitStatus st;
   const Limits& L = model.limits;
   const planning::Knot& kn = result.knots.at(k);
@@ -121,8 +119,8 @@ DrawingSizes drawing_sizes(const Geometry& g) {
   return d;
 }
 
-nlohmann::json frame_json(const Model& model, const DrawingSizes& ds, double t, const BasePose& base,
-                          const Vector5& q, const RobotPoints& p) {
+nlohmann::json frame_json(const Model& model, const DrawingSizes& ds, double t, const BasePose& base, const Vector5& q,
+                          const RobotPoints& p) {
   const Geometry& g = model.geometry;
   const Vector3 x_m(std::cos(base.phi), std::sin(base.phi), 0.0);
   // The cart box: centred on the cart's mass centre A, its top at the Delta base (height h);
@@ -170,8 +168,7 @@ RobotPoints points_or_throw(const Model& model, const BasePose& base, const Vect
 
 }  // namespace
 
-nlohmann::json viewer_scene_json(const Model& model, const planning::PlanResult& result,
-                                 const ViewerOptions& options) {
+nlohmann::json viewer_scene_json(const Model& model, const planning::PlanResult& result, const ViewerOptions& options) {
   if (result.knots.size() < 2) throw InputError("knots", "a trajectory needs at least two knots");
   if (!(options.rate > 0) || !std::isfinite(options.rate) || options.rate > 10000)
     throw InputError("rate", "must be a frame rate in (0, 10000] Hz");
@@ -227,9 +224,9 @@ nlohmann::json viewer_scene_json(const Model& model, const planning::PlanResult&
                                 points_or_throw(model, s.base, s.q, hw, "frame at t = " + std::to_string(s.t))));
   const planning::Knot& last = result.knots.back();
   if (samples.empty() || samples.back().t < last.t - 1e-12)
-    frames.push_back(frame_json(model, ds, last.t, last.base, last.q,
-                                points_or_throw(model, last.base, last.q, hw,
-                                                "knots[" + std::to_string(result.knots.size() - 1) + "]")));
+    frames.push_back(frame_json(
+        model, ds, last.t, last.base, last.q,
+        points_or_throw(model, last.base, last.q, hw, "knots[" + std::to_string(result.knots.size() - 1) + "]")));
   scene["frames"] = frames;
   scene["rate"] = options.rate;
 
@@ -317,8 +314,8 @@ std::string read_text(const std::string& path, const std::string& what) {
 
 }  // namespace
 
-std::string viewer_html(const nlohmann::json& scene, const std::string& three_js,
-                        const std::string& orbit_controls_js, const std::string& title) {
+std::string viewer_html(const nlohmann::json& scene, const std::string& three_js, const std::string& orbit_controls_js,
+                        const std::string& title) {
   // "</" cannot occur in JSON outside strings; in strings "<\/" is the same text.
   const std::string scene_text = escape_for_element(scene.dump(), "</", "<\\/");
   const std::string t = html_escape(title.empty() ? "mpm view" : title);
@@ -358,8 +355,8 @@ std::pair<std::string, std::string> load_three_js() {
   const std::string path = three_js_path();
   std::error_code ec;
   if (!fs::is_regular_file(path, ec))
-    throw InputError("three.js", "not found at " + path +
-                                     " (install Debian's libjs-three, or set MPM_THREE_JS to three.min.js)");
+    throw InputError("three.js",
+                     "not found at " + path + " (install Debian's libjs-three, or set MPM_THREE_JS to three.min.js)");
   std::string three = read_text(path, "three.js");
   if (three.find("REVISION") == std::string::npos)
     throw InputError(path, "does not look like three.js (no REVISION in it)");

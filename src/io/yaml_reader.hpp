@@ -54,8 +54,7 @@ class Reader {
     }
   }
 
-  void check_keys(const YAML::Node& map, const std::string& path,
-                  const std::set<std::string>& allowed) const {
+  void check_keys(const YAML::Node& map, const std::string& path, const std::set<std::string>& allowed) const {
     if (!map.IsMap()) fail(path, "expected a mapping of keys");
     std::set<std::string> seen;
     for (const auto& kv : map) {
@@ -85,7 +84,7 @@ class Reader {
   double number(const YAML::Node& n, const std::string& key) const {
     if (!n.IsScalar()) fail(key, "expected a number");
     double v = 0;
-    const std::string s = n.Scalar();
+    const std::string& s = n.Scalar();
     // yaml-cpp accepts .nan/.inf: catch them explicitly to name the reason.
     try {
       v = n.as<double>();
@@ -122,8 +121,7 @@ class Reader {
 
   // A list of exactly N numbers; `names` describes the entries in messages, e.g. "[x, y, z]".
   template <int N>
-  Eigen::Matrix<double, N, 1> vector(const YAML::Node& n, const std::string& key,
-                                     const std::string& names) const {
+  Eigen::Matrix<double, N, 1> vector(const YAML::Node& n, const std::string& key, const std::string& names) const {
     const std::string what = std::to_string(N) + " numbers " + names;
     if (!n.IsSequence()) fail(key, "expected a list of " + what);
     if (n.size() != static_cast<std::size_t>(N)) fail(key, "expected " + what + ", got " + std::to_string(n.size()));
@@ -134,8 +132,7 @@ class Reader {
 
   Vector5 vector5(const YAML::Node& n, const std::string& key) const {
     if (!n.IsSequence()) fail(key, "expected a list of 5 numbers [thL, thR, th1, th2, th3]");
-    if (n.size() != 5)
-      fail(key, "expected 5 numbers [thL, thR, th1, th2, th3], got " + std::to_string(n.size()));
+    if (n.size() != 5) fail(key, "expected 5 numbers [thL, thR, th1, th2, th3], got " + std::to_string(n.size()));
     Vector5 v;
     for (int i = 0; i < 5; ++i) v[i] = number(n[i], key + "[" + std::to_string(i) + "]");
     return v;
@@ -144,8 +141,7 @@ class Reader {
   // A number (the same for all five joints) or a list of 5 numbers.
   Vector5 scalar_or_vector5(const YAML::Node& n, const std::string& key) const {
     if (n.IsScalar()) return Vector5::Constant(number(n, key));
-    if (!n.IsSequence())
-      fail(key, "expected a number or a list of 5 numbers [thL, thR, th1, th2, th3]");
+    if (!n.IsSequence()) fail(key, "expected a number or a list of 5 numbers [thL, thR, th1, th2, th3]");
     return vector5(n, key);
   }
 

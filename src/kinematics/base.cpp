@@ -9,8 +9,7 @@ BaseTwist base_twist(const Model& model, double qd_left, double qd_right) {
   return {0.5 * r * (qd_left + qd_right), r / model.geometry.d * (qd_right - qd_left)};
 }
 
-Eigen::Vector3d base_velocity(const Model& model, const BasePose& pose, double qd_left,
-                              double qd_right) {
+Eigen::Vector3d base_velocity(const Model& model, const BasePose& pose, double qd_left, double qd_right) {
   const BaseTwist t = base_twist(model, qd_left, qd_right);
   return {t.v * std::cos(pose.phi), t.v * std::sin(pose.phi), t.omega};
 }
@@ -18,13 +17,10 @@ Eigen::Vector3d base_velocity(const Model& model, const BasePose& pose, double q
 namespace {
 // sin(x)/x and (1 - cos x)/x, accurate near 0 (series below 1e-4: error < 1e-17).
 double sinc(double x) { return std::abs(x) < 1e-4 ? 1.0 - x * x / 6.0 : std::sin(x) / x; }
-double cosc(double x) {
-  return std::abs(x) < 1e-4 ? x / 2.0 - x * x * x / 24.0 : (1.0 - std::cos(x)) / x;
-}
+double cosc(double x) { return std::abs(x) < 1e-4 ? x / 2.0 - x * x * x / 24.0 : (1.0 - std::cos(x)) / x; }
 }  // namespace
 
-BasePose integrate_base(const Model& model, const BasePose& pose, double qd_left, double qd_right,
-                        double dt) {
+BasePose integrate_base(const Model& model, const BasePose& pose, double qd_left, double qd_right, double dt) {
   const BaseTwist t = base_twist(model, qd_left, qd_right);
   const double dphi = t.omega * dt;
   const double s = t.v * dt;  // arc length
@@ -35,17 +31,16 @@ BasePose integrate_base(const Model& model, const BasePose& pose, double qd_left
   return {pose.x + c * fx - sn * fy, pose.y + sn * fx + c * fy, pose.phi + dphi};
 }
 
-BasePose integrate_base(const Model& model, const BasePose& pose, double qd0_left, double qd0_right,
-                        double qdd_left, double qdd_right, double dt) {
+BasePose integrate_base(const Model& model, const BasePose& pose, double qd0_left, double qd0_right, double qdd_left,
+                        double qdd_right, double dt) {
   const BaseTwist t0 = base_twist(model, qd0_left, qd0_right);
   const BaseTwist a = base_twist(model, qdd_left, qdd_right);  // linear in the rates
   // phi(t) = phi0 + w0 t + alpha t^2 / 2; v(t) = v0 + vdot t; x' = v cos phi, y' = v sin phi.
   // 8-point Gauss–Legendre per sub-interval; sub-intervals keep the heading change per piece
   // below 0.05 rad, where the rule's error is below 1e-16 relative.
-  static constexpr double kNodes[4] = {0.1834346424956498, 0.5255324099163290,
-                                       0.7966664774136267, 0.9602898564975363};
-  static constexpr double kWeights[4] = {0.3626837833783620, 0.3137066458778873,
-                                         0.2223810344533745, 0.1012285362903763};
+  static constexpr double kNodes[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267, 0.9602898564975363};
+  static constexpr double kWeights[4] = {0.3626837833783620, 0.3137066458778873, 0.2223810344533745,
+                                         0.1012285362903763};
   const double max_rate = std::abs(t0.omega) + std::abs(a.omega) * std::abs(dt);
   const int pieces = std::max(1, static_cast<int>(std::ceil(max_rate * std::abs(dt) / 0.05)));
   const double hp = dt / pieces;
@@ -66,15 +61,14 @@ BasePose integrate_base(const Model& model, const BasePose& pose, double qd0_lef
   return {x, y, pose.phi + t0.omega * dt + 0.5 * a.omega * dt * dt};
 }
 
-BasePose integrate_base_polynomial(const Model& model, const BasePose& pose,
-                                   const Eigen::Vector2d& qd0, const Eigen::Vector2d& qdd0,
-                                   const Eigen::Vector2d& qddd, double dt,
+BasePose integrate_base_polynomial(const Model& model, const BasePose& pose, const Eigen::Vector2d& qd0,
+                                   const Eigen::Vector2d& qdd0, const Eigen::Vector2d& qddd, double dt,
                                    Eigen::Matrix<double, 3, 8>* jacobian) {
   // Nodes and weights of 8-point Gauss–Legendre on [0, 1].
-  static constexpr double kHalfNodes[4] = {0.1834346424956498, 0.5255324099163290,
-                                           0.7966664774136267, 0.9602898564975363};
-  static constexpr double kHalfWeights[4] = {0.3626837833783620, 0.3137066458778873,
-                                             0.2223810344533745, 0.1012285362903763};
+  static constexpr double kHalfNodes[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267,
+                                           0.9602898564975363};
+  static constexpr double kHalfWeights[4] = {0.3626837833783620, 0.3137066458778873, 0.2223810344533745,
+                                             0.1012285362903763};
   const double r = model.geometry.r, d = model.geometry.d;
   // Forward speed and yaw rate are linear in the wheel quantities: v = cv . w, omega = cw . w.
   const Eigen::Vector2d cv(0.5 * r, 0.5 * r), cw(-r / d, r / d);
@@ -93,7 +87,7 @@ BasePose integrate_base_polynomial(const Model& model, const BasePose& pose,
     y += wq * v * sn;
     if (jacobian) {
       // d(v cos phi) = dv cos phi - v sin phi dphi, per input; dt also moves the node.
-      const double dv[3] = {1.0, t, 0.5 * t * t};            // d v / d(qd, qdd, qddd) per unit of cv
+      const double dv[3] = {1.0, t, 0.5 * t * t};              // d v / d(qd, qdd, qddd) per unit of cv
       const double dp[3] = {t, 0.5 * t * t, t * t * t / 6.0};  // d phi / d(...) per unit of cw
       for (int m = 0; m < 3; ++m)
         for (int wheel = 0; wheel < 2; ++wheel) {

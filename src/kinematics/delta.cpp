@@ -18,8 +18,7 @@ const char* to_string(IkFailure f) {
     case IkFailure::out_of_reach: return "out of reach of the limb";
     case IkFailure::joint_limit: return "outside the joint limits";
     case IkFailure::not_finite: return "non-finite input";
-    case IkFailure::assembly_mode:
-      return "below the plane of the sphere centres (the other assembly mode)";
+    case IkFailure::assembly_mode: return "below the plane of the sphere centres (the other assembly mode)";
   }
   return "?";
 }
@@ -127,8 +126,7 @@ DeltaFkResult fk_from_trig(const Geometry& g, const Vector3& c, const Vector3& s
   return res;
 }
 
-void jacobians_from_trig(const Geometry& g, Data& data, const Vector3& c, const Vector3& sn,
-                         const Vector3& p) {
+void jacobians_from_trig(const Geometry& g, Data& data, const Vector3& c, const Vector3& sn, const Vector3& p) {
   detail::DeltaJacobians<double> J;
   detail::delta_jacobians<double>(g, c, sn, p, J);
   data.A = J.A;

@@ -28,8 +28,7 @@ Vector4 world_pose(const Model& model, const BasePose& base, const Vector3& plat
 }
 
 FkFailure forward_kinematics(const Model& model, Data& data, const BasePose& base, const Vector5& q) {
-  if (!std::isfinite(base.x) || !std::isfinite(base.y) || !std::isfinite(base.phi))
-    return FkFailure::not_finite;
+  if (!std::isfinite(base.x) || !std::isfinite(base.y) || !std::isfinite(base.phi)) return FkFailure::not_finite;
   const FkFailure f = delta_forward_kinematics(model, data, q.tail<3>());
   if (f != FkFailure::none) return f;
   data.pose = world_pose(model, base, data.platform);
@@ -38,8 +37,7 @@ FkFailure forward_kinematics(const Model& model, Data& data, const BasePose& bas
 
 namespace {
 // Body-frame (X_M, Y_M) velocity of P per unit wheel rate, for the left and right wheel.
-void wheel_columns_body(const Geometry& g, const Vector3& p, Eigen::Vector2d& left,
-                        Eigen::Vector2d& right) {
+void wheel_columns_body(const Geometry& g, const Vector3& p, Eigen::Vector2d& left, Eigen::Vector2d& right) {
   const double rd = g.r / g.d;
   left << g.r * 0.5 + rd * p.y(), rd * (g.l_b - p.x());
   right << g.r * 0.5 - rd * p.y(), -rd * (g.l_b - p.x());
@@ -73,8 +71,10 @@ void jacobian(const Model& model, Data& data, const BasePose& base, const Vector
   const Geometry& g = model.geometry;
   // The angles enter through the cos/sin cached by forward_kinematics; refresh the cache if the
   // caller filled data.platform some other way (a cheap compare, no trig in the common case).
-  if (q.tail<3>() != data.theta) delta_jacobians(model, data, q.tail<3>(), data.platform);
-  else delta_jacobians(model, data);
+  if (q.tail<3>() != data.theta)
+    delta_jacobians(model, data, q.tail<3>(), data.platform);
+  else
+    delta_jacobians(model, data);
   Eigen::Vector2d left, right;
   wheel_columns_body(g, data.platform, left, right);
   const double c = std::cos(base.phi), s = std::sin(base.phi);
@@ -101,8 +101,7 @@ void jacobian_derivatives(const Model& model, Data& data, const BasePose& base, 
   const Matrix3 A_inv = detail::delta_A_inverse<double>(DJ);
   const double rd = g.r / g.d;
   for (int k = 0; k < 3; ++k) {
-    detail::delta_jacobian_derivative<double>(g, data.cos_theta, data.sin_theta, DJ, A_inv, k,
-                                              data.dJp[k]);
+    detail::delta_jacobian_derivative<double>(g, data.cos_theta, data.sin_theta, DJ, A_inv, k, data.dJp[k]);
     const Vector3 dp = data.Jp.col(k);  // dp/dth_k
     Matrix4x5& dJ = data.dJ[k];
     dJ.setZero();
@@ -192,8 +191,7 @@ void kinematic_indices(const Model& model, Data& data) {
   }
   const Eigen::Matrix4d JJt = data.J * data.J.transpose();
   const Eigen::Vector2d ext = extreme_eigenvalues_psd(JJt);
-  data.condition_number =
-      ext[0] > 0 ? std::sqrt(ext[1] / ext[0]) : std::numeric_limits<double>::infinity();
+  data.condition_number = ext[0] > 0 ? std::sqrt(ext[1] / ext[0]) : std::numeric_limits<double>::infinity();
   data.manipulability = std::sqrt(std::max(0.0, JJt.determinant()));
 }
 
@@ -206,8 +204,7 @@ FkFailure kinematic_analysis(const Model& model, Data& data, const BasePose& bas
 }
 
 DeltaIkResult inverse_kinematics_world(const Model& model, const BasePose& base, const Vector3& point) {
-  const Vector3 platform =
-      rotation_z(base.phi).transpose() * (point - delta_base_position(model, base));
+  const Vector3 platform = rotation_z(base.phi).transpose() * (point - delta_base_position(model, base));
   return delta_ik(model, platform);
 }
 

@@ -39,8 +39,7 @@ Vector5 manipulability_gradient(const Data& data) {
 
 Vector5 secondary_rate(const Model& model, const Data& data, const Vector5& q, double k_joint_limits,
                        double k_manipulability) {
-  return k_joint_limits * joint_limit_gradient(model, q) +
-         k_manipulability * manipulability_gradient(data);
+  return k_joint_limits * joint_limit_gradient(model, q) + k_manipulability * manipulability_gradient(data);
 }
 
 }  // namespace mpm

@@ -32,8 +32,8 @@ const char* to_string(MembershipShape s) {
 
 namespace {
 
-constexpr double kMinWidth = 1e-4;   // scaled units: keeps a premise from collapsing to a spike
-constexpr double kMinSlope = 0.5;    // bell: 2b >= 1 keeps d(mu)/dc bounded at the centre
+constexpr double kMinWidth = 1e-4;  // scaled units: keeps a premise from collapsing to a spike
+constexpr double kMinSlope = 0.5;   // bell: 2b >= 1 keeps d(mu)/dc bounded at the centre
 constexpr double kMaxSlope = 100.0;
 
 int premise_terms(MembershipShape s) { return s == MembershipShape::gaussian ? 2 : 3; }
@@ -46,8 +46,7 @@ inline double log_membership(MembershipShape shape, double x, double c, double w
 }
 
 // d(log mu)/d(c, w, b) at x (b's entry unused for the Gaussian).
-inline void log_membership_derivatives(MembershipShape shape, double x, double c, double w, double b,
-                                       double d[3]) {
+inline void log_membership_derivatives(MembershipShape shape, double x, double c, double w, double b, double d[3]) {
   const double z = (x - c) / w;
   if (shape == MembershipShape::gaussian) {
     d[0] = z / w;
@@ -73,8 +72,7 @@ struct Premises {
 };
 
 // Normalised firing (N x R) of scaled inputs Xs (N x n), and the row maxima of the raw firing.
-void normalised_firing(MembershipShape shape, const Premises& p, const Eigen::MatrixXd& Xs,
-                       Eigen::MatrixXd& WN) {
+void normalised_firing(MembershipShape shape, const Premises& p, const Eigen::MatrixXd& Xs, Eigen::MatrixXd& WN) {
   const Eigen::Index N = Xs.rows(), n = Xs.cols(), R = p.centers.rows();
   WN.resize(N, R);
   const bool bell = shape == MembershipShape::generalized_bell;
@@ -105,8 +103,8 @@ void build_regressor(const Eigen::MatrixXd& WN, const Eigen::MatrixXd& Xs, Eigen
 
 // Consequents by ridge least squares: min ||A P - Ys||^2 / N + ridge ||P||^2. The normal
 // matrix is factored once and solved for every output column together.
-bool solve_consequents(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Ys, double ridge,
-                       Eigen::MatrixXd& AtA, Eigen::MatrixXd& P) {
+bool solve_consequents(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Ys, double ridge, Eigen::MatrixXd& AtA,
+                       Eigen::MatrixXd& P) {
   const Eigen::Index M = A.cols();
   AtA.setZero(M, M);
   AtA.selfadjointView<Eigen::Lower>().rankUpdate(A.transpose());
@@ -139,8 +137,7 @@ struct Sensitivities {
 };
 
 void compute_sensitivities(const Eigen::MatrixXd& Xs, const Eigen::MatrixXd& Ys, const Eigen::MatrixXd& WN,
-                           const Eigen::MatrixXd& A, const Eigen::MatrixXd& P, bool keep_h,
-                           Sensitivities& s) {
+                           const Eigen::MatrixXd& A, const Eigen::MatrixXd& P, bool keep_h, Sensitivities& s) {
   const Eigen::Index N = Xs.rows(), n = Xs.cols(), R = WN.cols(), O = Ys.cols();
   s.yhat.noalias() = A * P;
   s.err = s.yhat - Ys;
@@ -158,8 +155,7 @@ void compute_sensitivities(const Eigen::MatrixXd& Xs, const Eigen::MatrixXd& Ys,
 }
 
 // d(log mu_kri)/d(theta) for every sample: N x (R n T), rule-major columns.
-void premise_derivatives(MembershipShape shape, const Premises& p, const Eigen::MatrixXd& Xs,
-                         Eigen::MatrixXd& Phi) {
+void premise_derivatives(MembershipShape shape, const Premises& p, const Eigen::MatrixXd& Xs, Eigen::MatrixXd& Phi) {
   const Eigen::Index N = Xs.rows(), n = Xs.cols(), R = p.centers.rows();
   const int T = premise_terms(shape);
   const bool bell = shape == MembershipShape::generalized_bell;
@@ -168,8 +164,7 @@ void premise_derivatives(MembershipShape shape, const Premises& p, const Eigen::
   for (Eigen::Index r = 0; r < R; ++r)
     for (Eigen::Index i = 0; i < n; ++i)
       for (Eigen::Index k = 0; k < N; ++k) {
-        log_membership_derivatives(shape, Xs(k, i), p.centers(r, i), p.widths(r, i),
-                                   bell ? p.slopes(r, i) : 0.0, d);
+        log_membership_derivatives(shape, Xs(k, i), p.centers(r, i), p.widths(r, i), bell ? p.slopes(r, i) : 0.0, d);
         for (int t = 0; t < T; ++t) Phi(k, (r * T + t) * n + i) = d[t];
       }
 }
@@ -267,8 +262,7 @@ bool in_domain(const Anfis& anfis, const Eigen::Ref<const Eigen::VectorXd>& x, d
   if (x.size() != anfis.inputs()) return false;
   for (int i = 0; i < anfis.inputs(); ++i) {
     const double extent = anfis.domain_max[i] - anfis.domain_min[i];
-    if (!(x[i] >= anfis.domain_min[i] - margin * extent && x[i] <= anfis.domain_max[i] + margin * extent))
-      return false;
+    if (!(x[i] >= anfis.domain_min[i] - margin * extent && x[i] <= anfis.domain_max[i] + margin * extent)) return false;
   }
   return true;
 }
@@ -315,8 +309,7 @@ Eigen::VectorXd premise_gradient(const Anfis& anfis, const Eigen::MatrixXd& X, c
 // ---------------------------------------------------------------- subtractive clustering
 
 Eigen::MatrixXd subtractive_clustering(const Eigen::MatrixXd& points, const SubtractiveClusteringOptions& o) {
-  if (points.rows() == 0 || points.cols() == 0)
-    throw std::invalid_argument("subtractive_clustering: no points");
+  if (points.rows() == 0 || points.cols() == 0) throw std::invalid_argument("subtractive_clustering: no points");
   if (!points.allFinite()) throw std::invalid_argument("subtractive_clustering: non-finite points");
   if (!(o.radius > 0) || !(o.squash > 0) || !(o.accept >= o.reject) || !(o.reject >= 0) || o.max_clusters < 1)
     throw std::invalid_argument("subtractive_clustering: bad options (radius, squash > 0; accept >= reject >= 0)");
@@ -397,8 +390,7 @@ Anfis train_anfis(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Trai
   for (Eigen::Index k = 0; k < N; ++k) order[static_cast<std::size_t>(k)] = k;
   std::mt19937_64 rng(opt.seed);
   for (Eigen::Index k = N - 1; k > 0; --k)
-    std::swap(order[static_cast<std::size_t>(k)],
-              order[uniform_below(rng, static_cast<std::uint64_t>(k + 1))]);
+    std::swap(order[static_cast<std::size_t>(k)], order[uniform_below(rng, static_cast<std::uint64_t>(k + 1))]);
   const auto count = [N](double fraction) { return static_cast<Eigen::Index>(std::floor(fraction * N + 0.5)); };
   const Eigen::Index n_test = count(opt.test_fraction), n_val = count(opt.validation_fraction);
   const Eigen::Index n_train = N - n_test - n_val;
@@ -485,7 +477,8 @@ Anfis train_anfis(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Trai
   double step = opt.step_size, damping = opt.lm_damping;
   std::vector<double> sse_history;
   double sse = sse_of(prem, P);
-  if (!std::isfinite(sse)) throw std::invalid_argument("train_anfis: the consequent least squares failed (raise ridge)");
+  if (!std::isfinite(sse))
+    throw std::invalid_argument("train_anfis: the consequent least squares failed (raise ridge)");
   rep.stop_reason = "max_epochs";
   for (int epoch = 0; epoch < opt.max_epochs; ++epoch) {
     // State: premises `prem`, consequents P = LS(prem), training SSE `sse`, forward buffers WN/A.
@@ -528,8 +521,10 @@ Anfis train_anfis(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Trai
       const std::size_t h = sse_history.size();
       if (h >= 5) {
         const double* e = &sse_history[h - 5];
-        if (e[0] > e[1] && e[1] > e[2] && e[2] > e[3] && e[3] > e[4]) step *= 1.1;
-        else if (e[0] < e[1] && e[1] > e[2] && e[2] < e[3] && e[3] > e[4]) step *= 0.9;
+        if (e[0] > e[1] && e[1] > e[2] && e[2] > e[3] && e[3] > e[4])
+          step *= 1.1;
+        else if (e[0] < e[1] && e[1] > e[2] && e[2] < e[3] && e[3] > e[4])
+          step *= 0.9;
       }
       unpack(theta - (step / gnorm) * grad, opt.shape, prem);
       sse = sse_of(prem, P);
@@ -730,8 +725,7 @@ Anfis anfis_from_json(const nlohmann::json& j, const std::string& source) {
   const JsonReader in{j, source};
   if (!in.at("format").is_string() || in.at("format").get<std::string>() != "mpmplan-anfis")
     in.fail("format", "expected \"mpmplan-anfis\"");
-  if (!in.at("version").is_number_integer() || in.at("version").get<int>() != 1)
-    in.fail("version", "expected 1");
+  if (!in.at("version").is_number_integer() || in.at("version").get<int>() != 1) in.fail("version", "expected 1");
   auto count = [&in](const std::string& key) {
     const nlohmann::json& v = in.at(key);
     if (!v.is_number_integer() || v.get<long long>() < 1 || v.get<long long>() > 1000000)
@@ -740,9 +734,12 @@ Anfis anfis_from_json(const nlohmann::json& j, const std::string& source) {
   };
   Anfis a;
   const nlohmann::json& shape = in.at("shape");
-  if (shape == "gaussian") a.shape = MembershipShape::gaussian;
-  else if (shape == "generalized_bell") a.shape = MembershipShape::generalized_bell;
-  else in.fail("shape", "expected \"gaussian\" or \"generalized_bell\"");
+  if (shape == "gaussian")
+    a.shape = MembershipShape::gaussian;
+  else if (shape == "generalized_bell")
+    a.shape = MembershipShape::generalized_bell;
+  else
+    in.fail("shape", "expected \"gaussian\" or \"generalized_bell\"");
   const Eigen::Index n = count("inputs"), O = count("outputs"), R = count("rules");
   a.input_names = in.names("input_names", n);
   a.output_names = in.names("output_names", O);
@@ -861,11 +858,9 @@ std::string anfis_to_fll(const Anfis& a, const std::string& engine_name) {
   s << "  activation: General\n";
   for (int r = 0; r < R; ++r) {
     s << "  rule: if";
-    for (int i = 0; i < n; ++i)
-      s << (i ? " and " : " ") << in_names[static_cast<std::size_t>(i)] << " is r" << r + 1;
+    for (int i = 0; i < n; ++i) s << (i ? " and " : " ") << in_names[static_cast<std::size_t>(i)] << " is r" << r + 1;
     s << " then";
-    for (int o = 0; o < O; ++o)
-      s << (o ? " and " : " ") << out_names[static_cast<std::size_t>(o)] << " is r" << r + 1;
+    for (int o = 0; o < O; ++o) s << (o ? " and " : " ") << out_names[static_cast<std::size_t>(o)] << " is r" << r + 1;
     s << "\n";
   }
   return s.str();

@@ -129,8 +129,8 @@ NefikModel train_nefik(const Model& model, const NefikTrainOptions& options, Nef
   const auto t0 = std::chrono::steady_clock::now();
   if (options.samples < 50) throw InputError("--samples", "at least 50 positions are needed");
   if (options.samples > kMaxSamples)
-    throw InputError("--samples", "at most " + std::to_string(kMaxSamples) + " positions, got " +
-                                      std::to_string(options.samples));
+    throw InputError("--samples",
+                     "at most " + std::to_string(kMaxSamples) + " positions, got " + std::to_string(options.samples));
   if (!(options.margin >= 0) || !(options.margin <= 0.5)) throw InputError("--margin", "must lie in [0, 0.5] rad");
   if (options.refine_steps < 0 || options.refine_steps > kMaxRefineSteps)
     throw InputError("--refine-steps", "must lie in 0.." + std::to_string(kMaxRefineSteps));
@@ -167,8 +167,7 @@ NefikModel train_nefik(const Model& model, const NefikTrainOptions& options, Nef
   return nefik;
 }
 
-Vector3 nefik_ik(const Model& model, const NefikModel& nefik, NefikWorkspace& ws, const Vector3& platform,
-                 int steps) {
+Vector3 nefik_ik(const Model& model, const NefikModel& nefik, NefikWorkspace& ws, const Vector3& platform, int steps) {
   if (steps < 0) steps = nefik.refine_steps;
   Vector3 theta;
   for (int i = 0; i < 3; ++i) {
@@ -189,14 +188,15 @@ bool nefik_in_domain(const Model& model, const NefikModel& nefik, const Vector3&
 void check_nefik_robot(const Model& model, const NefikModel& nefik, const std::string& source) {
   const std::string digest = model_digest(model);
   if (nefik.robot_digest != digest)
-    throw InputError(source, "NeFIK model trained for robot " + nefik.robot_digest + ", not for this robot (" +
-                                 digest + "); retrain with `mpm nefik train`");
+    throw InputError(source, "NeFIK model trained for robot " + nefik.robot_digest + ", not for this robot (" + digest +
+                                 "); retrain with `mpm nefik train`");
 }
 
 NefikEvaluation evaluate_nefik(const Model& model, const NefikModel& nefik, int samples, std::uint64_t seed) {
   if (samples < 1) throw InputError("--samples", "must be at least 1");
   if (samples > kMaxSamples)
-    throw InputError("--samples", "at most " + std::to_string(kMaxSamples) + " positions, got " + std::to_string(samples));
+    throw InputError("--samples",
+                     "at most " + std::to_string(kMaxSamples) + " positions, got " + std::to_string(samples));
   Eigen::MatrixXd positions, angles;
   sample_nefik_positions(model, samples, seed, positions, angles);
   NefikEvaluation ev;
@@ -292,7 +292,8 @@ void save_nefik(const NefikModel& nefik, const std::string& path) {
 NefikModel load_nefik(const std::string& path) {
   // An ifstream opens a directory without error on Linux; reading it then yields no text.
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path, "cannot open the NeFIK model file: is a directory");
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(path, "cannot open the NeFIK model file: is a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "cannot open the NeFIK model file");
   std::stringstream ss;

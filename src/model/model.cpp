@@ -26,10 +26,9 @@ void check_joint_limits(const Model& model, const Vector5& q, const std::string&
   for (int i = 0; i < 5; ++i) {
     if (!std::isfinite(q[i])) throw InputError(name + " " + kJointNames[i], "value must be finite");
     if (q[i] < model.limits.q_min[i] || q[i] > model.limits.q_max[i])
-      throw InputError(name + " " + kJointNames[i],
-                       "value " + std::to_string(q[i]) + " outside the joint limits [" +
-                           std::to_string(model.limits.q_min[i]) + ", " +
-                           std::to_string(model.limits.q_max[i]) + "]");
+      throw InputError(name + " " + kJointNames[i], "value " + std::to_string(q[i]) + " outside the joint limits [" +
+                                                        std::to_string(model.limits.q_min[i]) + ", " +
+                                                        std::to_string(model.limits.q_max[i]) + "]");
   }
 }
 

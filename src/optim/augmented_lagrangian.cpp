@@ -62,17 +62,17 @@ struct AlSolver::Impl {
   int inner_total = 0;
   double newton_mu = 1e-8;
 
-  bool out_of_time() const {
-    return std::chrono::duration<double>(Clock::now() - t_start).count() > st.time_limit_s;
-  }
+  bool out_of_time() const { return std::chrono::duration<double>(Clock::now() - t_start).count() > st.time_limit_s; }
 
-  void log(const char* fmt, double a = 0, double b = 0, double c = 0, double d = 0, double e = 0,
-           double f = 0, double g = 0) {
+  void log(const char* fmt, double a = 0, double b = 0, double c = 0, double d = 0, double e = 0, double f = 0,
+           double g = 0) {
     if (!st.verbose) return;
     char buf[256];
     std::snprintf(buf, sizeof buf, fmt, a, b, c, d, e, f, g);
-    if (st.log) st.log(buf);
-    else std::cerr << buf << "\n";
+    if (st.log)
+      st.log(buf);
+    else
+      std::cerr << buf << "\n";
   }
 
   void setup(const Problem& problem, const AlSettings& settings) {
@@ -190,8 +190,7 @@ struct AlSolver::Impl {
   double merit(const std::vector<VectorXd>& u, const std::vector<std::unique_ptr<StageData>>& d,
                const TerminalData& td) const {
     double m = td.cost + psi_sum(td.c, lamN, pb->terminal->n_eq());
-    for (int k = 0; k < N; ++k)
-      m += d[k]->cost + psi_sum(d[k]->c, lam[k], pb->stages[k]->n_eq()) + bound_psi(k, u[k]);
+    for (int k = 0; k < N; ++k) m += d[k]->cost + psi_sum(d[k]->c, lam[k], pb->stages[k]->n_eq()) + bound_psi(k, u[k]);
     return m;
   }
   double objective(const std::vector<std::unique_ptr<StageData>>& d, const TerminalData& td) const {
@@ -652,12 +651,13 @@ struct AlSolver::Impl {
     } else {
       for (outer = 1; outer <= st.max_outer_iterations; ++outer) {
         const double omega_k = std::max(omega, st.tol_stationarity);
-        const InnerExit ex = st.inner == InnerSolver::newton ? inner_newton(omega_k, gnorm) : inner_lbfgs(omega_k, gnorm);
+        const InnerExit ex =
+            st.inner == InnerSolver::newton ? inner_newton(omega_k, gnorm) : inner_lbfgs(omega_k, gnorm);
         feas = feasibility(nullptr);
         const double compl_now = complementarity();
         res.history.push_back({outer, inner_total, objective(dat, *tdat), feas, gnorm, compl_now, rho});
-        log("outer %3.0f  inner %5.0f  f % .9e  feas %.2e  stat %.2e  compl %.2e  rho %.1e", outer,
-            inner_total, objective(dat, *tdat), feas, gnorm, compl_now, rho);
+        log("outer %3.0f  inner %5.0f  f % .9e  feas %.2e  stat %.2e  compl %.2e  rho %.1e", outer, inner_total,
+            objective(dat, *tdat), feas, gnorm, compl_now, rho);
         if (ex == InnerExit::numerical) {
           status = Status::numerical_error;
           res.message = "non-finite values in the inner solver";

@@ -27,9 +27,7 @@ using Clock = std::chrono::steady_clock;
 using Ipopt::Index;
 using Ipopt::Number;
 
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 double finite_bound(double b) {
   if (b == -INFINITY || b <= -kNlpInfinity) return -kNlpInfinity;
@@ -41,12 +39,11 @@ double finite_bound(double b) {
 class PeerTnlp : public Ipopt::TNLP {
  public:
   PeerTnlp(const SolverSettings& settings, Clock::time_point t0, int n, int m)
-      : settings_(settings), t0_(t0), z0_(VectorXd::Zero(n)), lo_(VectorXd::Zero(n)),
-        hi_(VectorXd::Zero(n)), m_(m) {}
+      : settings_(settings), t0_(t0), z0_(VectorXd::Zero(n)), lo_(VectorXd::Zero(n)), hi_(VectorXd::Zero(n)), m_(m) {}
 
-  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj_value, Number inf_pr,
-                             Number inf_du, Number mu, Number, Number, Number, Number, Index,
-                             const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj_value, Number inf_pr, Number inf_du,
+                             Number mu, Number, Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = std::max(iterations_, static_cast<int>(iter));
     IterationLog log;
     log.outer = iter;
@@ -63,9 +60,9 @@ class PeerTnlp : public Ipopt::TNLP {
     return true;
   }
 
-  void finalize_solution(Ipopt::SolverReturn status, Index n, const Number* x, const Number*,
-                         const Number*, Index m, const Number*, const Number* lambda, Number,
-                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+  void finalize_solution(Ipopt::SolverReturn status, Index n, const Number* x, const Number*, const Number*, Index m,
+                         const Number*, const Number* lambda, Number, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
     final_status_ = status;
     z_final_ = Eigen::Map<const VectorXd>(x, n);
     lambda_final_ = lambda ? VectorXd(Eigen::Map<const VectorXd>(lambda, m)) : VectorXd::Zero(m);
@@ -79,8 +76,7 @@ class PeerTnlp : public Ipopt::TNLP {
     return true;
   }
 
-  bool eval_h(Index, const Number*, bool, Number, Index, const Number*, bool, Index, Index*, Index*,
-              Number*) override {
+  bool eval_h(Index, const Number*, bool, Number, Index, const Number*, bool, Index, Index*, Index*, Number*) override {
     return false;  // limited-memory quasi-Newton Hessian
   }
 
@@ -110,9 +106,7 @@ bool fill_jacobian(SingleShooting& view, const Number* x, Number* values) {
   view.jacobian_values(values);
   return true;
 }
-bool fill_jacobian(MultipleShooting& view, const Number* x, Number* values) {
-  return view.jacobian_values(x, values);
-}
+bool fill_jacobian(MultipleShooting& view, const Number* x, Number* values) { return view.jacobian_values(x, values); }
 
 /// IPOPT's view of one form: SingleShooting (the dense form) or MultipleShooting (the sparse one).
 template <class View>
@@ -123,8 +117,7 @@ class ViewTnlp final : public PeerTnlp {
     view_.bounds(lo_.data(), hi_.data());
   }
 
-  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
-                    IndexStyleEnum& index_style) override {
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& index_style) override {
     n = view_.n();
     m = view_.m();
     nnz_jac_g = view_.jacobian_nnz();
@@ -156,8 +149,7 @@ class ViewTnlp final : public PeerTnlp {
     Eigen::Map<VectorXd>(g, m) = view_.constraints();
     return true;
   }
-  bool eval_jac_g(Index, const Number* x, bool, Index, Index, Index* iRow, Index* jCol,
-                  Number* values) override {
+  bool eval_jac_g(Index, const Number* x, bool, Index, Index, Index* iRow, Index* jCol, Number* values) override {
     if (!values) {
       view_.jacobian_structure(iRow, jCol);
       return true;
@@ -256,8 +248,8 @@ std::mutex& ipopt_mutex() {
 }
 }  // namespace
 
-SolverResults solve_ipopt(const Problem& problem, const std::vector<VectorXd>& us_init,
-                          const SolverSettings& settings, IpoptForm form) {
+SolverResults solve_ipopt(const Problem& problem, const std::vector<VectorXd>& us_init, const SolverSettings& settings,
+                          IpoptForm form) {
   const std::lock_guard<std::mutex> one_at_a_time(ipopt_mutex());
   const auto t0 = Clock::now();
   problem.check();
@@ -269,8 +261,7 @@ SolverResults solve_ipopt(const Problem& problem, const std::vector<VectorXd>& u
   // The warm start: the controls as given (clipped into their bounds) and, for the sparse form,
   // their rollout as the state variables.
   std::vector<VectorXd> us0 = us_init;
-  for (int k = 0; k < N; ++k)
-    us0[k] = us0[k].cwiseMax(problem.stages[k]->u_lower).cwiseMin(problem.stages[k]->u_upper);
+  for (int k = 0; k < N; ++k) us0[k] = us0[k].cwiseMax(problem.stages[k]->u_lower).cwiseMin(problem.stages[k]->u_upper);
 
   std::unique_ptr<SingleShooting> dense;
   std::unique_ptr<MultipleShooting> sparse;
@@ -307,8 +298,8 @@ SolverResults solve_ipopt(const Problem& problem, const std::vector<VectorXd>& u
   opts->SetStringValue("mu_strategy", "adaptive");
   opts->SetIntegerValue("max_iter", settings.max_iterations);
   // IPOPT 3.11 has a CPU-time limit only; the wall clock is checked in intermediate_callback.
-  opts->SetNumericValue("max_cpu_time", std::isfinite(settings.time_limit_s)
-                                            ? std::max(settings.time_limit_s, 1e-6) : 1e20);
+  opts->SetNumericValue("max_cpu_time",
+                        std::isfinite(settings.time_limit_s) ? std::max(settings.time_limit_s, 1e-6) : 1e20);
   opts->SetStringValue("linear_solver", "mumps");
   opts->SetStringValue("nlp_scaling_method", "gradient-based");
   // IPOPT relaxes every bound (variables and inequality rows) by bound_relax_factor (1e-8,

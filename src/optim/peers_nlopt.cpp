@@ -70,8 +70,8 @@ const char* result_name(nlopt::result r) {
 
 }  // namespace
 
-SolverResults solve_nlopt(const Problem& problem, const std::vector<VectorXd>& us_init,
-                          const SolverSettings& settings, NloptAlgorithm algorithm) {
+SolverResults solve_nlopt(const Problem& problem, const std::vector<VectorXd>& us_init, const SolverSettings& settings,
+                          NloptAlgorithm algorithm) {
   const auto t0 = Clock::now();
   problem.check();
   const int N = problem.horizon();
@@ -177,9 +177,9 @@ SolverResults solve_nlopt(const Problem& problem, const std::vector<VectorXd>& u
   r.solve_time_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
   if (settings.verbose) {
     char line[320];
-    std::snprintf(line, sizeof line, "%s: %ld objective evaluations, %d rollouts, objective %.10g, violation %.3g, %.1f ms",
-                  r.message.c_str(), ctx.objective_evals, r.function_evaluations, r.objective, r.feasibility,
-                  r.solve_time_ms);
+    std::snprintf(
+        line, sizeof line, "%s: %ld objective evaluations, %d rollouts, objective %.10g, violation %.3g, %.1f ms",
+        r.message.c_str(), ctx.objective_evals, r.function_evaluations, r.objective, r.feasibility, r.solve_time_ms);
     if (settings.log)
       settings.log(line);
     else

@@ -28,12 +28,9 @@ StageModel::StageModel(int nx, int nu, int n_eq, int n_in)
       n_eq_(n_eq),
       n_in_(n_in) {}
 
-std::unique_ptr<StageData> StageModel::create_data() const {
-  return std::make_unique<StageData>(nx_, nu_, nc());
-}
+std::unique_ptr<StageData> StageModel::create_data() const { return std::make_unique<StageData>(nx_, nu_, nc()); }
 
-void StageModel::add_transition_hessian(StageData&, const VecRef&, const VecRef&, const VecRef&,
-                                        MatrixXd&) const {}
+void StageModel::add_transition_hessian(StageData&, const VecRef&, const VecRef&, const VecRef&, MatrixXd&) const {}
 
 std::string StageModel::constraint_name(int row) const {
   return (row < n_eq_ ? "equality " : "inequality ") + std::to_string(row);
@@ -44,9 +41,7 @@ TerminalData::TerminalData(int nx, int nc)
 
 TerminalModel::TerminalModel(int nx, int n_eq, int n_in) : nx_(nx), n_eq_(n_eq), n_in_(n_in) {}
 
-std::unique_ptr<TerminalData> TerminalModel::create_data() const {
-  return std::make_unique<TerminalData>(nx_, nc());
-}
+std::unique_ptr<TerminalData> TerminalModel::create_data() const { return std::make_unique<TerminalData>(nx_, nc()); }
 
 std::string TerminalModel::constraint_name(int row) const {
   return (row < n_eq_ ? "terminal equality " : "terminal inequality ") + std::to_string(row);
@@ -94,8 +89,8 @@ const char* to_string(Status s) {
 }
 
 double max_violation(const Problem& problem, const std::vector<VectorXd>& us,
-                     const std::vector<std::unique_ptr<StageData>>& datas,
-                     const TerminalData& terminal_data, std::string* worst) {
+                     const std::vector<std::unique_ptr<StageData>>& datas, const TerminalData& terminal_data,
+                     std::string* worst) {
   double v = 0;
   auto consider = [&](double val, auto name) {
     if (val > v) {
@@ -111,8 +106,10 @@ double max_violation(const Problem& problem, const std::vector<VectorXd>& us,
       consider(val, [&] { return m.constraint_name(i); });
     }
     for (int j = 0; j < m.nu(); ++j) {
-      consider(m.u_lower[j] - us[k][j], [&] { return "lower bound of u[" + std::to_string(j) + "] at stage " + std::to_string(k); });
-      consider(us[k][j] - m.u_upper[j], [&] { return "upper bound of u[" + std::to_string(j) + "] at stage " + std::to_string(k); });
+      consider(m.u_lower[j] - us[k][j],
+               [&] { return "lower bound of u[" + std::to_string(j) + "] at stage " + std::to_string(k); });
+      consider(us[k][j] - m.u_upper[j],
+               [&] { return "upper bound of u[" + std::to_string(j) + "] at stage " + std::to_string(k); });
     }
   }
   const TerminalModel& t = *problem.terminal;

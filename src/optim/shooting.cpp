@@ -11,8 +11,8 @@ namespace mpm::optim {
 namespace {
 
 bool finite_diff_data(const StageData& d) {
-  return d.Fx.allFinite() && d.Fu.allFinite() && d.lx.allFinite() && d.lu.allFinite() &&
-         d.Cx.allFinite() && d.Cu.allFinite();
+  return d.Fx.allFinite() && d.Fu.allFinite() && d.lx.allFinite() && d.lu.allFinite() && d.Cx.allFinite() &&
+         d.Cu.allFinite();
 }
 
 }  // namespace
@@ -120,9 +120,8 @@ bool SingleShooting::evaluate(const double* z) {
 namespace {
 // calc_diff of every stage and the terminal at the current point; false if anything is not finite.
 // Shared by both views.
-bool differentiate_all(const Problem& problem, const std::vector<VectorXd>& xs,
-                       const std::vector<VectorXd>& us, std::vector<std::unique_ptr<StageData>>& datas,
-                       TerminalData& terminal_data) {
+bool differentiate_all(const Problem& problem, const std::vector<VectorXd>& xs, const std::vector<VectorXd>& us,
+                       std::vector<std::unique_ptr<StageData>>& datas, TerminalData& terminal_data) {
   bool ok = true;
   for (int k = 0; k < problem.horizon(); ++k) {
     problem.stages[k]->calc_diff(*datas[k], xs[k], us[k]);
@@ -253,8 +252,7 @@ std::string MultipleShooting::row_name(int row) const {
   for (int k = 0; k < N_; ++k) {
     if (row < row_offset_[k] + nx_)
       return "defect x[" + std::to_string(row - row_offset_[k]) + "] of stage " + std::to_string(k);
-    if (row < row_offset_[k + 1])
-      return problem_.stages[k]->constraint_name(row - row_offset_[k] - nx_);
+    if (row < row_offset_[k + 1]) return problem_.stages[k]->constraint_name(row - row_offset_[k] - nx_);
   }
   return problem_.terminal->constraint_name(row - row_offset_[N_]);
 }
@@ -273,16 +271,14 @@ void MultipleShooting::bounds(double* lower, double* upper) const {
   }
 }
 
-void MultipleShooting::pack(const std::vector<VectorXd>& us, const std::vector<VectorXd>& xs,
-                            double* z) const {
+void MultipleShooting::pack(const std::vector<VectorXd>& us, const std::vector<VectorXd>& xs, double* z) const {
   for (int k = 0; k < N_; ++k) {
     for (int j = 0; j < problem_.stages[k]->nu(); ++j) z[u_offset_[k] + j] = us[k][j];
     for (int i = 0; i < nx_; ++i) z[x_offset_[k + 1] + i] = xs[k + 1][i];
   }
 }
 
-void MultipleShooting::unpack(const double* z, std::vector<VectorXd>& us,
-                              std::vector<VectorXd>& xs) const {
+void MultipleShooting::unpack(const double* z, std::vector<VectorXd>& us, std::vector<VectorXd>& xs) const {
   xs[0] = problem_.x0;
   for (int k = 0; k < N_; ++k) {
     for (int j = 0; j < problem_.stages[k]->nu(); ++j) us[k][j] = z[u_offset_[k] + j];
@@ -408,8 +404,8 @@ bool finish_peer_results(const Problem& problem, const std::vector<VectorXd>& us
     results.worst_constraint = "non-finite rollout";
     return false;
   }
-  results.feasibility = max_violation(problem, results.us, ss.stage_data(), ss.terminal_data(),
-                                      &results.worst_constraint);
+  results.feasibility =
+      max_violation(problem, results.us, ss.stage_data(), ss.terminal_data(), &results.worst_constraint);
   if (!ss.gradient(z.data(), g.data()) || !ss.jacobian(z.data())) {
     results.stationarity = std::numeric_limits<double>::infinity();
     return true;
@@ -418,8 +414,7 @@ bool finish_peer_results(const Problem& problem, const std::vector<VectorXd>& us
   const VectorXd& c = ss.constraints();
   auto at_bound = [&](int j) {
     const double tol = 1e-7;
-    return z[j] <= lo[j] + tol * std::max(1.0, std::abs(lo[j])) ||
-           z[j] >= hi[j] - tol * std::max(1.0, std::abs(hi[j]));
+    return z[j] <= lo[j] + tol * std::max(1.0, std::abs(lo[j])) || z[j] >= hi[j] - tol * std::max(1.0, std::abs(hi[j]));
   };
 
   VectorXd lambda = VectorXd::Zero(m);

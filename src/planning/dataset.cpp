@@ -46,8 +46,8 @@ std::uint64_t splitmix64(std::uint64_t x) {
 double unit_uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 json weights_json(const Weights& w) {
-  return {{"U", json_vector(w.U)}, {"w_t", json_number(w.w_t)}, {"Q", json_vector(w.Q)},
-          {"delta", json_number(w.delta)}};
+  return {
+      {"U", json_vector(w.U)}, {"w_t", json_number(w.w_t)}, {"Q", json_vector(w.Q)}, {"delta", json_number(w.delta)}};
 }
 
 json options_json(const DatasetOptions& o) {
@@ -127,8 +127,8 @@ void check_header(const json& h, const std::string& where) {
   if (!h.contains("format") || h["format"] != kFormat)
     fail(where, std::string("not a dataset file (the header's format must be \"") + kFormat + "\")");
   if (int_of(h, where, "version") != kVersion)
-    fail(where + ": version", "unsupported dataset version " + h["version"].dump() + " (this build reads " +
-                                  std::to_string(kVersion) + ")");
+    fail(where + ": version",
+         "unsupported dataset version " + h["version"].dump() + " (this build reads " + std::to_string(kVersion) + ")");
   string_of(h, where, "robot_digest");
 }
 
@@ -194,8 +194,8 @@ DatasetOptions default_dataset_options() {
 void check_dataset_options(const DatasetOptions& o) {
   if (o.count < 1) fail("count", "must be at least 1, got " + std::to_string(o.count));
   if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
-    fail("shard", "expected K/M with 0 <= K < M, got " + std::to_string(o.shard_index) + "/" +
-                      std::to_string(o.shard_count));
+    fail("shard",
+         "expected K/M with 0 <= K < M, got " + std::to_string(o.shard_index) + "/" + std::to_string(o.shard_count));
   if (o.N < 2) fail("N", "must be at least 2, got " + std::to_string(o.N));
   if (o.threads < 0) fail("threads", "must be >= 0 (0: every core), got " + std::to_string(o.threads));
   for (int i = 0; i < 5; ++i)
@@ -220,8 +220,8 @@ std::uint64_t dataset_pair_seed(std::uint64_t seed, int index, int redraw) {
   return splitmix64(h ^ (static_cast<std::uint64_t>(static_cast<std::uint32_t>(redraw)) << 32));
 }
 
-void dataset_pair(std::uint64_t seed, int index, int redraw, const Vector5& lo, const Vector5& hi,
-                  Vector5& start, Vector5& goal) {
+void dataset_pair(std::uint64_t seed, int index, int redraw, const Vector5& lo, const Vector5& hi, Vector5& start,
+                  Vector5& goal) {
   std::mt19937_64 rng(dataset_pair_seed(seed, index, redraw));
   for (int i = 0; i < 5; ++i) start[i] = lo[i] + (hi[i] - lo[i]) * unit_uniform(rng);
   for (int i = 0; i < 5; ++i) goal[i] = lo[i] + (hi[i] - lo[i]) * unit_uniform(rng);
@@ -251,8 +251,7 @@ Weights dataset_weights(const std::string& spec) {
       ok = false;
     }
   }
-  if (!ok)
-    fail("weights", "expected time-energy, time, energy or W_T,W_U (two numbers), got '" + spec + "'");
+  if (!ok) fail("weights", "expected time-energy, time, energy or W_T,W_U (two numbers), got '" + spec + "'");
   if (!std::isfinite(wt) || !std::isfinite(wu) || wt < 0 || wu < 0 || (wt == 0 && wu == 0))
     fail("weights", "W_T and W_U must be finite, >= 0 and not both 0, got '" + spec + "'");
   Weights w;
@@ -496,8 +495,8 @@ Dataset read_dataset(const std::string& path) {
     DatasetRecord r = dataset_record_from_json(parse_line(lines[k], where), where);
     const size_t slot = data.records.size();
     if (slot >= expected_size)
-      fail(where, "record index " + std::to_string(r.index) + " beyond the shard's " +
-                      std::to_string(expected_size) + " records");
+      fail(where, "record index " + std::to_string(r.index) + " beyond the shard's " + std::to_string(expected_size) +
+                      " records");
     if (r.index != expected(slot))
       fail(where, "record index " + std::to_string(r.index) + " where " + std::to_string(expected(slot)) +
                       " was expected (records sorted by index, each of the shard's once)");
@@ -558,11 +557,12 @@ Dataset merge_datasets(const std::vector<Dataset>& shards, const std::vector<std
       fail(name(i), "robot digest " + shards[i].robot_digest + " differs from " + name(0) + "'s " + out.robot_digest +
                         " (made for another robot)");
     if (h != common)
-      fail(name(i), "options differ from " + name(0) + "'s (" + h["options"].dump() + " vs " +
-                        common["options"].dump() + ")");
+      fail(name(i),
+           "options differ from " + name(0) + "'s (" + h["options"].dump() + " vs " + common["options"].dump() + ")");
     for (const DatasetRecord& r : shards[i].records) {
       if (r.index < 0 || r.index >= out.options.count)
-        fail(name(i), "record index " + std::to_string(r.index) + " outside 0.." + std::to_string(out.options.count - 1));
+        fail(name(i),
+             "record index " + std::to_string(r.index) + " outside 0.." + std::to_string(out.options.count - 1));
       if (from[r.index] >= 0)
         fail(name(i), "record " + std::to_string(r.index) + " is also in " + name(from[r.index]) +
                           " (the same shard given twice?)");

@@ -149,7 +149,6 @@ double quantile(std::vector<double> v, double p) {
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
-
 // Rows of the per-joint projection (docs/online.md), in scaled jerks x_i = jerk_i ds^3 (ds = 1/N)
 // so that positions are O(x): jerk k (N rows), acceleration at knots 1..N-1, rate at knots 1..N-1
 // and at every interval's midpoint (N), position at knots 1..N-1, then q_N, q'_N, q''_N.
@@ -239,8 +238,9 @@ void position_extremes(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::Inne
 // and midpoints, the position limits, and the goal exactly. ADMM (the OSQP iteration, fixed rho,
 // relaxation 1.6) from the unprojected jerks; the goal rows are re-imposed exactly at the end.
 // Returns false when the rows cannot all be met (the stretch then repairs what is left).
-bool project_joint(OnlineWorkspace::Projection& p, Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> jerk, int N, double T, double v_max,
-                   double a_max, double j_max, double lo, double hi, double delta, int iterations) {
+bool project_joint(OnlineWorkspace::Projection& p, Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> jerk, int N,
+                   double T, double v_max, double a_max, double j_max, double lo, double hi, double delta,
+                   int iterations) {
   const double ds = 1.0 / N, s3 = ds * ds * ds;
   const int rA = N, rD = 2 * N - 1, rDm = 3 * N - 2, rQ = 4 * N - 2, rE = 5 * N - 3;
   auto bound = [&](int r0, int count, double lower, double upper) {
@@ -375,8 +375,7 @@ void online_features(const Vector5& q_start, const Vector5& q_goal, Eigen::Ref<E
 }
 
 OnlineShape fit_shape(const PlanResult& plan, int M, int samples) {
-  if (plan.knots.size() < 2 || !(plan.duration > 0))
-    throw InputError("fit_shape", "the plan has no duration");
+  if (plan.knots.size() < 2 || !(plan.duration > 0)) throw InputError("fit_shape", "the plan has no duration");
   OnlineShape sh;
   sh.q_start = plan.knots.front().q;
   sh.q_goal = plan.knots.back().q;
@@ -419,7 +418,8 @@ OnlineShape predict_shape(const Model& model, const OnlineModel& om, OnlineWorks
 
 double trajectory_cost(const Weights& w, const std::vector<Knot>& knots) {
   double c = 0;
-  for (const Knot& k : knots) c += (k.tau.dot(w.U.cwiseProduct(k.tau)) + w.w_t + k.qd.dot(w.Q.cwiseProduct(k.qd))) * k.h;
+  for (const Knot& k : knots)
+    c += (k.tau.dot(w.U.cwiseProduct(k.tau)) + w.w_t + k.qd.dot(w.Q.cwiseProduct(k.qd))) * k.h;
   return c;
 }
 
@@ -447,7 +447,9 @@ double normalised_joint_rmse(const PlanResult& a, const PlanResult& b, int point
 
 namespace {
 
-bool torque_bound(const std::string& limit) { return limit.rfind("tau_", 0) == 0 || limit.rfind("the workspace", 0) == 0; }
+bool torque_bound(const std::string& limit) {
+  return limit.rfind("tau_", 0) == 0 || limit.rfind("the workspace", 0) == 0;
+}
 
 OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, OnlineWorkspace& ws,
                                      const OnlineShape& shape, const BasePose& base, const OnlineOptions& options) {
@@ -507,12 +509,14 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
         for (int k = 0; k < N; ++k)
           for (int j = 0; j < 5; ++j) {
             const int g0 = k * (dense + 1);
-            auto part = [&](const Eigen::Matrix<double, 5, Eigen::Dynamic>& q, const Eigen::Matrix<double, 5, Eigen::Dynamic>& d,
-                            const Eigen::Matrix<double, 5, Eigen::Dynamic>& a, const Eigen::Matrix<double, 5, Eigen::Dynamic>& jk,
-                            double sig) {
+            auto part = [&](const Eigen::Matrix<double, 5, Eigen::Dynamic>& q,
+                            const Eigen::Matrix<double, 5, Eigen::Dynamic>& d,
+                            const Eigen::Matrix<double, 5, Eigen::Dynamic>& a,
+                            const Eigen::Matrix<double, 5, Eigen::Dynamic>& jk, double sig) {
               return q(j, g0) + d(j, g0) * sig + a(j, g0) * sig * sig / 2 + jk(j, k) * sig * sig * sig / 6;
             };
-            const double D = ws.knot_dc(j, g0) + beta * ws.knot_dr(j, g0), A = ws.knot_ac(j, g0) + beta * ws.knot_ar(j, g0),
+            const double D = ws.knot_dc(j, g0) + beta * ws.knot_dr(j, g0),
+                         A = ws.knot_ac(j, g0) + beta * ws.knot_ar(j, g0),
                          Jk = ws.jerk_c(j, k) + beta * ws.jerk_r(j, k), ds = 1.0 / N;
             double roots[2];
             const int nr = rate_zeros(D, A, Jk, roots);
@@ -535,8 +539,8 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
           double lo = lo0 + 1e-4, hi = hi0 - 1e-4;
           for (int rep = 0; rep < 4; ++rep) {
             ws.jerk.row(j) = ws.jerk_c.row(j) + beta * ws.jerk_r.row(j);
-            project_joint(ws.projection, ws.jerk.row(j), N, T, kInside * L.qd_max[j], kInside * L.qdd_max[j], kInside * L.qddd_max[j], lo, hi,
-                          dq[j], options.projection_iterations);
+            project_joint(ws.projection, ws.jerk.row(j), N, T, kInside * L.qd_max[j], kInside * L.qdd_max[j],
+                          kInside * L.qddd_max[j], lo, hi, dq[j], options.projection_iterations);
             double qmin, qmax;
             position_extremes(ws.jerk.row(j), N, qmin, qmax);
             if (qmax <= hi0 && qmin >= lo0) break;
@@ -690,8 +694,10 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
     }
     kn.tau = inverse_dynamics(model, ws.dynamics, kn.q, kn.qd, kn.qdd);
     kn.base = pose;
-    if (forward_kinematics(model, ws.kinematics, kn.base, kn.q) == FkFailure::none) kn.pose = ws.kinematics.pose;
-    else kn.pose.setConstant(std::numeric_limits<double>::quiet_NaN());
+    if (forward_kinematics(model, ws.kinematics, kn.base, kn.q) == FkFailure::none)
+      kn.pose = ws.kinematics.pose;
+    else
+      kn.pose.setConstant(std::numeric_limits<double>::quiet_NaN());
     if (k < N) {
       const Eigen::Vector2d jerk(ws.jerk(0, k) / (Tl * Tl * Tl), ws.jerk(1, k) / (Tl * Tl * Tl));
       pose = integrate_base_polynomial(model, pose, kn.qd.head<2>(), kn.qdd.head<2>(), jerk, h);
@@ -729,8 +735,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   }
   for (int k = 0; k < N; ++k)
     for (int j = 0; j < 5; ++j)
-      note(std::abs(ws.jerk(j, k)) / (Tl * Tl * Tl) - L.qddd_max[j], limit_name("qddd_max", j),
-           true);
+      note(std::abs(ws.jerk(j, k)) / (Tl * Tl * Tl) - L.qddd_max[j], limit_name("qddd_max", j), true);
   note(L.h_min - h, "h_min", true);
   note(h - L.h_max, "h_max", true);
   const int gN = N * (dense + 1);
@@ -786,7 +791,8 @@ OnlineResult online_plan(const Model& model, const OnlineModel& om, OnlineWorksp
 
   OnlineResult res;
   // Holding torque at either end: no trajectory can change it.
-  for (const auto& [q, name] : {std::pair{q_start, "the start (start) at rest"}, std::pair{q_goal, "the goal (goal) at rest"}}) {
+  for (const auto& [q, name] :
+       {std::pair{q_start, "the start (start) at rest"}, std::pair{q_goal, "the goal (goal) at rest"}}) {
     const Vector5& tau = inverse_dynamics(model, ws.dynamics, q, Vector5::Zero(), Vector5::Zero());
     for (int j = 0; j < 5; ++j)
       if (tau[j] > model.limits.tau_max[j] + 1e-9 || tau[j] < model.limits.tau_min[j] - 1e-9) {
@@ -919,8 +925,8 @@ OnlineModel train_online_model(const Model& model, const Dataset& data, const On
   for (int i = 0; i < static_cast<int>(data.records.size()); ++i) {
     const DatasetRecord& rec = data.records[i];
     if (rec.status != "converged" || rec.result.knots.size() < 2) continue;
-    const double u = static_cast<double>(splitmix64(static_cast<std::uint64_t>(rec.index) ^ 0x6f6e6c696e65ull) >> 11) *
-                     0x1.0p-53;
+    const double u =
+        static_cast<double>(splitmix64(static_cast<std::uint64_t>(rec.index) ^ 0x6f6e6c696e65ull) >> 11) * 0x1.0p-53;
     (u < options.test_fraction ? test : train).push_back(i);
   }
   if (train.size() < 20)
@@ -952,7 +958,8 @@ OnlineModel train_online_model(const Model& model, const Dataset& data, const On
   om.anfis.output_names.clear();
   om.anfis.output_names.push_back("log_duration_ratio");
   for (int j = 0; j < 5; ++j)
-    for (int m = 0; m < M; ++m) om.anfis.output_names.push_back(std::string("a_") + kJointNames[j] + "_" + std::to_string(m));
+    for (int m = 0; m < M; ++m)
+      om.anfis.output_names.push_back(std::string("a_") + kJointNames[j] + "_" + std::to_string(m));
   // Out-of-domain threshold: a quarter of the 1 % quantile of the strongest firing on the
   // training pairs.
   {
@@ -1017,8 +1024,11 @@ nlohmann::json online_model_to_json(const OnlineModel& om) {
   return {{"format", "mpmplan-online"},
           {"version", 1},
           {"robot_digest", om.robot_digest},
-          {"weights", {{"U", json_vector(om.weights.U)}, {"w_t", om.weights.w_t}, {"Q", json_vector(om.weights.Q)},
-                       {"delta", om.weights.delta}}},
+          {"weights",
+           {{"U", json_vector(om.weights.U)},
+            {"w_t", om.weights.w_t},
+            {"Q", json_vector(om.weights.Q)},
+            {"delta", om.weights.delta}}},
           {"N", om.N},
           {"basis_functions", om.basis_functions},
           {"min_firing", om.min_firing},
@@ -1032,8 +1042,8 @@ OnlineModel online_model_from_json(const nlohmann::json& j, const std::string& s
   if (!fmt.is_string() || fmt.get<std::string>() != "mpmplan-online")
     throw InputError(source + ": format", "expected \"mpmplan-online\" (a model written by mpm train)");
   if (number(j, "version", source) != 1) throw InputError(source + ": version", "expected 1");
-  static const char* const known[] = {"format", "version", "robot_digest", "weights", "N",
-                                      "basis_functions", "min_firing", "training", "anfis"};
+  static const char* const known[] = {"format",          "version",    "robot_digest", "weights", "N",
+                                      "basis_functions", "min_firing", "training",     "anfis"};
   for (auto it = j.begin(); it != j.end(); ++it)
     if (std::find_if(std::begin(known), std::end(known), [&](const char* k) { return it.key() == k; }) ==
         std::end(known))

@@ -83,8 +83,8 @@ void measure(const Transcription& tr, PlanResult& r, int dense) {
       try {
         tau = inverse_dynamics(m, dyn, st.q, st.qd, st.qdd);
       } catch (const InputError&) {
-        all_v.consider(1e9, "the Delta cannot be assembled between knots " + std::to_string(k) + " and " +
-                                std::to_string(k + 1));
+        all_v.consider(
+            1e9, "the Delta cannot be assembled between knots " + std::to_string(k) + " and " + std::to_string(k + 1));
         continue;
       }
       check_state(all_v, m, st.q, st.qd, st.qdd, nullptr, tau,
@@ -95,10 +95,12 @@ void measure(const Transcription& tr, PlanResult& r, int dense) {
   Violation goal_v;
   const Knot& last = r.knots[N];
   if (task.goal.kind == Goal::Kind::joints) {
-    for (int j = 0; j < 5; ++j) goal_v.consider(std::abs(last.q[j] - task.goal.q[j]), std::string("goal q ") + kJointNames[j]);
+    for (int j = 0; j < 5; ++j)
+      goal_v.consider(std::abs(last.q[j] - task.goal.q[j]), std::string("goal q ") + kJointNames[j]);
   } else {
     static const char* axes[] = {"x", "y", "z", "phi"};
-    for (int i = 0; i < 4; ++i) goal_v.consider(std::abs(last.pose[i] - task.goal.pose[i]), std::string("goal pose ") + axes[i]);
+    for (int i = 0; i < 4; ++i)
+      goal_v.consider(std::abs(last.pose[i] - task.goal.pose[i]), std::string("goal pose ") + axes[i]);
   }
   for (int j = 0; j < 5; ++j) goal_v.consider(std::abs(last.qd[j]), std::string("final rate ") + kJointNames[j]);
   if (disc == Discretisation::piecewise_linear)
@@ -130,8 +132,10 @@ void find_binding(const Transcription& tr, PlanResult& r) {
   for (int k = 0; k < N; ++k) {
     const Knot& a = r.knots[k];
     if (near(a.h, L.h_min)) ++count["h_min"];
-    if (near(a.h, L.h_max)) ++count["h_max"];
-    else all_at_max = false;
+    if (near(a.h, L.h_max))
+      ++count["h_max"];
+    else
+      all_at_max = false;
     for (int j = 0; j < 5; ++j) {
       const std::string jn = kJointNames[j];
       if (near(a.tau[j], L.tau_max[j])) ++count["tau_max " + jn];
@@ -179,8 +183,9 @@ std::string fixed_state_torque_violation(const Model& m, const Task& task) {
   };
   const bool start_at_rest = task.start_qd.isZero(0);
   if (pl || start_at_rest) {
-    const std::string v = check(pl ? "the start state (start.q, start.qd, start.qdd)" : "holding the start (start.q) at rest",
-                                task.start_q, task.start_qd, pl ? task.start_qdd : Vector5::Zero());
+    const std::string v =
+        check(pl ? "the start state (start.q, start.qd, start.qdd)" : "holding the start (start.q) at rest",
+              task.start_q, task.start_qd, pl ? task.start_qdd : Vector5::Zero());
     if (!v.empty()) return v;
   }
   if (task.goal.kind == Goal::Kind::joints)
@@ -237,12 +242,14 @@ PlanResult plan(const Model& model, const Task& task, const PlanOptions& options
     res = optim::solve_ipopt(tr.problem, us0, base, form);
     r.solver = name == "ipopt" ? "ipopt-sparse" : name;
   } else if (name == "nlopt-auglag" || name == "nlopt-slsqp") {
-    res = optim::solve_nlopt(tr.problem, us0, base,
-                             name == "nlopt-slsqp" ? optim::NloptAlgorithm::slsqp : optim::NloptAlgorithm::auglag_lbfgs);
+    res =
+        optim::solve_nlopt(tr.problem, us0, base,
+                           name == "nlopt-slsqp" ? optim::NloptAlgorithm::slsqp : optim::NloptAlgorithm::auglag_lbfgs);
     r.solver = name;
   } else {
-    throw InputError("solver", "unknown solver '" + name +
-                                   "' (default, newton, lbfgs, ipopt, ipopt-dense, ipopt-sparse, nlopt-auglag, nlopt-slsqp)");
+    throw InputError("solver",
+                     "unknown solver '" + name +
+                         "' (default, newton, lbfgs, ipopt, ipopt-dense, ipopt-sparse, nlopt-auglag, nlopt-slsqp)");
   }
   r.status = optim::to_string(res.status);
   r.message = res.message;
@@ -288,7 +295,8 @@ PlanResult plan(const Model& model, const Task& task, const PlanOptions& options
     r.objective.kinetic += kn.qd.dot(w.Q.cwiseProduct(kn.qd)) * kn.h;
   }
   r.objective.total = res.objective;
-  r.objective.singularity = w.delta > 0 ? res.objective - r.objective.time - r.objective.energy - r.objective.kinetic : 0.0;
+  r.objective.singularity =
+      w.delta > 0 ? res.objective - r.objective.time - r.objective.energy - r.objective.kinetic : 0.0;
   measure(tr, r, std::max(1, options.dense_samples));
   find_binding(tr, r);
   if (res.status == optim::Status::infeasible && r.message.find(res.worst_constraint) == std::string::npos)
@@ -335,8 +343,10 @@ std::vector<Knot> sample_plan(const Model& model, const PlanResult& result, doub
     } catch (const InputError&) {
       smp.tau.setConstant(std::numeric_limits<double>::quiet_NaN());
     }
-    if (forward_kinematics(model, kin, smp.base, smp.q) == FkFailure::none) smp.pose = kin.pose;
-    else smp.pose.setConstant(std::numeric_limits<double>::quiet_NaN());
+    if (forward_kinematics(model, kin, smp.base, smp.q) == FkFailure::none)
+      smp.pose = kin.pose;
+    else
+      smp.pose.setConstant(std::numeric_limits<double>::quiet_NaN());
     out.push_back(smp);
   }
   return out;

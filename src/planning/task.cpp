@@ -33,15 +33,14 @@ const char* to_string(Discretisation d) {
 }
 
 std::optional<Discretisation> discretisation_from_string(const std::string& name) {
-  for (Discretisation d : {Discretisation::piecewise_linear, Discretisation::piecewise_constant,
-                           Discretisation::adams_bashforth})
+  for (Discretisation d :
+       {Discretisation::piecewise_linear, Discretisation::piecewise_constant, Discretisation::adams_bashforth})
     if (name == to_string(d)) return d;
   return std::nullopt;
 }
 
 bool is_solver_name(const std::string& name) {
-  return std::any_of(std::begin(kSolverNames), std::end(kSolverNames),
-                     [&](const char* s) { return name == s; });
+  return std::any_of(std::begin(kSolverNames), std::end(kSolverNames), [&](const char* s) { return name == s; });
 }
 
 Task thesis_task(const Weights& weights, int N) {
@@ -78,8 +77,7 @@ Task thesis_case(ThesisCase c, int N) {
       w.w_t = 1.0 / kThesisMinTimeDuration;
       name = "thesis case 3 (time and energy 1:1)";
       break;
-    default:
-      throw InputError("thesis case", "expected 1, 2 or 3, got " + std::to_string(static_cast<int>(c)));
+    default: throw InputError("thesis case", "expected 1, 2 or 3, got " + std::to_string(static_cast<int>(c)));
   }
   w.Q.setZero();
   w.delta = 0;
@@ -126,8 +124,8 @@ void check_rate(const Vector5& v, const Vector5& bound, const std::string& key, 
   check_finite(v, key);
   for (int i = 0; i < 5; ++i)
     if (std::abs(v[i]) > bound[i])
-      fail(key + " " + kJointNames[i], "|value| " + num(std::abs(v[i])) + " exceeds " + bound_name + " " +
-                                           num(bound[i]));
+      fail(key + " " + kJointNames[i],
+           "|value| " + num(std::abs(v[i])) + " exceeds " + bound_name + " " + num(bound[i]));
 }
 
 // The overridden limits must still be a valid set (an override may invert a pair together with
@@ -143,8 +141,8 @@ void check_limits(const Limits& L) {
   finite(L.tau_max, "tau_max");
   for (int i = 0; i < 5; ++i) {
     if (L.q_min[i] > L.q_max[i])
-      fail(idx("limits.q_min", i), "inverted limits: q_min " + num(L.q_min[i]) + " > q_max " + num(L.q_max[i]) +
-                                       " (after the overrides)");
+      fail(idx("limits.q_min", i),
+           "inverted limits: q_min " + num(L.q_min[i]) + " > q_max " + num(L.q_max[i]) + " (after the overrides)");
     if (L.tau_min[i] > L.tau_max[i])
       fail(idx("limits.tau_min", i), "inverted limits: tau_min " + num(L.tau_min[i]) + " > tau_max " +
                                          num(L.tau_max[i]) + " (after the overrides)");
@@ -156,8 +154,8 @@ void check_limits(const Limits& L) {
   if (!std::isfinite(L.h_min) || !(L.h_min > 0)) fail("limits.h_min", "must be positive, got " + num(L.h_min));
   if (!std::isfinite(L.h_max) || !(L.h_max > 0)) fail("limits.h_max", "must be positive, got " + num(L.h_max));
   if (L.h_min > L.h_max)
-    fail("limits.h_min", "inverted limits: h_min " + num(L.h_min) + " > h_max " + num(L.h_max) +
-                             " (after the overrides)");
+    fail("limits.h_min",
+         "inverted limits: h_min " + num(L.h_min) + " > h_max " + num(L.h_max) + " (after the overrides)");
 }
 
 // The Delta must assemble at q (with the base pose: the world pose must be finite too).
@@ -165,8 +163,8 @@ void check_assembles(const Model& m, const BasePose& base, const Vector5& q, con
   Data data(m);
   const FkFailure f = forward_kinematics(m, data, base, q);
   if (f != FkFailure::none)
-    fail(key, std::string("the Delta does not assemble at th = [") + num(q[2]) + ", " + num(q[3]) + ", " +
-                  num(q[4]) + "] (" + to_string(f) + ")");
+    fail(key, std::string("the Delta does not assemble at th = [") + num(q[2]) + ", " + num(q[3]) + ", " + num(q[4]) +
+                  "] (" + to_string(f) + ")");
 }
 
 // Reachability of a world height z for some base pose (docs/task-file.md, "Reachability").
@@ -189,8 +187,7 @@ class HeightReach {
     sample();
     std::vector<std::pair<double, int>> order;
     order.reserve(points_.size());
-    for (int i = 0; i < static_cast<int>(points_.size()); ++i)
-      order.emplace_back(std::abs(points_[i].z() - z_p), i);
+    for (int i = 0; i < static_cast<int>(points_.size()); ++i) order.emplace_back(std::abs(points_[i].z() - z_p), i);
     std::sort(order.begin(), order.end());
     for (const auto& [dz, i] : order)
       if (delta_ik(m_, Vector3(points_[i].x(), points_[i].y(), z_p)).reachable) return true;
@@ -248,8 +245,8 @@ class HeightReach {
       th = next;
     }
     if (!last.allFinite()) return false;
-    constexpr int n = 10;            // (2n + 1)^2 points
-    const double step = 5e-3 / n;    // over +-5 mm
+    constexpr int n = 10;          // (2n + 1)^2 points
+    const double step = 5e-3 / n;  // over +-5 mm
     for (int i = -n; i <= n; ++i)
       for (int j = -n; j <= n; ++j)
         if (delta_ik(m_, Vector3(last.x() + i * step, last.y() + j * step, z_p)).reachable) return true;
@@ -317,8 +314,7 @@ void validate_task(const Model& model, const Task& task) {
 
   // ---- start ---------------------------------------------------------------------------------
   const BasePose& b = task.start_base;
-  if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.phi))
-    fail("start.base", "values must be finite");
+  if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.phi)) fail("start.base", "values must be finite");
   check_joint_limits(m, task.start_q, "start.q");
   check_rate(task.start_qd, L.qd_max, "start.qd", "qd_max");
   check_rate(task.start_qdd, L.qdd_max, "start.qdd", "qdd_max");
@@ -358,9 +354,7 @@ void validate_task(const Model& model, const Task& task) {
         check_joint_limits(m, v.q, key + ".q");
         check_assembles(m, b, v.q, key + ".q");
         break;
-      case ViaPoint::Kind::position:
-        check_world_point(m, reach, v.pose.head<3>(), key + ".position");
-        break;
+      case ViaPoint::Kind::position: check_world_point(m, reach, v.pose.head<3>(), key + ".position"); break;
       case ViaPoint::Kind::pose:
         if (!v.pose.allFinite()) fail(key + ".pose", "values must be finite");
         check_world_point(m, reach, v.pose.head<3>(), key + ".pose");
@@ -368,8 +362,8 @@ void validate_task(const Model& model, const Task& task) {
     }
     if (v.knot != -1) {
       if (v.knot < 1 || v.knot > task.N - 1)
-        fail(key + ".knot", "must lie in 1..N-1 = 1.." + std::to_string(task.N - 1) + ", got " +
-                                std::to_string(v.knot));
+        fail(key + ".knot",
+             "must lie in 1..N-1 = 1.." + std::to_string(task.N - 1) + ", got " + std::to_string(v.knot));
       if (v.knot <= last_knot)
         fail(key + ".knot", "via-points are passed in order: knot " + std::to_string(v.knot) +
                                 " must be after the previous via-point's knot " + std::to_string(last_knot));

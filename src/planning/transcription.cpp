@@ -62,8 +62,8 @@ BlockLimits limits_of(const Model& m, Block b) {
 const Vector4 kPoseRowScale(0.01, 0.01, 0.01, 1.0);
 
 /// World pose of P and its Jacobian wrt (x_m, y_m, phi_m, th1, th2, th3).
-bool world_pose_and_jacobian(const Model& model, Data& kin, const Eigen::Vector3d& base_xyphi,
-                             const Vector3& theta, Vector4& pose, Eigen::Matrix<double, 4, 6>* J) {
+bool world_pose_and_jacobian(const Model& model, Data& kin, const Eigen::Vector3d& base_xyphi, const Vector3& theta,
+                             Vector4& pose, Eigen::Matrix<double, 4, 6>* J) {
   if (delta_forward_kinematics(model, kin, theta) != FkFailure::none) return false;
   const BasePose base{base_xyphi[0], base_xyphi[1], base_xyphi[2]};
   pose = world_pose(model, base, kin.platform);
@@ -89,26 +89,37 @@ bool world_pose_and_jacobian(const Model& model, Data& kin, const Eigen::Vector3
 
 struct MpmStageData : optim::StageData {
   MpmStageData(const Model& model, int nx, int nu, int nc)
-      : StageData(nx, nu, nc), dyn_k(model), dyn_m(model), kin(model), Jz(5, nx + nu),
-        Jtau_k(5, nx + nu), Jtau_m(5, nx + nu), Jq_m(5, nx + nu), Jqd_m(5, nx + nu),
-        Ja_m(5, nx + nu), Dacc(5, nx + nu), Dj(5, nx + nu), Jr(11, nx + nu), r(11), Fz(nx, nx + nu) {}
+      : StageData(nx, nu, nc),
+        dyn_k(model),
+        dyn_m(model),
+        kin(model),
+        Jz(5, nx + nu),
+        Jtau_k(5, nx + nu),
+        Jtau_m(5, nx + nu),
+        Jq_m(5, nx + nu),
+        Jqd_m(5, nx + nu),
+        Ja_m(5, nx + nu),
+        Dacc(5, nx + nu),
+        Dj(5, nx + nu),
+        Jr(11, nx + nu),
+        r(11),
+        Fz(nx, nx + nu) {}
   DynamicsData dyn_k, dyn_m;  // at the knot and at the interval midpoint
   Data kin;
   // physical values at the knot and the interval midpoint
   double h = 0;
   Vector5 v, q, qd, a, q_m, qd_m, a_m, tau_k, tau_m;
-  MatrixXd Jz;                   // scratch
+  MatrixXd Jz;  // scratch
   MatrixXd Jtau_k, Jtau_m, Jq_m, Jqd_m, Ja_m;
-  MatrixXd Dacc, Dj;             // acceleration at the interval start and jerk, d/dz
-  MatrixXd Jr;                   // cost residual Jacobian
-  VectorXd r;                    // cost residual: l = |r|^2 + w_t h
-  MatrixXd Fz;                   // [Fx Fu]
+  MatrixXd Dacc, Dj;  // acceleration at the interval start and jerk, d/dz
+  MatrixXd Jr;        // cost residual Jacobian
+  VectorXd r;         // cost residual: l = |r|^2 + w_t h
+  MatrixXd Fz;        // [Fx Fu]
 };
 
 class MpmStage final : public optim::StageModel {
  public:
-  MpmStage(const Transcription& tr, int k, int n_eq, int n_in, std::vector<Block> blocks,
-           const ViaPoint* via)
+  MpmStage(const Transcription& tr, int k, int n_eq, int n_in, std::vector<Block> blocks, const ViaPoint* via)
       : StageModel(tr.layout.nx, 6, n_eq, n_in),
         model_(tr.model),
         weights_(tr.task.weights),
@@ -149,8 +160,8 @@ class MpmStage final : public optim::StageModel {
   // The joint transition is polynomial in h and linear in everything else, so its second
   // derivatives are the h-rows: d^2 f / dh dz and d^2 f / dh^2. The base pose's second
   // derivatives are left out (Gauss–Newton there; its co-state is zero without world goals).
-  void add_transition_hessian(optim::StageData& base_data, const VecRef& x, const VecRef&,
-                              const VecRef& lambda, MatrixXd& H) const override {
+  void add_transition_hessian(optim::StageData& base_data, const VecRef& x, const VecRef&, const VecRef& lambda,
+                              MatrixXd& H) const override {
     auto& d = static_cast<MpmStageData&>(base_data);
     const int nx = this->nx(), iu = nx, iq = L_.q, iqd = L_.qd;
     const double h = d.h;
@@ -205,10 +216,13 @@ class MpmStage final : public optim::StageModel {
     const bool upper = (i % 10) < 5;
     std::string lim;
     switch (b) {
-      case Block::q_knot: case Block::q_mid: lim = upper ? "q_max" : "q_min"; break;
-      case Block::qd_knot: case Block::qd_mid: lim = upper ? "qd_max" : "-qd_max"; break;
+      case Block::q_knot:
+      case Block::q_mid: lim = upper ? "q_max" : "q_min"; break;
+      case Block::qd_knot:
+      case Block::qd_mid: lim = upper ? "qd_max" : "-qd_max"; break;
       case Block::qdd_knot: lim = upper ? "qdd_max" : "-qdd_max"; break;
-      case Block::tau_knot: case Block::tau_mid: lim = upper ? "tau_max" : "tau_min"; break;
+      case Block::tau_knot:
+      case Block::tau_mid: lim = upper ? "tau_max" : "tau_min"; break;
     }
     return std::string(block_name(b)) + " " + kJointNames[j] + (upper ? " <= " : " >= ") + lim + at;
   }
@@ -249,8 +263,10 @@ class MpmStage final : public optim::StageModel {
     } else {
       d.a = d.v;
     }
-    if (ab) a_int = 1.5 * d.v - 0.5 * x.segment<5>(L_.v_prev);
-    else a_int = d.v;
+    if (ab)
+      a_int = 1.5 * d.v - 0.5 * x.segment<5>(L_.v_prev);
+    else
+      a_int = d.v;
     const Vector5 j = pl ? d.v : Vector5::Zero();  // jerk
     const Vector5 acc0 = pl ? d.a : a_int;         // acceleration at the interval start
 
@@ -273,8 +289,8 @@ class MpmStage final : public optim::StageModel {
     }
     Eigen::Matrix<double, 3, 8> Jb;
     const BasePose b0{x[L_.base], x[L_.base + 1], x[L_.base + 2]};
-    const BasePose b1 = integrate_base_polynomial(model_, b0, d.qd.head<2>(), acc0.head<2>(), j.head<2>(),
-                                                  h, diff ? &Jb : nullptr);
+    const BasePose b1 =
+        integrate_base_polynomial(model_, b0, d.qd.head<2>(), acc0.head<2>(), j.head<2>(), h, diff ? &Jb : nullptr);
     d.x_next[L_.base] = b1.x;
     d.x_next[L_.base + 1] = b1.y;
     d.x_next[L_.base + 2] = b1.phi;
@@ -398,8 +414,10 @@ class MpmStage final : public optim::StageModel {
       d.Jtau_k.setZero();
       d.Jtau_k.middleCols(iq + 2, 3) = Tth;
       d.Jtau_k.middleCols(iqd, 5) = d.dyn_k.dtau_dqd;
-      if (pl) d.Jtau_k.middleCols(L_.qdd, 5) = d.dyn_k.dtau_dqdd;
-      else d.Jtau_k.middleCols(iu + 1, 5) = d.dyn_k.dtau_dqdd * vs_.asDiagonal();
+      if (pl)
+        d.Jtau_k.middleCols(L_.qdd, 5) = d.dyn_k.dtau_dqdd;
+      else
+        d.Jtau_k.middleCols(iu + 1, 5) = d.dyn_k.dtau_dqdd * vs_.asDiagonal();
       // midpoint: q_m = q + hm qd + hm^2/2 acc0 + hm^3/6 j, qd_m = qd + hm acc0 + hm^2/2 j,
       // a_m = acc0 + hm j, with d hm / d u0 = hs / 2.
       MatrixXd& Jq = d.Jq_m;
@@ -556,8 +574,11 @@ struct MpmTerminalData : optim::TerminalData {
 class MpmTerminal final : public optim::TerminalModel {
  public:
   MpmTerminal(const Transcription& tr, int n_eq)
-      : TerminalModel(tr.layout.nx, n_eq, 20), model_(tr.model), goal_(tr.task.goal),
-        disc_(tr.task.discretisation), L_(tr.layout) {}
+      : TerminalModel(tr.layout.nx, n_eq, 20),
+        model_(tr.model),
+        goal_(tr.task.goal),
+        disc_(tr.task.discretisation),
+        L_(tr.layout) {}
 
   std::unique_ptr<optim::TerminalData> create_data() const override {
     return std::make_unique<MpmTerminalData>(model_, nx(), nc());
@@ -607,8 +628,7 @@ class MpmTerminal final : public optim::TerminalModel {
     if (goal_.kind == Goal::Kind::joints) {
       d.c.head<5>() = q - goal_.q;
     } else {
-      if (!world_pose_and_jacobian(model_, d.kin, x.segment<3>(L_.base), q.tail<3>(), pose,
-                                   diff ? &Jpose : nullptr))
+      if (!world_pose_and_jacobian(model_, d.kin, x.segment<3>(L_.base), q.tail<3>(), pose, diff ? &Jpose : nullptr))
         throw InputError("goal", "the Delta cannot be assembled at the last knot");
       d.c.head<4>() = (pose - goal_.pose).cwiseQuotient(kPoseRowScale);
     }
@@ -623,8 +643,10 @@ class MpmTerminal final : public optim::TerminalModel {
     d.c.segment<5>(row) = q - lim.q_max;
     d.c.segment<5>(row + 5) = lim.q_min - q;
     const Vector5 ts = lim.tau_min.cwiseAbs().cwiseMax(lim.tau_max.cwiseAbs());
-    if (diff) inverse_dynamics_derivatives(model_, d.dyn, q, qd, a);
-    else inverse_dynamics(model_, d.dyn, q, qd, a);
+    if (diff)
+      inverse_dynamics_derivatives(model_, d.dyn, q, qd, a);
+    else
+      inverse_dynamics(model_, d.dyn, q, qd, a);
     d.c.segment<5>(row + 10) = (d.dyn.tau - lim.tau_max).cwiseQuotient(ts);
     d.c.segment<5>(row + 15) = (lim.tau_min - d.dyn.tau).cwiseQuotient(ts);
     if (!diff) return;
@@ -663,9 +685,16 @@ class MpmTerminal final : public optim::TerminalModel {
 StateLayout layout_for(Discretisation d) {
   StateLayout L;
   switch (d) {
-    case Discretisation::piecewise_linear: L.qdd = 14; L.nx = 19; break;
+    case Discretisation::piecewise_linear:
+      L.qdd = 14;
+      L.nx = 19;
+      break;
     case Discretisation::piecewise_constant: L.nx = 14; break;
-    case Discretisation::adams_bashforth: L.qd_prev = 14; L.v_prev = 19; L.nx = 24; break;
+    case Discretisation::adams_bashforth:
+      L.qd_prev = 14;
+      L.v_prev = 19;
+      L.nx = 24;
+      break;
   }
   return L;
 }
@@ -757,17 +786,19 @@ Transcription transcribe(const Model& model_in, const Task& task) {
     tr.via_knots.push_back(k);
   }
 
-  std::vector<Block> blocks = pl ? std::vector<Block>{Block::q_knot, Block::qd_knot, Block::qdd_knot,
-                                                      Block::tau_knot, Block::tau_mid, Block::q_mid,
-                                                      Block::qd_mid}
-                                 : std::vector<Block>{Block::q_knot, Block::qd_knot, Block::tau_knot,
-                                                      Block::tau_mid, Block::q_mid};
+  std::vector<Block> blocks =
+      pl ? std::vector<Block>{Block::q_knot,  Block::qd_knot, Block::qdd_knot, Block::tau_knot,
+                              Block::tau_mid, Block::q_mid,   Block::qd_mid}
+         : std::vector<Block>{Block::q_knot, Block::qd_knot, Block::tau_knot, Block::tau_mid, Block::q_mid};
   const int n_in = 10 * static_cast<int>(blocks.size()) + (task.manipulability_min > 0 ? 1 : 0);
   for (int k = 0; k < N; ++k) {
     const ViaPoint* vp = via_at[k];
     int n_eq = 0;
-    if (vp) n_eq = (vp->kind == ViaPoint::Kind::joints ? 5 : vp->kind == ViaPoint::Kind::pose ? 4 : 3) +
-                   (vp->timed() ? 1 : 0);
+    if (vp)
+      n_eq = (vp->kind == ViaPoint::Kind::joints ? 5
+              : vp->kind == ViaPoint::Kind::pose ? 4
+                                                 : 3) +
+             (vp->timed() ? 1 : 0);
     tr.problem.stages.push_back(std::make_shared<MpmStage>(tr, k, n_eq, n_in, blocks, vp));
   }
   const int n_eq_terminal = (task.goal.kind == Goal::Kind::joints ? 5 : 4) + 5 + (pl ? 5 : 0);
@@ -788,8 +819,8 @@ Transcription transcribe(const Model& model_in, const Task& task) {
 std::vector<Eigen::VectorXd> controls_from_knots(const Transcription& tr, const std::vector<Knot>& knots) {
   const int N = tr.task.N;
   if (static_cast<int>(knots.size()) != N + 1)
-    throw InputError("warm start", "has " + std::to_string(knots.size()) + " knots, the task needs " +
-                                       std::to_string(N + 1));
+    throw InputError("warm start",
+                     "has " + std::to_string(knots.size()) + " knots, the task needs " + std::to_string(N + 1));
   std::vector<Eigen::VectorXd> us(N, Eigen::VectorXd::Zero(6));
   const bool pl = tr.task.discretisation == Discretisation::piecewise_linear;
   for (int k = 0; k < N; ++k) {
@@ -815,8 +846,10 @@ std::vector<Knot> knots_from_solution(const Transcription& tr, const std::vector
     kn.h = k < N ? tr.h_scale * us[k][0] : 0.0;
     kn.q = x.segment<5>(L.q);
     kn.qd = x.segment<5>(L.qd);
-    if (pl) kn.qdd = x.segment<5>(L.qdd);
-    else kn.qdd = k < N ? Vector5(tr.v_scale.cwiseProduct(us[k].tail<5>())) : Vector5::Zero();
+    if (pl)
+      kn.qdd = x.segment<5>(L.qdd);
+    else
+      kn.qdd = k < N ? Vector5(tr.v_scale.cwiseProduct(us[k].tail<5>())) : Vector5::Zero();
     kn.base = {x[L.base], x[L.base + 1], x[L.base + 2]};
     try {
       kn.tau = inverse_dynamics(tr.model, dyn, kn.q, kn.qd, kn.qdd);
@@ -824,8 +857,10 @@ std::vector<Knot> knots_from_solution(const Transcription& tr, const std::vector
       kn.tau.setConstant(std::numeric_limits<double>::quiet_NaN());
     }
     Data kin(tr.model);
-    if (forward_kinematics(tr.model, kin, kn.base, kn.q) == FkFailure::none) kn.pose = kin.pose;
-    else kn.pose.setConstant(std::numeric_limits<double>::quiet_NaN());
+    if (forward_kinematics(tr.model, kin, kn.base, kn.q) == FkFailure::none)
+      kn.pose = kin.pose;
+    else
+      kn.pose.setConstant(std::numeric_limits<double>::quiet_NaN());
   }
   return knots;
 }
@@ -851,12 +886,12 @@ IntervalState interval_state(Discretisation d, const Knot& a, const Knot& b, dou
     case Discretisation::adams_bashforth: {
       // Cubic Hermite through the knots' positions and rates (the scheme defines only knots).
       const double s2 = s * s, s3 = s2 * s;
-      st.q = (2 * s3 - 3 * s2 + 1) * a.q + (s3 - 2 * s2 + s) * h * a.qd + (-2 * s3 + 3 * s2) * b.q +
-             (s3 - s2) * h * b.qd;
+      st.q =
+          (2 * s3 - 3 * s2 + 1) * a.q + (s3 - 2 * s2 + s) * h * a.qd + (-2 * s3 + 3 * s2) * b.q + (s3 - s2) * h * b.qd;
       st.qd = ((6 * s2 - 6 * s) * a.q + (3 * s2 - 4 * s + 1) * h * a.qd + (-6 * s2 + 6 * s) * b.q +
-               (3 * s2 - 2 * s) * h * b.qd) / h;
-      st.qdd = ((12 * s - 6) * a.q + (6 * s - 4) * h * a.qd + (-12 * s + 6) * b.q + (6 * s - 2) * h * b.qd) /
-               (h * h);
+               (3 * s2 - 2 * s) * h * b.qd) /
+              h;
+      st.qdd = ((12 * s - 6) * a.q + (6 * s - 4) * h * a.qd + (-12 * s + 6) * b.q + (6 * s - 2) * h * b.qd) / (h * h);
       st.qddd = (12 * a.q + 6 * h * a.qd - 12 * b.q + 6 * h * b.qd) / (h * h * h);
       break;
     }

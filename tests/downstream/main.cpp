@@ -28,15 +28,14 @@ int check(const mpm::Model& model, const char* what) {
   int bad = 0;
   for (int i = 0; i < 3; ++i) {
     const double err = std::abs(data.platform[i] - kReference[i]);
-    std::printf("%s: platform[%d] = %.17g (reference %.17g, error %.3g)\n", what, i, data.platform[i],
-                kReference[i], err);
+    std::printf("%s: platform[%d] = %.17g (reference %.17g, error %.3g)\n", what, i, data.platform[i], kReference[i],
+                err);
     if (!(err <= 1e-12)) ++bad;
   }
   // World pose: b + R(phi) p with b = (x_m - l_b cos phi, y_m - l_b sin phi, h), l_b = 0.1, h = 0.2.
   const double c = std::cos(base.phi), s = std::sin(base.phi);
   const double world[3] = {base.x - 0.1 * c + c * kReference[0] - s * kReference[1],
-                           base.y - 0.1 * s + s * kReference[0] + c * kReference[1],
-                           0.2 + kReference[2]};
+                           base.y - 0.1 * s + s * kReference[0] + c * kReference[1], 0.2 + kReference[2]};
   for (int i = 0; i < 3; ++i) {
     const double err = std::abs(data.pose[i] - world[i]);
     if (!(err <= 1e-12)) {

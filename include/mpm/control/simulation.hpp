@@ -34,7 +34,7 @@ struct SimulationOptions {
   double joint_limit_gain = 200;
   Vector5 q_home = (Vector5() << 0, 0, 1.15, 1.15, 1.15).finished();
   Vector3 initial_error = Vector3(0.01, -0.01, 0.005);  ///< desired minus actual P at t = 0 (m)
-  int sample_every = 10;  ///< record every k-th step
+  int sample_every = 10;                                ///< record every k-th step
 };
 
 struct SimulationSample {

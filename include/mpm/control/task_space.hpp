@@ -22,13 +22,13 @@ struct TaskSpaceDynamics {
   Matrix5 H_bar = Matrix5::Zero();
   Vector5 V_bar_xd = Vector5::Zero();  ///< Vbar xdot_E
   Vector5 G_bar = Vector5::Zero();
-  Vector5 xd_E = Vector5::Zero();      ///< [J qdot; n^T qdot]
+  Vector5 xd_E = Vector5::Zero();  ///< [J qdot; n^T qdot]
 };
 
 /// Requires nothing; computes kinematics (into kin) and dynamics terms (into dyn) at (base, q, qd).
 /// Throws InputError when the configuration cannot be assembled.
-void task_space_dynamics(const Model& model, Data& kin, DynamicsData& dyn, const BasePose& base,
-                         const Vector5& q, const Vector5& qd, TaskSpaceDynamics& out);
+void task_space_dynamics(const Model& model, Data& kin, DynamicsData& dyn, const BasePose& base, const Vector5& q,
+                         const Vector5& qd, TaskSpaceDynamics& out);
 
 struct TaskReference {
   Vector5 x = Vector5::Zero();    ///< desired x_E (pose and self-motion coordinate)
@@ -43,7 +43,7 @@ struct ControllerGains {
 
 /// tau = J_E^T [Hbar (xddot_Ed + K_D edot + K_P e) + Vbar xdot_E + Gbar], e = x_Ed - x_E
 /// (the heading error wrapped to (-pi, pi]); x_E = [pose, x_n].
-Vector5 task_space_control(const TaskSpaceDynamics& ts, const Vector4& pose, double x_n,
-                           const TaskReference& ref, const ControllerGains& gains);
+Vector5 task_space_control(const TaskSpaceDynamics& ts, const Vector4& pose, double x_n, const TaskReference& ref,
+                           const ControllerGains& gains);
 
 }  // namespace mpm

@@ -36,8 +36,8 @@ struct TrackingOptions {
   double kp = 400;
   double kd = 40;
   Vector5 initial_offset = Vector5::Zero();  ///< q(0) - q_d(0) (rad); qd(0) = qd_d(0)
-  double hold = 0;       ///< seconds simulated after the plan's end, the final knot held (qd_d = 0)
-  int sample_every = 1;  ///< record every k-th step (the first and the last always)
+  double hold = 0;                           ///< seconds simulated after the plan's end, the final knot held (qd_d = 0)
+  int sample_every = 1;                      ///< record every k-th step (the first and the last always)
 };
 
 struct TrackingSample {
@@ -46,16 +46,17 @@ struct TrackingSample {
   Vector5 tau = Vector5::Zero();              ///< applied torque
   Vector5 tau_feedforward = Vector5::Zero();  ///< planned torque ID(q_d, qd_d, qdd_d) of the planning robot
   BasePose base_desired, base;
-  Vector4 pose_desired = Vector4::Zero(), pose = Vector4::Zero();  ///< world [x, y, z, phi] of P (desired: planning robot's FK)
-  double position_error = 0;   ///< |P_d - P| (m)
-  double heading_error = 0;    ///< phi_d - phi, wrapped (rad)
+  Vector4 pose_desired = Vector4::Zero(),
+          pose = Vector4::Zero();  ///< world [x, y, z, phi] of P (desired: planning robot's FK)
+  double position_error = 0;       ///< |P_d - P| (m)
+  double heading_error = 0;        ///< phi_d - phi, wrapped (rad)
 };
 
 struct TrackingResult {
   std::vector<TrackingSample> samples;
-  double duration = 0;       ///< simulated time: the plan's duration plus `hold`
+  double duration = 0;  ///< simulated time: the plan's duration plus `hold`
   double plan_duration = 0;
-  long steps = 0;            ///< RK4 steps taken
+  long steps = 0;  ///< RK4 steps taken
   // Joint error e = q_d - q over every step (RMS: time-weighted, trapezoidal).
   Vector5 joint_error_rms = Vector5::Zero(), joint_error_max = Vector5::Zero();
   Vector5 final_joint_error = Vector5::Zero(), final_joint_rate_error = Vector5::Zero();
@@ -67,11 +68,11 @@ struct TrackingResult {
   double max_heading_error = 0, final_heading_error = 0;
   // Torques against the simulated robot's limits.
   Vector5 max_abs_tau = Vector5::Zero();
-  Vector5 max_torque_excess = Vector5::Zero();   ///< max over time of max(tau - tau_max, tau_min - tau, 0)
+  Vector5 max_torque_excess = Vector5::Zero();  ///< max over time of max(tau - tau_max, tau_min - tau, 0)
   /// What counts as exceeded: the planner's own "active" band, 1e-4 max(1, |bound|) (the larger
   /// bound of the joint), so that a plan on its limits to solver tolerance is not "exceeded".
   Vector5 torque_tolerance = Vector5::Zero();
-  bool torque_limits_exceeded = false;           ///< some max_torque_excess > torque_tolerance
+  bool torque_limits_exceeded = false;            ///< some max_torque_excess > torque_tolerance
   Vector5 max_feedback_torque = Vector5::Zero();  ///< max over time of |tau - tau_ff|
   /// Largest amount by which any joint left [q_min, q_max] of the simulated robot (0: held).
   double max_joint_limit_violation = 0;
@@ -92,8 +93,7 @@ Vector5 torque_tolerance(const Model& robot);
 /// t_{k+1} = t_k + h_k; a known discretisation; each knot's (q, qd) following from the previous
 /// one by that interpolation; and the knots' torques equal to the planning robot's inverse
 /// dynamics (otherwise the plan was made with another robot: pass that one as plan_model).
-void validate_plan_for_tracking(const Model& plan_model, const planning::PlanResult& plan,
-                                const std::string& source);
+void validate_plan_for_tracking(const Model& plan_model, const planning::PlanResult& plan, const std::string& source);
 
 /// Runs the closed loop (validate_plan_for_tracking first). Throws InputError for bad options,
 /// a simulated robot that is not `coupled`, or when the Delta leaves its workspace (naming t).
@@ -107,8 +107,8 @@ planning::PlanResult read_plan_result_file(const std::string& path);
 
 /// The --json object of `mpm simulate --trajectory` (fields in docs/dynamics.md §8); non-finite
 /// numbers as null.
-nlohmann::json tracking_to_json(const std::string& trajectory, const planning::PlanResult& plan,
-                                const Model& robot, const TrackingOptions& options, const TrackingResult& result);
+nlohmann::json tracking_to_json(const std::string& trajectory, const planning::PlanResult& plan, const Model& robot,
+                                const TrackingOptions& options, const TrackingResult& result);
 
 /// Header of tracking_csv: t, q_des_*, q_*, qd_des_*, qd_*, tau_*, tau_ff_*, e_*, x_des, y_des,
 /// z_des, phi_des, x, y, z, phi, position_error, heading_error (* = thL thR th1 th2 th3).

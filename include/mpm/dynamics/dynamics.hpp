@@ -36,8 +36,8 @@ struct DynamicsData {
 };
 
 /// tau = M qdd + c + g + f for the model's dynamics variant. Returns data.tau.
-const Vector5& inverse_dynamics(const Model& model, DynamicsData& data, const Vector5& q,
-                                const Vector5& qd, const Vector5& qdd);
+const Vector5& inverse_dynamics(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd,
+                                const Vector5& qdd);
 
 /// Fills data.M, data.coriolis, data.gravity and data.friction at (q, qd).
 void dynamics_terms(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd);
@@ -49,13 +49,13 @@ const Matrix5& mass_matrix(const Model& model, DynamicsData& data, const Vector5
 Vector5 friction_torque(const Model& model, const Vector5& qd);
 
 /// qdd = M^{-1} (tau - c - g - f). Returns data.qdd (also fills the terms of dynamics_terms).
-const Vector5& forward_dynamics(const Model& model, DynamicsData& data, const Vector5& q,
-                                const Vector5& qd, const Vector5& tau);
+const Vector5& forward_dynamics(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd,
+                                const Vector5& tau);
 
 /// Exact derivatives of inverse dynamics (forward-mode automatic differentiation of the same
 /// templated Kane code, 8 directions: th1..th3 and qdot): fills data.tau, data.dtau_ds, data.dtau_dqd, data.dtau_dqdd.
-void inverse_dynamics_derivatives(const Model& model, DynamicsData& data, const Vector5& q,
-                                  const Vector5& qd, const Vector5& qdd);
+void inverse_dynamics_derivatives(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd,
+                                  const Vector5& qdd);
 
 struct Energy {
   double kinetic = 0;    ///< 1/2 qd^T M qd (coupled model)

@@ -37,8 +37,8 @@ nlohmann::json profile_to_json(const CycloidProfile& profile, const ProfileTorqu
 
 /// `model`, `tau`, `mass_matrix`, `gravity`, `coriolis`, `friction`, `energy` (+ kinetic and
 /// potential; null for the thesis variants) at (q, qd) with dyn filled by dynamics_terms.
-nlohmann::json dynamics_to_json(const Model& model, DynamicsData& dyn, const Vector5& q,
-                                const Vector5& qd, const Vector5& tau);
+nlohmann::json dynamics_to_json(const Model& model, DynamicsData& dyn, const Vector5& q, const Vector5& qd,
+                                const Vector5& tau);
 
 /// The options echoed, the error summary and the recorded `samples`.
 nlohmann::json simulation_to_json(const SimulationOptions& options, const SimulationResult& result);

@@ -32,14 +32,14 @@ struct RobotPoints {
   /// elbow's joint axis t_i = e_z x u_i (rotated to the world). [i][0..1] = elbow end of the
   /// rods (+, -), [i][2..3] = their wrist ends (+, -).
   std::array<std::array<Vector3, 4>, 3> parallelogram{};
-  Vector3 platform = Vector3::Zero();     ///< P (world)
-  double heading = 0;                     ///< phi_m
+  Vector3 platform = Vector3::Zero();  ///< P (world)
+  double heading = 0;                  ///< phi_m
 };
 
 /// Fills `out` for (base, q); returns the FK status (out is filled only when none).
 /// `parallelogram_half_width` is a drawing size (the model has no width for the parallelogram).
-FkFailure robot_points(const Model& model, const BasePose& base, const Vector5& q,
-                       double parallelogram_half_width, RobotPoints& out);
+FkFailure robot_points(const Model& model, const BasePose& base, const Vector5& q, double parallelogram_half_width,
+                       RobotPoints& out);
 
 /// What the viewer marks at a knot: each limit within `tolerance` of its bound is "active",
 /// each one beyond it by more than that is "violated".
@@ -52,8 +52,7 @@ struct KnotLimitStatus {
 /// tau_min/tau_max, the period h_min/h_max (not on the last knot) and, for piecewise_linear,
 /// the jerk qddd_max of the interval that starts there. A value v and bound L are "near" when
 /// |v - L| <= tolerance * max(1, |L|): the rule the planner uses for PlanResult::binding.
-KnotLimitStatus knot_limit_status(const Model& model, const planning::PlanResult& result, size_t k,
-                                  double tolerance);
+KnotLimitStatus knot_limit_status(const Model& model, const planning::PlanResult& result, size_t k, double tolerance);
 
 struct ViewerOptions {
   double rate = 60;                        ///< frames per second computed in C++
@@ -70,14 +69,13 @@ struct ViewerOptions {
 /// the model) and `warnings` (e.g. knot poses in the file that the model's FK does not
 /// reproduce: planned with another robot). Throws InputError when the result has fewer than two
 /// knots or a configuration the Delta cannot assemble.
-nlohmann::json viewer_scene_json(const Model& model, const planning::PlanResult& result,
-                                 const ViewerOptions& options);
+nlohmann::json viewer_scene_json(const Model& model, const planning::PlanResult& result, const ViewerOptions& options);
 
 /// The self-contained page: the template (viewer/viewer.html, .css, .js, embedded at build
 /// time), three.js and the scene inlined. `three_js` is the text of three.min.js,
 /// `orbit_controls_js` that of OrbitControls.js (may be empty: the camera is then fixed).
-std::string viewer_html(const nlohmann::json& scene, const std::string& three_js,
-                        const std::string& orbit_controls_js, const std::string& title);
+std::string viewer_html(const nlohmann::json& scene, const std::string& three_js, const std::string& orbit_controls_js,
+                        const std::string& title);
 
 /// Where three.js is looked for: $MPM_THREE_JS if set, else the path found at configure time
 /// (Debian's libjs-three: /usr/share/javascript/three/three.min.js).

@@ -19,10 +19,10 @@ enum class LimbBranch { working, other };
 
 enum class IkFailure {
   none,
-  out_of_reach,  ///< |K| > R: the sphere of the upper link misses the lower link circle
-  joint_limit,   ///< both roots lie outside [q_min, q_max] of the limb
-  not_finite,    ///< the input has NaN or inf
-  assembly_mode, ///< every limb reaches, but P lies below the plane of the sphere centres
+  out_of_reach,   ///< |K| > R: the sphere of the upper link misses the lower link circle
+  joint_limit,    ///< both roots lie outside [q_min, q_max] of the limb
+  not_finite,     ///< the input has NaN or inf
+  assembly_mode,  ///< every limb reaches, but P lies below the plane of the sphere centres
 };
 const char* to_string(IkFailure f);
 

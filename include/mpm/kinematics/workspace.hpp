@@ -9,9 +9,9 @@
 namespace mpm {
 
 struct WorkspacePoint {
-  Vector3 platform;          ///< in frame B
-  Vector3 theta;             ///< IK solution
-  double condition_number;   ///< of the 4x5 MPM Jacobian J (base heading irrelevant)
+  Vector3 platform;                  ///< in frame B
+  Vector3 theta;                     ///< IK solution
+  double condition_number;           ///< of the 4x5 MPM Jacobian J (base heading irrelevant)
   double condition_number_parallel;  ///< of J_p
   Singularity singularity;
 };

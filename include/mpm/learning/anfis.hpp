@@ -49,12 +49,12 @@ struct Anfis {
 struct AnfisWorkspace {
   AnfisWorkspace() = default;
   explicit AnfisWorkspace(const Anfis& anfis);
-  Eigen::VectorXd xs;        ///< scaled input
-  Eigen::VectorXd firing;    ///< w_r
-  Eigen::VectorXd normalised;///< wn_r
-  Eigen::VectorXd regressor; ///< wn_r * [xs; 1], length rules * (inputs + 1)
-  Eigen::VectorXd output;    ///< y (unscaled)
-  double max_firing = 0;     ///< max_r w_r at the last evaluation (small: far from every rule)
+  Eigen::VectorXd xs;          ///< scaled input
+  Eigen::VectorXd firing;      ///< w_r
+  Eigen::VectorXd normalised;  ///< wn_r
+  Eigen::VectorXd regressor;   ///< wn_r * [xs; 1], length rules * (inputs + 1)
+  Eigen::VectorXd output;      ///< y (unscaled)
+  double max_firing = 0;       ///< max_r w_r at the last evaluation (small: far from every rule)
 };
 
 /// y = ANFIS(x). Allocation-free; x must have anfis.inputs() entries. Returns ws.output.
@@ -64,10 +64,10 @@ const Eigen::VectorXd& evaluate(const Anfis& anfis, AnfisWorkspace& ws, const Ei
 bool in_domain(const Anfis& anfis, const Eigen::Ref<const Eigen::VectorXd>& x, double margin = 0.0);
 
 struct SubtractiveClusteringOptions {
-  double radius = 0.5;      ///< r_a, in the unit hypercube of the (min-max normalised) data
-  double squash = 1.25;     ///< r_b = squash * r_a
-  double accept = 0.5;      ///< accept ratio (Chiu's epsilon-bar)
-  double reject = 0.15;     ///< reject ratio (Chiu's epsilon-underbar)
+  double radius = 0.5;   ///< r_a, in the unit hypercube of the (min-max normalised) data
+  double squash = 1.25;  ///< r_b = squash * r_a
+  double accept = 0.5;   ///< accept ratio (Chiu's epsilon-bar)
+  double reject = 0.15;  ///< reject ratio (Chiu's epsilon-underbar)
   int max_clusters = 500;
 };
 
@@ -88,20 +88,20 @@ struct TrainOptions {
   /// true, on the inputs only when false.
   bool cluster_outputs = true;
   int max_epochs = 100;
-  double step_size = 0.01;       ///< hybrid: initial premise step (adapted by Jang's rules)
-  double lm_damping = 1e-3;      ///< levenberg_marquardt: initial damping
-  double ridge = 1e-9;           ///< Tikhonov term of the consequent least squares (scaled space)
+  double step_size = 0.01;   ///< hybrid: initial premise step (adapted by Jang's rules)
+  double lm_damping = 1e-3;  ///< levenberg_marquardt: initial damping
+  double ridge = 1e-9;       ///< Tikhonov term of the consequent least squares (scaled space)
   double validation_fraction = 0.15;
   double test_fraction = 0.15;
-  int patience = 10;             ///< early stopping: epochs without a validation improvement
-  std::uint64_t seed = 1;        ///< the split's shuffle
+  int patience = 10;       ///< early stopping: epochs without a validation improvement
+  std::uint64_t seed = 1;  ///< the split's shuffle
 };
 
 struct TrainReport {
   int rules = 0;
-  int epochs = 0;                ///< epochs run
-  int best_epoch = 0;            ///< the epoch whose parameters were kept (lowest validation RMSE)
-  std::string stop_reason;       ///< "max_epochs" | "early_stopping" | "converged"
+  int epochs = 0;           ///< epochs run
+  int best_epoch = 0;       ///< the epoch whose parameters were kept (lowest validation RMSE)
+  std::string stop_reason;  ///< "max_epochs" | "early_stopping" | "converged"
   int train_samples = 0, validation_samples = 0, test_samples = 0;
   /// RMSE over all outputs (unscaled units) on each part of the split, at the kept parameters.
   double train_rmse = 0, validation_rmse = 0, test_rmse = 0;

@@ -33,29 +33,29 @@ struct NefikModel {
   Anfis anfis;               ///< (rho, z, s) of one limb -> that limb's angle
   /// Newton steps on the limb closure applied by nefik_ik after the ANFIS guess (0: pure ANFIS).
   int refine_steps = 0;
-  int train_samples = 0;     ///< platform positions used for training (each gives 3 limb samples)
-  std::uint64_t seed = 0;    ///< the sampling seed
-  double margin = 0;         ///< widening of the joint limits used for the training samples (rad)
+  int train_samples = 0;   ///< platform positions used for training (each gives 3 limb samples)
+  std::uint64_t seed = 0;  ///< the sampling seed
+  double margin = 0;       ///< widening of the joint limits used for the training samples (rad)
 };
 
 struct NefikTrainOptions {
-  int samples = 4000;         ///< platform positions, FK of joint triples uniform within the limits
+  int samples = 4000;  ///< platform positions, FK of joint triples uniform within the limits
   std::uint64_t seed = 1;
   /// Training joints are drawn from the limits widened by this much (rad) on each side, so that
   /// positions within the limits lie inside the training domain (no extrapolation at its edge).
   double margin = 0.1;
-  int refine_steps = 2;       ///< stored in the model, used by nefik_ik
-  TrainOptions anfis;         ///< ANFIS structure and learning (defaults set by default_nefik_train_options)
+  int refine_steps = 2;  ///< stored in the model, used by nefik_ik
+  TrainOptions anfis;    ///< ANFIS structure and learning (defaults set by default_nefik_train_options)
 };
 
 /// The defaults used by `mpm nefik train`: Gaussian MFs, LM training, clustering on the inputs.
 NefikTrainOptions default_nefik_train_options();
 
 struct NefikReport {
-  int samples = 0;            ///< platform positions
-  int limb_samples = 0;       ///< 3 * samples
-  TrainReport anfis;          ///< the ANFIS training report (RMSE in rad, per limb sample)
-  double seconds = 0;         ///< whole training, sampling included
+  int samples = 0;       ///< platform positions
+  int limb_samples = 0;  ///< 3 * samples
+  TrainReport anfis;     ///< the ANFIS training report (RMSE in rad, per limb sample)
+  double seconds = 0;    ///< whole training, sampling included
 };
 
 /// Buffers of nefik_ik; sized once for a given NefikModel.
@@ -93,8 +93,8 @@ struct NefikEvaluation {
   double rmse_anfis = 0, max_error_anfis = 0;      ///< pure ANFIS (no refinement), rad, over all joints
   double rmse_refined = 0, max_error_refined = 0;  ///< with the model's refine_steps
   int refine_steps = 0;
-  double max_fk_error = 0;    ///< max |FK(nefik_ik(p)) - p| (m), refined
-  int outside_domain = 0;     ///< test points whose features leave the training box
+  double max_fk_error = 0;  ///< max |FK(nefik_ik(p)) - p| (m), refined
+  int outside_domain = 0;   ///< test points whose features leave the training box
   double ns_per_query_anfis = 0, ns_per_query_refined = 0, ns_per_query_closed_form = 0;
 };
 

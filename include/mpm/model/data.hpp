@@ -31,13 +31,13 @@ struct Data {
   Data() = default;
 
   // --- parallel robot, frame B -------------------------------------------------------------
-  Vector3 platform = Vector3::Zero();  ///< ^B p, platform centre P in frame B
+  Vector3 platform = Vector3::Zero();                                           ///< ^B p, platform centre P in frame B
   Vector3 theta = Vector3::Constant(std::numeric_limits<double>::quiet_NaN());  ///< angles of the cache
   Vector3 cos_theta = Vector3::Zero();  ///< cos(th_i), cached by the forward kinematics
   Vector3 sin_theta = Vector3::Zero();  ///< sin(th_i)
-  Matrix3 A = Matrix3::Zero();         ///< rows (p + c_i - e_i - b_i)^T
-  Vector3 B = Vector3::Zero();         ///< diagonal of B
-  Matrix3 Jp = Matrix3::Zero();        ///< A^{-1} B
+  Matrix3 A = Matrix3::Zero();          ///< rows (p + c_i - e_i - b_i)^T
+  Vector3 B = Vector3::Zero();          ///< diagonal of B
+  Matrix3 Jp = Matrix3::Zero();         ///< A^{-1} B
   double det_a = 0;
   double det_b = 0;
   /// dJp/dth_k, k = 0..2 (filled by jacobian_derivatives).

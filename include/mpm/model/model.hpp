@@ -62,8 +62,8 @@ struct Friction {
 
 /// Which dynamic model the robot uses (docs/dynamics.md).
 enum class DynamicsVariant {
-  coupled,  ///< exact Lagrangian model of the whole MPM (default)
-  thesis,   ///< the thesis's printed H, G and platform constraint forces (sign fixed, ERRATA D3)
+  coupled,            ///< exact Lagrangian model of the whole MPM (default)
+  thesis,             ///< the thesis's printed H, G and platform constraint forces (sign fixed, ERRATA D3)
   thesis_simplified,  ///< the thesis's tau = H qdd + G alone (its "dynamic parameters")
 };
 

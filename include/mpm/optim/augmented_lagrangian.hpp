@@ -20,15 +20,15 @@ const char* to_string(InnerSolver s);
 /// The outer loop's parameters (defaults follow Nocedal & Wright alg. 17.4).
 struct AlSettings : SolverSettings {
   InnerSolver inner = InnerSolver::newton;
-  double penalty_initial = 10;    ///< rho_0
-  double penalty_factor = 10;     ///< rho <- factor * rho when feasibility did not improve enough
-  double penalty_max = 1e9;       ///< beyond this the problem is declared infeasible
-  double eta_initial_exponent = 0.1;   ///< eta_0 = 1/rho^0.1 (feasibility target)
-  double eta_exponent_success = 0.9;   ///< eta <- eta / rho^0.9 after a multiplier update
-  double omega_exponent_success = 1.0; ///< omega <- omega / rho after a multiplier update
+  double penalty_initial = 10;          ///< rho_0
+  double penalty_factor = 10;           ///< rho <- factor * rho when feasibility did not improve enough
+  double penalty_max = 1e9;             ///< beyond this the problem is declared infeasible
+  double eta_initial_exponent = 0.1;    ///< eta_0 = 1/rho^0.1 (feasibility target)
+  double eta_exponent_success = 0.9;    ///< eta <- eta / rho^0.9 after a multiplier update
+  double omega_exponent_success = 1.0;  ///< omega <- omega / rho after a multiplier update
   int max_outer_iterations = 200;
   int lbfgs_memory = 10;
-  double newton_regularization = 1e-8; ///< initial Levenberg–Marquardt term on Q_uu
+  double newton_regularization = 1e-8;  ///< initial Levenberg–Marquardt term on Q_uu
   /// newton: add the transition's second derivatives weighted by the value gradient (DDP) where
   /// the stage provides them; false gives the Gauss–Newton (iLQR) step.
   bool second_order_dynamics = true;

@@ -21,11 +21,11 @@ enum class IpoptForm { dense, sparse };
 bool have_ipopt();
 bool have_nlopt();
 
-SolverResults solve_ipopt(const Problem& problem, const std::vector<VectorXd>& us_init,
-                          const SolverSettings& settings, IpoptForm form);
+SolverResults solve_ipopt(const Problem& problem, const std::vector<VectorXd>& us_init, const SolverSettings& settings,
+                          IpoptForm form);
 
 enum class NloptAlgorithm { auglag_lbfgs, slsqp };
-SolverResults solve_nlopt(const Problem& problem, const std::vector<VectorXd>& us_init,
-                          const SolverSettings& settings, NloptAlgorithm algorithm);
+SolverResults solve_nlopt(const Problem& problem, const std::vector<VectorXd>& us_init, const SolverSettings& settings,
+                          NloptAlgorithm algorithm);
 
 }  // namespace mpm::optim

@@ -24,13 +24,13 @@ using VecRef = Eigen::Ref<const VectorXd>;
 struct StageData {
   StageData(int nx, int nu, int nc);
   virtual ~StageData() = default;
-  VectorXd x_next;          ///< f(x, u)
-  double cost = 0;          ///< l(x, u)
-  VectorXd c;               ///< constraint values (equalities first)
-  MatrixXd Fx, Fu;          ///< df/dx (nx x nx), df/du (nx x nu)
-  VectorXd lx, lu;          ///< dl/dx, dl/du
-  MatrixXd lxx, lxu, luu;   ///< PSD approximation of the cost Hessian blocks (lxu is nx x nu)
-  MatrixXd Cx, Cu;          ///< dc/dx (nc x nx), dc/du (nc x nu)
+  VectorXd x_next;         ///< f(x, u)
+  double cost = 0;         ///< l(x, u)
+  VectorXd c;              ///< constraint values (equalities first)
+  MatrixXd Fx, Fu;         ///< df/dx (nx x nx), df/du (nx x nu)
+  VectorXd lx, lu;         ///< dl/dx, dl/du
+  MatrixXd lxx, lxu, luu;  ///< PSD approximation of the cost Hessian blocks (lxu is nx x nu)
+  MatrixXd Cx, Cu;         ///< dc/dx (nc x nx), dc/du (nc x nu)
 };
 
 class StageModel {
@@ -55,8 +55,8 @@ class StageModel {
   /// Optional second-order term of the transition for DDP-type solvers: adds
   /// sum_i lambda_i d^2 f_i / dz^2 (z = (x, u), nz x nz) to Hzz. Requires calc_diff at (x, u).
   /// The default adds nothing (the Gauss–Newton / iLQR approximation).
-  virtual void add_transition_hessian(StageData& d, const VecRef& x, const VecRef& u,
-                                      const VecRef& lambda, MatrixXd& Hzz) const;
+  virtual void add_transition_hessian(StageData& d, const VecRef& x, const VecRef& u, const VecRef& lambda,
+                                      MatrixXd& Hzz) const;
   /// Human-readable name of constraint row `row` (e.g. "torque th2 <= tau_max at knot 7").
   virtual std::string constraint_name(int row) const;
 

@@ -40,8 +40,8 @@ class SingleShooting {
   explicit SingleShooting(const Problem& problem);
 
   const Problem& problem() const { return problem_; }
-  int n() const { return n_; }               ///< number of variables (sum nu_k)
-  int m() const { return m_; }               ///< number of constraint rows
+  int n() const { return n_; }                            ///< number of variables (sum nu_k)
+  int m() const { return m_; }                            ///< number of constraint rows
   int var_offset(int k) const { return var_offset_[k]; }  ///< first variable of u_k; k = N gives n
   int row_offset(int k) const { return row_offset_[k]; }  ///< first row of stage k; k = N: terminal
   bool is_equality(int row) const { return is_eq_[row] != 0; }

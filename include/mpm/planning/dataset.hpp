@@ -18,13 +18,13 @@
 namespace mpm::planning {
 
 struct DatasetOptions {
-  int count = 1000;                  ///< records 0 .. count-1 (of the whole dataset, all shards)
+  int count = 1000;  ///< records 0 .. count-1 (of the whole dataset, all shards)
   std::uint64_t seed = 1;
-  int N = 20;                        ///< intervals of each solve
+  int N = 20;  ///< intervals of each solve
   Discretisation discretisation = Discretisation::piecewise_linear;
-  Weights weights;                   ///< default: thesis case 3 (set by default_dataset_options)
-  SolverOptions solver;              ///< per solve (time_limit etc.)
-  int threads = 0;                   ///< 0: every core
+  Weights weights;                       ///< default: thesis case 3 (set by default_dataset_options)
+  SolverOptions solver;                  ///< per solve (time_limit etc.)
+  int threads = 0;                       ///< 0: every core
   int shard_index = 0, shard_count = 1;  ///< this run solves records with index % count == index
   /// The sampling box of start and goal joints; NaN entries: the model's limits shrunk by margin.
   Vector5 sample_min = Vector5::Constant(std::numeric_limits<double>::quiet_NaN());
@@ -38,15 +38,15 @@ DatasetOptions default_dataset_options();
 struct DatasetRecord {
   int index = 0;
   Vector5 start = Vector5::Zero(), goal = Vector5::Zero();
-  std::string status;                ///< the plan status ("converged", ...) or "rejected"
+  std::string status;  ///< the plan status ("converged", ...) or "rejected"
   std::string message;
-  int redraws = 0;                   ///< pairs redrawn (unassemblable, holding torque beyond limits)
-  PlanResult result;                 ///< knots etc. (solve_time_ms zeroed: records are reproducible)
+  int redraws = 0;    ///< pairs redrawn (unassemblable, holding torque beyond limits)
+  PlanResult result;  ///< knots etc. (solve_time_ms zeroed: records are reproducible)
 };
 
 struct Dataset {
   DatasetOptions options;
-  std::string robot_digest;          ///< mpm::model_digest of the robot
+  std::string robot_digest;            ///< mpm::model_digest of the robot
   std::vector<DatasetRecord> records;  ///< sorted by index
 };
 
@@ -74,8 +74,8 @@ void dataset_sample_box(const Model& model, const DatasetOptions& options, Vecto
 std::uint64_t dataset_pair_seed(std::uint64_t seed, int index, int redraw);
 /// The `redraw`-th candidate pair of record `index`: ten uniforms (x >> 11) 2^-53 of a
 /// std::mt19937_64 seeded by dataset_pair_seed, start then goal, mapped onto [lo, hi].
-void dataset_pair(std::uint64_t seed, int index, int redraw, const Vector5& lo, const Vector5& hi,
-                  Vector5& start, Vector5& goal);
+void dataset_pair(std::uint64_t seed, int index, int redraw, const Vector5& lo, const Vector5& hi, Vector5& start,
+                  Vector5& goal);
 
 /// The record indices of this shard: index % shard_count == shard_index, below count.
 std::vector<int> dataset_shard_indices(const DatasetOptions& options);

@@ -37,7 +37,7 @@ void shape_functions(double s, int M, Eigen::Ref<Eigen::Matrix<double, 4, Eigen:
 /// A trajectory before discretisation: duration and shape coefficients (5 x M).
 struct OnlineShape {
   Vector5 q_start = Vector5::Zero(), q_goal = Vector5::Zero();
-  double duration = 0;  ///< T (seconds)
+  double duration = 0;                                    ///< T (seconds)
   Eigen::Matrix<double, 5, Eigen::Dynamic> coefficients;  ///< a_m, column m
 };
 
@@ -53,8 +53,8 @@ struct OnlineModel {
   /// Out-of-domain threshold on the ANFIS's strongest rule firing (a query firing no rule more
   /// than this is far from every training pair); calibrated on the training pairs.
   double min_firing = 0;
-  learning::Anfis anfis;     ///< features (8) -> [log(T / T_cyc), a (5 M, joint-major)]
-  nlohmann::json training;   ///< training report and test accuracy, as `mpm train` printed them
+  learning::Anfis anfis;    ///< features (8) -> [log(T / T_cyc), a (5 M, joint-major)]
+  nlohmann::json training;  ///< training report and test accuracy, as `mpm train` printed them
 };
 
 /// Per-query buffers and the precomputed discretisation maps for one OnlineModel; online_plan
@@ -78,13 +78,13 @@ struct OnlineWorkspace {
   /// docs/online.md): rows of jerk, acceleration, rate, position and the goal in scaled jerks
   /// x = jerk / N^3, each row normalised; the ADMM matrix factored once per N.
   struct Projection {
-    Eigen::MatrixXd C;                 ///< 5N x N, unit rows
-    Eigen::VectorXd row_norm;          ///< the norms the rows were divided by
-    Eigen::MatrixXd H;                 ///< position-fit Hessian (interior knots)
-    Eigen::VectorXd rho;               ///< ADMM penalty per row (equalities larger)
-    Eigen::LLT<Eigen::MatrixXd> K;     ///< H + sigma I + C^T diag(rho) C
-    Eigen::MatrixXd goal_correction;   ///< N x 3: E^T (E E^T)^-1 for the three goal rows
-    Eigen::MatrixXd goal_rows;         ///< 3 x N
+    Eigen::MatrixXd C;                                   ///< 5N x N, unit rows
+    Eigen::VectorXd row_norm;                            ///< the norms the rows were divided by
+    Eigen::MatrixXd H;                                   ///< position-fit Hessian (interior knots)
+    Eigen::VectorXd rho;                                 ///< ADMM penalty per row (equalities larger)
+    Eigen::LLT<Eigen::MatrixXd> K;                       ///< H + sigma I + C^T diag(rho) C
+    Eigen::MatrixXd goal_correction;                     ///< N x 3: E^T (E E^T)^-1 for the three goal rows
+    Eigen::MatrixXd goal_rows;                           ///< 3 x N
     Eigen::VectorXd l, u, z, y, zn, x, x0, xt, zt, rhs;  ///< per-joint scratch
   } projection;
   void resize(int N, int M, int dense);
@@ -114,14 +114,14 @@ struct OnlineOptions {
 
 /// The answer in the plan result contract, plus what the safety pass did.
 struct OnlineResult {
-  PlanResult plan;             ///< status "converged" when every limit holds (knots and dense grid)
-  bool in_domain = true;       ///< the query lies inside the training domain
-  std::string domain_message;  ///< why not, when !in_domain
-  double predicted_duration = 0;  ///< T before stretching
-  double time_scale = 1;       ///< lambda (duration = lambda T)
-  bool scaled = false;         ///< lambda > 1
-  std::string scaled_by;       ///< the limit that set lambda ("" when not scaled)
-  double residual_scale = 1;   ///< beta (1: the prediction as is; 0: the bare cycloid shape)
+  PlanResult plan;                      ///< status "converged" when every limit holds (knots and dense grid)
+  bool in_domain = true;                ///< the query lies inside the training domain
+  std::string domain_message;           ///< why not, when !in_domain
+  double predicted_duration = 0;        ///< T before stretching
+  double time_scale = 1;                ///< lambda (duration = lambda T)
+  bool scaled = false;                  ///< lambda > 1
+  std::string scaled_by;                ///< the limit that set lambda ("" when not scaled)
+  double residual_scale = 1;            ///< beta (1: the prediction as is; 0: the bare cycloid shape)
   double predict_us = 0, total_us = 0;  ///< measured latencies of this call
 };
 
@@ -149,8 +149,7 @@ double trajectory_cost(const Weights& weights, const std::vector<Knot>& knots);
 /// (sample_plan) by the trapezoidal rule: what the robot spends, independent of where the knots
 /// are. The knot sum above is the planner's transcription of it; an optimiser with free h_k can
 /// place short intervals where torques are high and lower the knot sum below the integral.
-double trajectory_cost_integral(const Model& model, const Weights& weights, const PlanResult& plan,
-                                double rate = 2000);
+double trajectory_cost_integral(const Model& model, const Weights& weights, const PlanResult& plan, double rate = 2000);
 
 /// Joint RMSE between two trajectories compared at `points` equally spaced normalised times
 /// (the thesis's 21 points), each interpolated exactly from its own knots.

@@ -33,14 +33,14 @@ struct Objective {
 
 /// A limit that is active (within 1e-4 of its bound, relative) somewhere along the plan.
 struct BindingLimit {
-  std::string name;       ///< e.g. "tau_max th2", "qd_max thL", "h_min", "qddd_max th1"
-  int knots = 0;          ///< number of knots/intervals where it is active
+  std::string name;  ///< e.g. "tau_max th2", "qd_max thL", "h_min", "qddd_max th1"
+  int knots = 0;     ///< number of knots/intervals where it is active
 };
 
 struct PlanResult {
-  std::string status;     ///< converged | max_iterations | infeasible | time_limit | numerical_error
-  std::string message;    ///< why, for anything but converged (names the violated constraint)
-  std::string solver;     ///< which solver produced it
+  std::string status;   ///< converged | max_iterations | infeasible | time_limit | numerical_error
+  std::string message;  ///< why, for anything but converged (names the violated constraint)
+  std::string solver;   ///< which solver produced it
   std::string discretisation;
   double duration = 0;
   Objective objective;
@@ -52,7 +52,7 @@ struct PlanResult {
   int outer_iterations = 0;
   int inner_iterations = 0;
   double solve_time_ms = 0;
-  bool duration_at_max = false;    ///< every h_k at h_max: the duration is capped by N h_max
+  bool duration_at_max = false;  ///< every h_k at h_max: the duration is capped by N h_max
   std::vector<BindingLimit> binding;
   std::vector<Knot> knots;
   std::vector<optim::IterationLog> history;
@@ -77,10 +77,10 @@ std::vector<Knot> sample_plan(const Model& model, const PlanResult& result, doub
 
 /// One point of the time–energy front.
 struct ParetoPoint {
-  double weight_time = 0;    ///< alpha: cost = alpha * T/T* + (1 - alpha) * E/E*
+  double weight_time = 0;  ///< alpha: cost = alpha * T/T* + (1 - alpha) * E/E*
   double weight_energy = 0;
   double duration = 0;
-  double energy = 0;         ///< sum tau^T tau h (U = I)
+  double energy = 0;  ///< sum tau^T tau h (U = I)
   std::string status;
   PlanResult result;
 };

@@ -25,25 +25,25 @@ std::optional<Discretisation> discretisation_from_string(const std::string& name
 
 /// Cost (thesis eq. 6.5): sum_k [tau_k^T U tau_k + w_t + qd_k^T Q qd_k + delta * omega(s_k)] h_k.
 struct Weights {
-  Vector5 U = Vector5::Ones();   ///< diagonal of U
-  double w_t = 1;                ///< weight of time
-  Vector5 Q = Vector5::Zero();   ///< diagonal of Q
-  double delta = 0;              ///< weight of the singularity measure omega
+  Vector5 U = Vector5::Ones();  ///< diagonal of U
+  double w_t = 1;               ///< weight of time
+  Vector5 Q = Vector5::Zero();  ///< diagonal of Q
+  double delta = 0;             ///< weight of the singularity measure omega
 };
 
 struct Goal {
   enum class Kind { joints, pose };
   Kind kind = Kind::joints;
-  Vector5 q = Vector5::Zero();       ///< kind == joints: q_N
-  Vector4 pose = Vector4::Zero();    ///< kind == pose: world [x, y, z, phi] of the end-effector
-  Vector5 qdd = Vector5::Zero();     ///< final acceleration (piecewise_linear only); qd_N = 0 always
+  Vector5 q = Vector5::Zero();     ///< kind == joints: q_N
+  Vector4 pose = Vector4::Zero();  ///< kind == pose: world [x, y, z, phi] of the end-effector
+  Vector5 qdd = Vector5::Zero();   ///< final acceleration (piecewise_linear only); qd_N = 0 always
 };
 
 struct ViaPoint {
   enum class Kind { joints, position, pose };
   Kind kind = Kind::position;
-  Vector5 q = Vector5::Zero();       ///< kind == joints
-  Vector4 pose = Vector4::Zero();    ///< world [x, y, z, phi]; position uses x, y, z only
+  Vector5 q = Vector5::Zero();     ///< kind == joints
+  Vector4 pose = Vector4::Zero();  ///< world [x, y, z, phi]; position uses x, y, z only
   /// Time at which the via-point is passed (NaN: a free knot, the time is the optimiser's).
   double time = std::numeric_limits<double>::quiet_NaN();
   /// Knot index (1..N-1) carrying the constraint; -1: chosen by the planner (evenly spaced among
@@ -59,23 +59,22 @@ struct LimitOverrides {
 };
 
 /// The names SolverOptions::solver accepts.
-inline constexpr const char* kSolverNames[] = {"default",      "newton",       "lbfgs",
-                                               "ipopt",        "ipopt-dense",  "ipopt-sparse",
-                                               "nlopt-auglag", "nlopt-slsqp"};
+inline constexpr const char* kSolverNames[] = {"default",     "newton",       "lbfgs",        "ipopt",
+                                               "ipopt-dense", "ipopt-sparse", "nlopt-auglag", "nlopt-slsqp"};
 bool is_solver_name(const std::string& name);
 
 struct SolverOptions {
-  std::string solver = "default";   ///< default | newton | lbfgs | ipopt | ipopt-dense |
-                                    ///< ipopt-sparse | nlopt-auglag | nlopt-slsqp
-  double tolerance = 1e-6;          ///< feasibility and stationarity tolerance (scaled rows)
-  int max_iterations = 20000;       ///< inner iterations (AL) or NLP iterations (peers)
-  double time_limit = 60;           ///< seconds
+  std::string solver = "default";  ///< default | newton | lbfgs | ipopt | ipopt-dense |
+                                   ///< ipopt-sparse | nlopt-auglag | nlopt-slsqp
+  double tolerance = 1e-6;         ///< feasibility and stationarity tolerance (scaled rows)
+  int max_iterations = 20000;      ///< inner iterations (AL) or NLP iterations (peers)
+  double time_limit = 60;          ///< seconds
   bool verbose = false;
 };
 
 struct Task {
-  std::string name;                 ///< for messages (the file name when loaded)
-  std::string robot;                ///< robot file named by the task (empty: embedded default)
+  std::string name;   ///< for messages (the file name when loaded)
+  std::string robot;  ///< robot file named by the task (empty: embedded default)
   Vector5 start_q = Vector5::Zero();
   Vector5 start_qd = Vector5::Zero();
   Vector5 start_qdd = Vector5::Zero();  ///< piecewise_linear only
@@ -86,7 +85,7 @@ struct Task {
   int N = 50;
   Discretisation discretisation = Discretisation::piecewise_linear;
   LimitOverrides limits;
-  double manipulability_min = 0;    ///< floor on sqrt(det J J^T) at every knot (0: off)
+  double manipulability_min = 0;  ///< floor on sqrt(det J J^T) at every knot (0: off)
   SolverOptions solver;
 };
 

@@ -15,25 +15,25 @@ namespace mpm::planning {
 /// Where each part of the state lives (-1: not in this discretisation's state).
 struct StateLayout {
   int nx = 0;
-  int t = 0;          ///< elapsed time
-  int base = 1;       ///< x_m, y_m, phi_m
-  int q = 4;          ///< 5 joint angles
-  int qd = 9;         ///< 5 joint rates
-  int qdd = -1;       ///< 5 accelerations (piecewise_linear)
-  int qd_prev = -1;   ///< previous knot's rates (adams_bashforth)
-  int v_prev = -1;    ///< previous interval's acceleration (adams_bashforth)
+  int t = 0;         ///< elapsed time
+  int base = 1;      ///< x_m, y_m, phi_m
+  int q = 4;         ///< 5 joint angles
+  int qd = 9;        ///< 5 joint rates
+  int qdd = -1;      ///< 5 accelerations (piecewise_linear)
+  int qd_prev = -1;  ///< previous knot's rates (adams_bashforth)
+  int v_prev = -1;   ///< previous interval's acceleration (adams_bashforth)
 };
 
 struct Transcription {
-  Model model;                  ///< with the task's limit overrides applied
+  Model model;  ///< with the task's limit overrides applied
   Task task;
   StateLayout layout;
-  double h_scale = 1;           ///< h = h_scale * u[0]
+  double h_scale = 1;                 ///< h = h_scale * u[0]
   Vector5 v_scale = Vector5::Ones();  ///< v = v_scale .* u[1..5]
   optim::Problem problem;
   std::vector<Eigen::VectorXd> warm_start;  ///< controls of the cycloidal warm start
   double warm_start_duration = 0;
-  std::vector<int> via_knots;   ///< knot index of each via-point
+  std::vector<int> via_knots;  ///< knot index of each via-point
 };
 
 /// Builds the problem (validate_task first; throws InputError for an invalid task).

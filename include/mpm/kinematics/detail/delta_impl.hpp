@@ -87,8 +87,7 @@ struct DeltaJacobians {
 };
 
 template <class S>
-void delta_jacobians(const Geometry& g, const Vec3<S>& c, const Vec3<S>& sn, const Vec3<S>& p,
-                     DeltaJacobians<S>& out) {
+void delta_jacobians(const Geometry& g, const Vec3<S>& c, const Vec3<S>& sn, const Vec3<S>& p, DeltaJacobians<S>& out) {
   S r[3][3];
   for (int i = 0; i < 3; ++i) {
     const S rad = S(g.u - g.e) - S(g.b) * c[i];
@@ -125,8 +124,8 @@ void lower_link(const Geometry& g, int i, const S& c, const S& sn, Vec3<S>& bi, 
 /// dJp/dth_k from A Jp = diag(B): dJp = A^{-1} (diag(dB) - dA Jp), where the rows of dA are
 /// d(link_i)/dth_k = Jp e_k - delta_ik db_i and dB_i = d(link_i) . db_i - delta_ik link_i . b_i.
 template <class S>
-void delta_jacobian_derivative(const Geometry& g, const Vec3<S>& c, const Vec3<S>& sn,
-                               const DeltaJacobians<S>& J, const Mat3<S>& A_inv, int k, Mat3<S>& dJp) {
+void delta_jacobian_derivative(const Geometry& g, const Vec3<S>& c, const Vec3<S>& sn, const DeltaJacobians<S>& J,
+                               const Mat3<S>& A_inv, int k, Mat3<S>& dJp) {
   Mat3<S> rhs;  // diag(dB) - dA Jp
   for (int i = 0; i < 3; ++i) {
     Vec3<S> bi, dbi;
