@@ -16,6 +16,7 @@
 
 #include "mpm/optim/peers.hpp"
 #include "mpm/optim/shooting.hpp"
+#include "run_solver.hpp"
 #include "toy_problems.hpp"
 
 #include "count_mallocs.hpp"  // every heap allocation of the process, Eigen's included
@@ -282,30 +283,22 @@ TEST(peersShooting, EvaluationsAllocateNothing) {
 // ------------------------------------------------------------------------------------------
 // The peers
 
-enum class Peer { ipopt_dense, ipopt_sparse, nlopt_auglag, nlopt_slsqp };
+using Peer = mpm_test::SolverId;
 
+// Test-name suffixes as they were before the solvers shared one id (CI filters match them).
 std::string peer_name(Peer p) {
   switch (p) {
     case Peer::ipopt_dense: return "IpoptDense";
     case Peer::ipopt_sparse: return "IpoptSparse";
     case Peer::nlopt_auglag: return "NloptAuglag";
     case Peer::nlopt_slsqp: return "NloptSlsqp";
+    default: return mpm_test::solver_id_name(p);
   }
-  return "?";
 }
-
-void PrintTo(Peer p, std::ostream* os) { *os << peer_name(p); }
 
 SolverResults run_peer(Peer p, const mpm::optim::Problem& problem, const std::vector<VectorXd>& us0,
                        const SolverSettings& s) {
-  using namespace mpm::optim;
-  switch (p) {
-    case Peer::ipopt_dense: return solve_ipopt(problem, us0, s, IpoptForm::dense);
-    case Peer::ipopt_sparse: return solve_ipopt(problem, us0, s, IpoptForm::sparse);
-    case Peer::nlopt_auglag: return solve_nlopt(problem, us0, s, NloptAlgorithm::auglag_lbfgs);
-    case Peer::nlopt_slsqp: return solve_nlopt(problem, us0, s, NloptAlgorithm::slsqp);
-  }
-  return {};
+  return mpm_test::run_solver(p, problem, us0, s);
 }
 
 SolverSettings tight() {

@@ -14,6 +14,7 @@
 
 #include "mpm/optim/augmented_lagrangian.hpp"
 #include "mpm/optim/peers.hpp"
+#include "run_solver.hpp"
 #include "toy_problems.hpp"
 
 namespace {
@@ -100,37 +101,11 @@ Problem poisoned_problem(Poison poison, long healthy_calls, std::shared_ptr<std:
   return p;
 }
 
-enum class Solver { al_newton, al_lbfgs, ipopt_dense, ipopt_sparse, nlopt_auglag, nlopt_slsqp };
-
-const char* solver_name(Solver s) {
-  switch (s) {
-    case Solver::al_newton: return "al_newton";
-    case Solver::al_lbfgs: return "al_lbfgs";
-    case Solver::ipopt_dense: return "ipopt_dense";
-    case Solver::ipopt_sparse: return "ipopt_sparse";
-    case Solver::nlopt_auglag: return "nlopt_auglag";
-    case Solver::nlopt_slsqp: return "nlopt_slsqp";
-  }
-  return "?";
-}
+using Solver = mpm_test::SolverId;
+constexpr auto solver_name = mpm_test::solver_id_name;
 
 SolverResults run(Solver s, const Problem& problem, const SolverSettings& settings) {
-  using namespace mpm::optim;
-  const auto us0 = toy::box_lqr_warm_start();
-  switch (s) {
-    case Solver::al_newton:
-    case Solver::al_lbfgs: {
-      AlSettings a;
-      static_cast<SolverSettings&>(a) = settings;
-      a.inner = s == Solver::al_newton ? InnerSolver::newton : InnerSolver::lbfgs;
-      return solve_augmented_lagrangian(problem, us0, a);
-    }
-    case Solver::ipopt_dense: return solve_ipopt(problem, us0, settings, IpoptForm::dense);
-    case Solver::ipopt_sparse: return solve_ipopt(problem, us0, settings, IpoptForm::sparse);
-    case Solver::nlopt_auglag: return solve_nlopt(problem, us0, settings, NloptAlgorithm::auglag_lbfgs);
-    case Solver::nlopt_slsqp: return solve_nlopt(problem, us0, settings, NloptAlgorithm::slsqp);
-  }
-  return {};
+  return mpm_test::run_solver(s, problem, toy::box_lqr_warm_start(), settings);
 }
 
 SolverSettings tight() {
