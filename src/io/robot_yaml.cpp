@@ -81,20 +81,7 @@ void validate_model(const Model& m, const std::string& source) {
 
 Model model_from_yaml(const std::string& text, const std::string& source) {
   Reader rd(source);
-  YAML::Node root;
-  std::size_t documents = 0;
-  try {
-    rd.check_documents_advance(text);  // else LoadAll may never return (yaml_reader.hpp)
-    // YAML::Load would read the first document only: a second one (after `---`) would be ignored.
-    // Empty documents (a bare `---`) do not count.
-    for (const YAML::Node& d : YAML::LoadAll(text))
-      if (!d.IsNull() && documents++ == 0) root = d;
-  } catch (const YAML::Exception& ex) {
-    throw InputError(source, std::string("malformed YAML: ") + ex.what());
-  }
-  if (documents > 1)
-    rd.fail("", "holds " + std::to_string(documents) + " YAML documents (separated by ---), expected one");
-  if (!root || root.IsNull()) rd.fail("", "empty robot file");
+  const YAML::Node root = rd.single_document(text, "robot");
   rd.check_keys(root, "",
                 {"name", "geometry", "inertia", "gravity", "limits", "friction", "dynamics", "singularity_tolerance"});
   Model m;

@@ -166,20 +166,7 @@ void read_solver(const Reader& rd, const YAML::Node& n, Task& t) {
 
 planning::Task task_from_yaml(const std::string& text, const std::string& source) {
   Reader rd(source);
-  YAML::Node root;
-  std::size_t documents = 0;
-  try {
-    rd.check_documents_advance(text);  // else LoadAll may never return (yaml_reader.hpp)
-    // YAML::Load would read the first document only: a second one (after `---`) would be ignored.
-    // Empty documents (a bare `---`) do not count.
-    for (const YAML::Node& d : YAML::LoadAll(text))
-      if (!d.IsNull() && documents++ == 0) root = d;
-  } catch (const YAML::Exception& ex) {
-    throw InputError(source, std::string("malformed YAML: ") + ex.what());
-  }
-  if (documents > 1)
-    rd.fail("", "holds " + std::to_string(documents) + " YAML documents (separated by ---), expected one");
-  if (!root || root.IsNull()) rd.fail("", "empty task file");
+  const YAML::Node root = rd.single_document(text, "task");
   if (!root.IsMap()) rd.fail("", "expected a mapping of keys (name, robot, start, goal, ...)");
   rd.check_keys(root, "",
                 {"name", "robot", "start", "goal", "via_points", "weights", "N", "discretisation", "limits",

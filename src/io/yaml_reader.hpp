@@ -54,6 +54,25 @@ class Reader {
     }
   }
 
+  // The one document of a file: a YAML parse error is "malformed YAML", a second non-empty
+  // document (after `---`) is an error (YAML::Load would silently read the first only; a bare
+  // `---` does not count), and an empty file is "empty <what> file".
+  YAML::Node single_document(const std::string& text, const std::string& what) const {
+    YAML::Node root;
+    std::size_t documents = 0;
+    try {
+      check_documents_advance(text);  // else LoadAll may never return
+      for (const YAML::Node& d : YAML::LoadAll(text))
+        if (!d.IsNull() && documents++ == 0) root = d;
+    } catch (const YAML::Exception& ex) {
+      throw InputError(source_, std::string("malformed YAML: ") + ex.what());
+    }
+    if (documents > 1)
+      fail("", "holds " + std::to_string(documents) + " YAML documents (separated by ---), expected one");
+    if (!root || root.IsNull()) fail("", "empty " + what + " file");
+    return root;
+  }
+
   void check_keys(const YAML::Node& map, const std::string& path, const std::set<std::string>& allowed) const {
     if (!map.IsMap()) fail(path, "expected a mapping of keys");
     std::set<std::string> seen;
