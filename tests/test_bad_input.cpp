@@ -592,7 +592,12 @@ std::vector<Case> learning_cases() {
                      {"model.json", "centers[0][0]", "not a number"}));
   v.push_back(
       online("online_model_unknown_key", model("@online:extra_key"), mine, {"model.json", "extra", "unknown key"}));
-  v.push_back(online("online_model_N_huge", model("@online:N_huge"), mine, {"model.json", "N", "[2, 10000]"}));
+  v.push_back(online("online_model_N_huge", model("@online:N_huge"), mine, {"model.json", "N", "[2, 1000]"}));
+  // One past the bound: an answer of 1001 intervals would take seconds (the projection is N^2).
+  v.push_back(online("online_model_N_above_bound", model("@online:N_1001"), mine, {"model.json", "N", "[2, 1000]"}));
+  // 2^32 + 1: read through a 32-bit int it would be 1, the valid version.
+  v.push_back(online("online_model_anfis_version_wraps", model("@online:anfis_version_wrap"), mine,
+                     {"model.json", "anfis", "version", "expected 1"}));
   // Named "online model", not the file, before.
   v.push_back(
       online("online_model_for_another_robot", model("@online:digest"), mine, {"model.json", "digest", "train one"}));
@@ -629,6 +634,11 @@ std::vector<Case> learning_cases() {
                     {"model.json", "mpmplan-nefik"}));
   v.push_back(nefik("nefik_eval_model_for_another_robot", model("@nefik:digest"), eval_mine,
                     {"model.json", "not for this robot"}));
+  // 2^32 + 1 would read as 1 through a 32-bit int: the valid version, one refine step.
+  v.push_back(nefik("nefik_eval_model_version_wraps", model("@nefik:version_wrap"), eval_mine,
+                    {"model.json", "version", "expected 1"}));
+  v.push_back(nefik("nefik_eval_model_refine_steps_wrap", model("@nefik:refine_steps_wrap"), eval_mine,
+                    {"model.json", "refine_steps", "0..10"}));
   v.push_back(nefik("nefik_ik_model_truncated", model("@half:" + kNefikModel),
                     {"ik", "--model", "{D}/model.json", "--position", "0", "0", "0.3"},
                     {"model.json", "not valid JSON"}));
@@ -675,9 +685,9 @@ std::vector<Case> learning_cases() {
   v.push_back(tr("train_data_missing", {}, mine_data, {"ds.jsonl", "cannot open the dataset file"}));
   // A damaged header's count listed 2^31 expected indices before: 8 GB and two minutes.
   v.push_back(tr("train_data_header_count_huge", data("@count_huge:{F}/ds.jsonl"), mine_data,
-                 {"ds.jsonl", "of 2147483647 records"}));
+                 {"ds.jsonl", "count", "at most 10000000 records", "2147483647"}));
   v.push_back(tr("train_data_header_N_negative", data("@N_negative:{F}/ds.jsonl"), mine_data,
-                 {"ds.jsonl:1", "N", "at least 2"}));
+                 {"ds.jsonl:1", "N", "2..2000", "-5"}));
   v.push_back(tr("train_too_few_records", {}, {"--data", "{F}/ds.jsonl", "--out", "{D}/model.json"},
                  {"--data", "need at least 20"}));
   const std::vector<std::string> good = {"--data", "{F}/ds.jsonl"};
@@ -704,6 +714,8 @@ std::vector<Case> learning_cases() {
   v.push_back(ds("dataset_count_zero", {}, cat({"--count", "0"}, out), {"--count", "0"}));
   v.push_back(ds("dataset_count_nan", {}, cat({"--count", "nan"}, out), {"--count", "nan"}));
   v.push_back(ds("dataset_count_huge", {}, cat({"--count", "1000000000000"}, out), {"--count", "must lie in"}));
+  // Fits an int, but its index lists alone would take gigabytes.
+  v.push_back(ds("dataset_count_above_bound", {}, cat({"--count", "10000001"}, out), {"--count", "10000000"}));
   v.push_back(ds("dataset_N_huge", {}, cat({"--count", "2", "--N", "1000000000"}, out), {"--N", "[2, 2000]"}));
   v.push_back(
       ds("dataset_N_above_task_file_bound", {}, cat({"--count", "2", "--N", "5000"}, out), {"--N", "[2, 2000]"}));
@@ -816,12 +828,16 @@ std::string content_of(const std::string& spec, const fs::path& dir) {
     if (arg == "centers_null") j["anfis"]["centers"][0][0] = nullptr;
     if (arg == "extra_key") j["extra"] = 1;
     if (arg == "N_huge") j["N"] = 1000000000;
+    if (arg == "N_1001") j["N"] = 1001;
+    if (arg == "anfis_version_wrap") j["anfis"]["version"] = 4294967297ULL;
     if (arg == "digest") j["robot_digest"] = "0123456789abcdef";
     return j.dump();
   }
   if (op == "nefik") {
     json j = json::parse(slurp(fs::path(MPM_SOURCE_DIR) / "examples/models/nefik_default.json"));
-    j["robot_digest"] = "0123456789abcdef";
+    if (arg == "digest") j["robot_digest"] = "0123456789abcdef";
+    if (arg == "version_wrap") j["version"] = 4294967297ULL;
+    if (arg == "refine_steps_wrap") j["refine_steps"] = 4294967297ULL;
     return j.dump();
   }
   const std::string text = slurp(arg);

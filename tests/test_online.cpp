@@ -203,6 +203,31 @@ TEST(OnlineRealise, StretchIsMinimal) {
   }
 }
 
+// An answer that would need more than 1000 intervals of at most h_max is refused (its
+// projection grows with N^2: seconds, not microseconds), and says why.
+TEST(OnlineRealise, AnswerNeedingTooManyIntervalsIsInfeasibleNotSlow) {
+  std::mt19937_64 rng(3);
+  OnlineModel om = bare_model();
+  OnlineWorkspace ws(om);
+  auto [a, b] = random_pair(rng);
+  Model fine = robot();
+  OnlineShape sh;
+  sh.q_start = a;
+  sh.q_goal = b;
+  sh.duration = cycloid_min_time(fine, a, b).duration;
+  sh.coefficients.setZero(5, 8);
+  fine.limits.h_min = 1e-5;
+  fine.limits.h_max = sh.duration / 1500;  // 1500 intervals at the least
+  const OnlineResult r = realise_shape(fine, om, ws, sh);
+  EXPECT_EQ(r.plan.status, "infeasible");
+  EXPECT_NE(r.plan.message.find("more than 1000 intervals"), std::string::npos) << r.plan.message;
+  // With room for 500 intervals the same shape is answered.
+  fine.limits.h_max = sh.duration / 500;
+  const OnlineResult ok = realise_shape(fine, om, ws, sh);
+  EXPECT_EQ(ok.plan.status, "converged") << ok.plan.message;
+  EXPECT_GE(ok.plan.knots.size(), 501u);
+}
+
 TEST(OnlineRealise, FittedOfflinePlansAreReproducedByTheBasis) {
   // fit_shape + realise_shape of offline optima: the floor of the basis and of the projection
   // onto the limits (which moves a shape that rides them), without any learning.

@@ -154,10 +154,10 @@ std::string counts_text(const nlohmann::json& counts) {
 int run_dataset(const DatasetArgs& a) {
   if (a.count.empty()) throw InputError("--count", "required: the number of records (>= 1)");
   DatasetOptions o = mpm::planning::default_dataset_options();
-  o.count = static_cast<int>(parse_integer(a.count, "--count", 1, std::numeric_limits<int>::max()));
+  o.count = static_cast<int>(parse_integer(a.count, "--count", 1, planning::kMaxDatasetRecords));
   if (a.out.empty()) throw InputError("--out", "required: the dataset file to write (JSON Lines)");
   o.seed = parse_seed(a.seed);
-  o.N = static_cast<int>(parse_integer(a.N, "--N", 2, 2000));
+  o.N = static_cast<int>(parse_integer(a.N, "--N", 2, planning::kMaxIntervals));
   o.threads = static_cast<int>(parse_integer(a.threads, "--threads", 0, 4096));
   double time_limit = 0;
   try {

@@ -21,7 +21,6 @@ using planning::Goal;
 using planning::Task;
 using planning::ViaPoint;
 
-constexpr int kMaxKnots = 2000;            // upper bound on N
 constexpr int kMaxIterations = 100000000;  // upper bound on solver.max_iterations
 
 void read_start(const Reader& rd, const YAML::Node& n, Task& t) {
@@ -71,7 +70,7 @@ ViaPoint read_via(const Reader& rd, const YAML::Node& n, const std::string& path
     if (!(v.time > 0)) rd.fail(path + ".time", "must be positive, got '" + n["time"].Scalar() + "'");
   }
   // The range 1..N-1 is checked by validate_task (N may come later in the file).
-  if (n["knot"]) v.knot = rd.integer(n["knot"], path + ".knot", 1, kMaxKnots - 1);
+  if (n["knot"]) v.knot = rd.integer(n["knot"], path + ".knot", 1, planning::kMaxIntervals - 1);
   return v;
 }
 
@@ -185,7 +184,7 @@ planning::Task task_from_yaml(const std::string& text, const std::string& source
       t.via_points.push_back(read_via(rd, v[i], "via_points[" + std::to_string(i) + "]"));
   }
   if (root["weights"]) read_weights(rd, root["weights"], t);
-  if (root["N"]) t.N = rd.integer(root["N"], "N", 2, kMaxKnots);
+  if (root["N"]) t.N = rd.integer(root["N"], "N", 2, planning::kMaxIntervals);
   if (root["discretisation"]) {
     const std::string d = rd.string(root["discretisation"], "discretisation");
     const auto parsed = planning::discretisation_from_string(d);

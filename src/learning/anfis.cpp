@@ -725,7 +725,8 @@ Anfis anfis_from_json(const nlohmann::json& j, const std::string& source) {
   const JsonReader in{j, source};
   if (!in.at("format").is_string() || in.at("format").get<std::string>() != "mpmplan-anfis")
     in.fail("format", "expected \"mpmplan-anfis\"");
-  if (!in.at("version").is_number_integer() || in.at("version").get<int>() != 1) in.fail("version", "expected 1");
+  // Compared as JSON numbers: get<int>() would wrap 4294967297 to 1.
+  if (!in.at("version").is_number_integer() || in.at("version") != 1) in.fail("version", "expected 1");
   auto count = [&in](const std::string& key) {
     const nlohmann::json& v = in.at(key);
     if (!v.is_number_integer() || v.get<long long>() < 1 || v.get<long long>() > 1000000)

@@ -264,7 +264,7 @@ NefikModel nefik_from_json(const nlohmann::json& j, const std::string& source) {
   if (!format.is_string() || format.get<std::string>() != kFormat)
     throw InputError(source + ": format", std::string("expected \"") + kFormat + "\"");
   const auto& version = need("version");
-  if (!version.is_number_integer() || version.get<int>() != kVersion)
+  if (!version.is_number_integer() || version != kVersion)  // not get<int>(): 4294967297 would wrap to 1
     throw InputError(source + ": version", "expected " + std::to_string(kVersion));
   NefikModel m;
   const auto& digest = need("robot_digest");
@@ -272,11 +272,13 @@ NefikModel nefik_from_json(const nlohmann::json& j, const std::string& source) {
     throw InputError(source + ": robot_digest", "must be a non-empty string");
   m.robot_digest = digest.get<std::string>();
   const auto& steps = need("refine_steps");
-  if (!steps.is_number_integer() || steps.get<int>() < 0 || steps.get<int>() > kMaxRefineSteps)
+  // As long long: get<int>() would wrap 4294967297 to 1 (and a value beyond 2^63 reads negative).
+  if (!steps.is_number_integer() || steps.get<long long>() < 0 || steps.get<long long>() > kMaxRefineSteps)
     throw InputError(source + ": refine_steps", "must be an integer in 0.." + std::to_string(kMaxRefineSteps));
-  m.refine_steps = steps.get<int>();
-  if (j.contains("train_samples") && j.at("train_samples").is_number_integer())
-    m.train_samples = j.at("train_samples").get<int>();
+  m.refine_steps = static_cast<int>(steps.get<long long>());
+  if (j.contains("train_samples") && j.at("train_samples").is_number_integer() && j.at("train_samples") >= 0 &&
+      j.at("train_samples") <= kMaxSamples)
+    m.train_samples = static_cast<int>(j.at("train_samples").get<long long>());
   if (j.contains("seed") && j.at("seed").is_number_unsigned()) m.seed = j.at("seed").get<std::uint64_t>();
   if (j.contains("margin") && j.at("margin").is_number()) m.margin = j.at("margin").get<double>();
   m.anfis = anfis_from_json(need("anfis"), source + ": anfis");

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdint>
+#include <climits>
 #include <cerrno>
 #include <cmath>
 #include <condition_variable>
@@ -91,6 +93,8 @@ double number_of(const json& j, const std::string& where, const char* key) {
 long long integer_of(const json& j, const std::string& where, const char* key) {
   const json& v = member(j, where, key);
   if (!v.is_number_integer()) fail(where + ": " + key, "expected an integer");
+  if (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(LLONG_MAX))
+    fail(where + ": " + key, "out of range");
   return v.get<long long>();
 }
 
@@ -193,10 +197,14 @@ DatasetOptions default_dataset_options() {
 
 void check_dataset_options(const DatasetOptions& o) {
   if (o.count < 1) fail("count", "must be at least 1, got " + std::to_string(o.count));
+  if (o.count > kMaxDatasetRecords)
+    fail("count",
+         "at most " + std::to_string(kMaxDatasetRecords) + " records in one dataset, got " + std::to_string(o.count));
   if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
     fail("shard",
          "expected K/M with 0 <= K < M, got " + std::to_string(o.shard_index) + "/" + std::to_string(o.shard_count));
-  if (o.N < 2) fail("N", "must be at least 2, got " + std::to_string(o.N));
+  if (o.N < 2 || o.N > kMaxIntervals)
+    fail("N", "must lie in 2.." + std::to_string(kMaxIntervals) + ", got " + std::to_string(o.N));
   if (o.threads < 0) fail("threads", "must be >= 0 (0: every core), got " + std::to_string(o.threads));
   for (int i = 0; i < 5; ++i)
     if (std::isinf(o.sample_min[i]) || std::isinf(o.sample_max[i]))

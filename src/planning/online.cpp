@@ -30,6 +30,10 @@ constexpr int kFeatures = 8;
 // The projection aims 0.5 % inside the kinematic limits, so that ADMM's inexactness and the exact
 // goal correction rarely leave anything for the stretch (each stretch trial re-checks torques).
 constexpr double kInside = 0.995;
+// The most intervals an answer may have (the model's N, and N as the stretch grows it): the
+// projection works on dense (N x N) matrices, so the time grows with N^2 (N = 1000: 4 s and
+// 165 MB for one answer here); beyond this an answer is no longer an online answer.
+constexpr int kMaxAnswerIntervals = 1000;
 
 using Clock = std::chrono::steady_clock;
 double micros(Clock::time_point a, Clock::time_point b) {
@@ -451,6 +455,11 @@ bool torque_bound(const std::string& limit) {
   return limit.rfind("tau_", 0) == 0 || limit.rfind("the workspace", 0) == 0;
 }
 
+std::string too_many_intervals(double duration, double h_max) {
+  return "the duration " + std::to_string(duration) + " s needs more than " + std::to_string(kMaxAnswerIntervals) +
+         " intervals of at most h_max = " + std::to_string(h_max) + " s: re-solve offline";
+}
+
 OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, OnlineWorkspace& ws,
                                      const OnlineShape& shape, const BasePose& base, const OnlineOptions& options) {
   const Limits& L = model.limits;
@@ -466,6 +475,11 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   if (T * options.max_time_scale / N0 < L.h_min) {
     // so short that even the largest stretch stays below h_min: fewer intervals
     N0 = std::max(2, static_cast<int>(std::floor(T * options.max_time_scale / L.h_min)));
+  }
+  if (T / L.h_max > kMaxAnswerIntervals) {
+    r.status = "infeasible";
+    r.message = too_many_intervals(T, L.h_max);
+    return res;
   }
   if (T / N0 > L.h_max) N0 = static_cast<int>(std::ceil(T / L.h_max));
 
@@ -651,7 +665,13 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
         r.message = joint_problem + ": the cycloid between start and goal leaves the joint limits";
       }
       if (lambda * T / N <= L.h_max * (1 + 1e-12) || !r.status.empty()) break;
-      N = static_cast<int>(std::ceil(lambda * T / L.h_max));  // more intervals, then again
+      const double needed = std::ceil(lambda * T / L.h_max);  // more intervals, then again
+      if (needed > kMaxAnswerIntervals) {
+        r.status = "infeasible";
+        r.message = too_many_intervals(lambda * T, L.h_max);
+        break;
+      }
+      N = static_cast<int>(needed);
     }
   };
   attempt(1.0);
@@ -917,6 +937,10 @@ OnlineModel train_online_model(const Model& model, const Dataset& data, const On
                                    ", not this one (" + model_digest(model) + ")");
   if (data.options.discretisation != Discretisation::piecewise_linear)
     throw InputError("--data", "the online planner learns piecewise-linear (jerk-limited) plans only");
+  if (data.options.N > kMaxAnswerIntervals)
+    throw InputError("--data", "the dataset's plans have N = " + std::to_string(data.options.N) +
+                                   " intervals; the online planner answers with at most " +
+                                   std::to_string(kMaxAnswerIntervals));
   const int M = options.basis_functions;
   if (M < 1 || M > 20) throw InputError("--basis", "expected 1 to 20 basis functions, got " + std::to_string(M));
   if (!(options.test_fraction >= 0 && options.test_fraction < 0.9))
@@ -1059,7 +1083,8 @@ OnlineModel online_model_from_json(const nlohmann::json& j, const std::string& s
   om.weights.Q = vector5(w, "Q", ws);
   om.weights.delta = number(w, "delta", ws);
   const double N = number(j, "N", source), M = number(j, "basis_functions", source);
-  if (N != std::floor(N) || N < 2 || N > 10000) throw InputError(source + ": N", "expected an integer in [2, 10000]");
+  if (N != std::floor(N) || N < 2 || N > kMaxAnswerIntervals)
+    throw InputError(source + ": N", "expected an integer in [2, " + std::to_string(kMaxAnswerIntervals) + "]");
   if (M != std::floor(M) || M < 1 || M > 20)
     throw InputError(source + ": basis_functions", "expected an integer in [1, 20]");
   om.N = static_cast<int>(N);

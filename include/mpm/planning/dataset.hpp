@@ -17,6 +17,10 @@
 
 namespace mpm::planning {
 
+/// The most records of one dataset: 10^7 is about a month of solves on a 2-core machine, and
+/// beyond it the index lists alone take gigabytes. Larger sets: several datasets, other seeds.
+inline constexpr int kMaxDatasetRecords = 10000000;
+
 struct DatasetOptions {
   int count = 1000;  ///< records 0 .. count-1 (of the whole dataset, all shards)
   std::uint64_t seed = 1;
@@ -63,7 +67,8 @@ Dataset generate_dataset(const Model& model, const DatasetOptions& options,
                          const std::function<void(const DatasetRecord&)>& on_record = {});
 
 /// Throws InputError ("count", "shard", "N", "threads", "sample_min"...) for options no run
-/// can use: count < 1, shard not 0 <= K < M, N < 2, threads < 0, an empty or non-finite box.
+/// can use: count not in 1..kMaxDatasetRecords, shard not 0 <= K < M, N not in 2..kMaxIntervals,
+/// threads < 0, an empty or non-finite box.
 void check_dataset_options(const DatasetOptions& options);
 
 /// The sampling box with its NaN entries resolved: [q_min + margin, q_max - margin] of the model

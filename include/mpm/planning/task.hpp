@@ -58,6 +58,10 @@ struct LimitOverrides {
   std::optional<double> h_min, h_max;
 };
 
+/// The most intervals N of a plan (task files, datasets): a solve of 2000 intervals already
+/// takes minutes.
+inline constexpr int kMaxIntervals = 2000;
+
 /// The names SolverOptions::solver accepts.
 inline constexpr const char* kSolverNames[] = {"default",     "newton",       "lbfgs",        "ipopt",
                                                "ipopt-dense", "ipopt-sparse", "nlopt-auglag", "nlopt-slsqp"};
