@@ -15,7 +15,8 @@ option(MPM_BUILD_BENCHMARKS "Build the Google Benchmark timings" ON)
 option(MPM_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 # Reliability builds (docs/reliability.md, scripts/sanitize.sh): every target of the project with
 # AddressSanitizer + UndefinedBehaviorSanitizer, any finding fatal; and the libFuzzer targets of
-# tests/fuzz (clang only), which need the library built with the fuzzer's coverage hooks.
+# tests/fuzz (clang only), which link a copy of the library built with the fuzzer's coverage
+# hooks (mpm_fuzz_coverage, below).
 option(MPM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MPM_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (clang)" OFF)
 if(MPM_SANITIZE)
@@ -26,7 +27,6 @@ if(MPM_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "MPM_BUILD_FUZZERS needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -119,6 +119,19 @@ endif()
 target_sources(mpm PRIVATE src/io/viewer.cpp ${CMAKE_BINARY_DIR}/generated/viewer_assets.cpp)
 set_source_files_properties(src/io/viewer.cpp PROPERTIES
   COMPILE_DEFINITIONS "MPM_THREE_JS_DEFAULT=\"${MPM_THREE_JS_DEFAULT}\"")
+
+if(MPM_BUILD_FUZZERS)
+  # The fuzz targets' copy of the library, with libFuzzer's coverage hooks (edge counters and
+  # comparison tracing) so that the fuzzer can find its way into the loaders. Only tests/fuzz
+  # links it: the hooks make the solvers about 30x slower, which the test suite's planning runs
+  # under the sanitizers cannot afford.
+  get_target_property(mpm_sources mpm SOURCES)
+  add_library(mpm_fuzz_coverage STATIC ${mpm_sources})
+  target_include_directories(mpm_fuzz_coverage PUBLIC ${CMAKE_SOURCE_DIR}/include)
+  target_compile_options(mpm_fuzz_coverage PRIVATE -fno-math-errno -fsanitize=fuzzer-no-link)
+  target_link_libraries(mpm_fuzz_coverage PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE yaml-cpp
+    NLopt::nlopt PkgConfig::IPOPT mpm_warnings)
+endif()
 
 add_executable(mpm_cli apps/mpm/main.cpp apps/mpm/cmd_nefik.cpp apps/mpm/cmd_dataset.cpp
   apps/mpm/cmd_online.cpp)

@@ -21,8 +21,6 @@ namespace {
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
-using mpm::optim::AlSettings;
-using mpm::optim::InnerSolver;
 using mpm::optim::Problem;
 using mpm::optim::SolverResults;
 using mpm::optim::SolverSettings;

@@ -8,6 +8,18 @@
 #include <array>
 #include <cmath>
 
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define MPM_DUAL_MEMBERWISE_COPIES 1
+#endif
+#endif
+#if !defined(MPM_DUAL_MEMBERWISE_COPIES) && defined(__SANITIZE_ADDRESS__)
+#define MPM_DUAL_MEMBERWISE_COPIES 1
+#endif
+#ifndef MPM_DUAL_MEMBERWISE_COPIES
+#define MPM_DUAL_MEMBERWISE_COPIES 0
+#endif
+
 namespace mpm::detail {
 
 template <int N>
@@ -18,6 +30,19 @@ struct Dual {
   Dual() = default;
   Dual(double value) : v(value) {}  // NOLINT: implicit, like a double
   Dual(double value, int direction) : v(value) { d[direction] = 1; }
+#if MPM_DUAL_MEMBERWISE_COPIES
+  // Under AddressSanitizer the implicit copies are a checked memcpy of 8 (N + 1) bytes, on ASan's
+  // slow path above 64 bytes: a third of a sanitized planner run. Member-wise copies avoid it
+  // there; elsewhere the implicit ones stay (member-wise: 11 % slower derivatives in Release).
+  Dual(const Dual& o) : v(o.v) {
+    for (int i = 0; i < N; ++i) d[i] = o.d[i];
+  }
+  Dual& operator=(const Dual& o) {
+    v = o.v;
+    for (int i = 0; i < N; ++i) d[i] = o.d[i];
+    return *this;
+  }
+#endif
 
   Dual& operator+=(const Dual& o) {
     v += o.v;

@@ -1,5 +1,5 @@
 # libFuzzer targets (clang only; added by the top level with -DMPM_BUILD_FUZZERS=ON, which also
-# builds every target with -fsanitize=fuzzer-no-link). One target per entry point that reads user
+# links them to mpm_fuzz_coverage, the library built with -fsanitize=fuzzer-no-link). One target per entry point that reads user
 # input; each accepts its input or rejects it with mpm::InputError naming it, anything else is a
 # crash (fuzz_common.hpp). scripts/fuzz.sh runs them for a bounded time.
 #
@@ -21,8 +21,9 @@ enable_testing()
 set(MPM_FUZZ_TARGETS fuzz_robot_yaml fuzz_task_yaml fuzz_result_json fuzz_anfis_model fuzz_cli_args)
 foreach(target ${MPM_FUZZ_TARGETS})
   add_executable(${target} ${target}.cpp)
-  target_link_libraries(${target} PRIVATE mpm mpm_warnings)
+  target_link_libraries(${target} PRIVATE mpm_fuzz_coverage mpm_warnings)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
   set(dirs)
   foreach(kind corpus regressions)

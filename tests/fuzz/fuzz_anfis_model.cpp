@@ -40,28 +40,15 @@ void check_anfis(const ln::Anfis& a, const char* what) {
 }
 
 void anfis(const std::string& path) {
-  ln::Anfis a;
-  try {
-    a = ln::load_anfis(path);
-  } catch (const mpm::InputError& e) {
-    mpm_fuzz::check_names_input("load_anfis", e, path);
-    return;
-  } catch (const std::exception& e) {
-    mpm_fuzz::fail_unexpected("load_anfis", e);
-  }
-  check_anfis(a, "load_anfis");
+  const auto a = mpm_fuzz::load_or_refuse("load_anfis", path, ln::load_anfis);
+  if (a) check_anfis(*a, "load_anfis");
 }
 
 void nefik(const std::string& path) {
-  ln::NefikModel m;
-  try {
-    m = ln::load_nefik(path);
-  } catch (const mpm::InputError& e) {
-    mpm_fuzz::check_names_input("load_nefik", e, path);
-    return;
-  } catch (const std::exception& e) {
-    mpm_fuzz::fail_unexpected("load_nefik", e);
-  }
+  const auto loaded =
+      mpm_fuzz::load_or_refuse("load_nefik", path, [](const std::string& p) { return ln::load_nefik(p); });
+  if (!loaded) return;
+  const ln::NefikModel& m = *loaded;
   check_anfis(m.anfis, "load_nefik");
   try {
     (void)ln::nefik_from_json(ln::nefik_to_json(m), "round trip");
@@ -86,15 +73,9 @@ void nefik(const std::string& path) {
 }
 
 void online(const std::string& path) {
-  pl::OnlineModel om;
-  try {
-    om = pl::load_online_model(path);
-  } catch (const mpm::InputError& e) {
-    mpm_fuzz::check_names_input("load_online_model", e, path);
-    return;
-  } catch (const std::exception& e) {
-    mpm_fuzz::fail_unexpected("load_online_model", e);
-  }
+  const auto loaded = mpm_fuzz::load_or_refuse("load_online_model", path, pl::load_online_model);
+  if (!loaded) return;
+  const pl::OnlineModel& om = *loaded;
   check_anfis(om.anfis, "load_online_model");
   try {
     (void)pl::online_model_from_json(pl::online_model_to_json(om), "round trip");

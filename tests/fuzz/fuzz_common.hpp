@@ -16,6 +16,7 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <typeinfo>
 
@@ -47,6 +48,20 @@ inline void check_names_input(const char* entry, const mpm::InputError& e, const
   if (what.rfind(source, 0) != 0 || e.input().rfind(source, 0) != 0)
     fail(std::string(entry) + ": InputError does not name the input '" + source + "': input() = '" + e.input() +
          "', what() = '" + what + "'");
+}
+
+// What `entry` loads from `source`: nullopt when it refused the input with an InputError that
+// names the source; any other exception is a finding.
+template <class Load>
+auto load_or_refuse(const char* entry, const std::string& source, Load load) -> std::optional<decltype(load(source))> {
+  try {
+    return load(source);
+  } catch (const mpm::InputError& e) {
+    check_names_input(entry, e, source);
+  } catch (const std::exception& e) {
+    fail_unexpected(entry, e);
+  }
+  return std::nullopt;
 }
 
 inline void require(bool ok, const std::string& what) {
