@@ -50,11 +50,7 @@ void nefik(const std::string& path) {
   if (!loaded) return;
   const ln::NefikModel& m = *loaded;
   check_anfis(m.anfis, "load_nefik");
-  try {
-    (void)ln::nefik_from_json(ln::nefik_to_json(m), "round trip");
-  } catch (const std::exception& e) {
-    mpm_fuzz::fail(std::string("nefik_to_json of an accepted model does not read back: ") + e.what());
-  }
+  mpm_fuzz::must_read_back("nefik_to_json", [&] { return ln::nefik_from_json(ln::nefik_to_json(m), "round trip"); });
   const mpm::Model& model = mpm::default_model();
   try {
     ln::check_nefik_robot(model, m, path);
@@ -77,11 +73,8 @@ void online(const std::string& path) {
   if (!loaded) return;
   const pl::OnlineModel& om = *loaded;
   check_anfis(om.anfis, "load_online_model");
-  try {
-    (void)pl::online_model_from_json(pl::online_model_to_json(om), "round trip");
-  } catch (const std::exception& e) {
-    mpm_fuzz::fail(std::string("online_model_to_json of an accepted model does not read back: ") + e.what());
-  }
+  mpm_fuzz::must_read_back("online_model_to_json",
+                           [&] { return pl::online_model_from_json(pl::online_model_to_json(om), "round trip"); });
   const mpm::Model& model = mpm::default_model();
   if (om.robot_digest != mpm::model_digest(model) || om.N > 50) return;
   // One query: the thesis's case (what `mpm online --from ... --to ...` does).

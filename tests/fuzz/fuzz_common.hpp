@@ -64,6 +64,16 @@ auto load_or_refuse(const char* entry, const std::string& source, Load load) -> 
   return std::nullopt;
 }
 
+// An accepted input, written by `what` and read again, must be accepted again.
+template <class RoundTrip>
+void must_read_back(const char* what, RoundTrip round_trip) {
+  try {
+    (void)round_trip();
+  } catch (const std::exception& e) {
+    fail(std::string(what) + " of an accepted input does not read back: " + e.what());
+  }
+}
+
 inline void require(bool ok, const std::string& what) {
   if (!ok) fail("invariant broken: " + what);
 }

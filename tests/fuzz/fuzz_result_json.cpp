@@ -19,21 +19,12 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string path = mpm_fuzz::write_input("trajectory.json", nullptr, 0);
   mpm_fuzz::write_input("trajectory.json", data, size);
-  mpm::planning::PlanResult result;
-  try {
-    result = mpm::read_plan_result_file(path);
-  } catch (const mpm::InputError& e) {
-    mpm_fuzz::check_names_input("read_plan_result_file", e, path);
-    return 0;
-  } catch (const std::exception& e) {
-    mpm_fuzz::fail_unexpected("read_plan_result_file", e);
-  }
+  const auto loaded = mpm_fuzz::load_or_refuse("read_plan_result_file", path, mpm::read_plan_result_file);
+  if (!loaded) return 0;
+  const mpm::planning::PlanResult& result = *loaded;
   // What the reader accepted, written again, is accepted again.
-  try {
-    (void)mpm::plan_result_from_json(mpm::plan_result_to_json(result), "round trip");
-  } catch (const std::exception& e) {
-    mpm_fuzz::fail(std::string("plan_result_to_json of an accepted result does not read back: ") + e.what());
-  }
+  mpm_fuzz::must_read_back("plan_result_to_json",
+                           [&] { return mpm::plan_result_from_json(mpm::plan_result_to_json(result), "round trip"); });
   try {
     mpm::validate_plan_for_tracking(mpm::default_model(), result, path);
   } catch (const mpm::InputError& e) {

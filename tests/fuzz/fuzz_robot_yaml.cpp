@@ -12,15 +12,10 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string kSource = "fuzz-robot.yaml";
   const std::string text(reinterpret_cast<const char*>(data), size);
-  mpm::Model model;
-  try {
-    model = mpm::model_from_yaml(text, kSource);
-  } catch (const mpm::InputError& e) {
-    mpm_fuzz::check_names_input("model_from_yaml", e, kSource);
-    return 0;
-  } catch (const std::exception& e) {
-    mpm_fuzz::fail_unexpected("model_from_yaml", e);
-  }
+  const auto loaded = mpm_fuzz::load_or_refuse(
+      "model_from_yaml", kSource, [&](const std::string& source) { return mpm::model_from_yaml(text, source); });
+  if (!loaded) return 0;
+  const mpm::Model& model = *loaded;
   try {
     mpm::validate_model(model, "accepted");
   } catch (const std::exception& e) {

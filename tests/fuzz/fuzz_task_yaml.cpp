@@ -32,15 +32,10 @@ std::string verdict(const mpm::planning::Task& task) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string kSource = "fuzz-task.yaml";
   const std::string text(reinterpret_cast<const char*>(data), size);
-  mpm::planning::Task task;
-  try {
-    task = mpm::task_from_yaml(text, kSource);
-  } catch (const mpm::InputError& e) {
-    mpm_fuzz::check_names_input("task_from_yaml", e, kSource);
-    return 0;
-  } catch (const std::exception& e) {
-    mpm_fuzz::fail_unexpected("task_from_yaml", e);
-  }
+  const auto loaded = mpm_fuzz::load_or_refuse(
+      "task_from_yaml", kSource, [&](const std::string& source) { return mpm::task_from_yaml(text, source); });
+  if (!loaded) return 0;
+  const mpm::planning::Task& task = *loaded;
   const std::string v = verdict(task);
   // The written form must load again, to the same task (compared by its written form).
   const std::string yaml = mpm::task_to_yaml(task);
