@@ -5,7 +5,7 @@
 # would need the sanitizer runtime preloaded into the Python interpreter. docs/reliability.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# -O2, assertions (Eigen's bounds checks) on. Even so the sanitized planner is about 15x slower
+# -O2, assertions (Eigen's bounds checks) on. Even so the sanitized planner is about 16x slower
 # than the Release build (measured on the thesis case: 53 ms against 3.3 ms per Newton iteration;
 # ASan's checks of the 72-byte dual numbers of the dynamics' derivatives and Eigen's small
 # products dominate).
@@ -22,31 +22,18 @@ cmake --build build-asan -j"$(nproc)"
 # executable: lend it the Release build's package (built by scripts/build.sh, step 1 of
 # scripts/test.sh), so that the sanitized CLI's part of `plot` is tested too. Without it the
 # table's plot rows are left out.
-# Left out of the sanitized run: the tests that take 2 s or more in the Release build (measured,
-# docs/reliability.md). At 15x they would take about 30 more minutes on CI's two cores; several
-# solve the thesis case at N = 50 to convergence, which at 15x passes the solver's 60 s time
-# limit. Every other test of the planner, datasets, tracking, NeFIK and the CLI runs sanitized.
-# `scripts/sanitize.sh --all` runs these too (hours; the N = 50 solves then end at time_limit).
-heavy='^(CliPlan\.DefaultThesisCaseIsAValidOptimalTrajectory|CliPlan\.PoseGoalTaskReachesThePose'
-heavy+='|CliPareto\.FrontIsMonotoneAndConverged|DatasetCli\.ResumesAfterKill9WithoutLosingRecords'
-heavy+='|OnlineAccuracyHeldOut\..*|Planner\.TimeEnergyCaseRespectsEveryLimitAndTheWeightsMatchTheSingleObjectiveOptima'
-heavy+='|Planner\.ObjectiveIsNoWorseThanIpoptOnTheThesisCases|Planner\.RandomStartGoalPairs'
-heavy+='|Planner\.OtherDiscretisationsConvergeWithinTheirLimits|NefikCli\.BadInputsFailWithAMessage'
-heavy+='|Nefik\.(HeldOutTenThousandPositionsMeetTheTarget|NewtonStepsOnlyImproveTheGuessAndFkClosesTheLoop'
-heavy+='|QueriesAllocateNothing|SaveLoadRoundTripGivesBitIdenticalAnswers|RefusesAModelTrainedForAnotherRobot'
-heavy+='|MalformedModelFilesAreInputErrors)'
-heavy+='|TrackingCli\.BadInputsExitTwoAndNameTheFile)$'
-exclude="$heavy"
+exclude=""
 if [ -d build/python/mpmplan ]; then
   ln -sfn ../build/python build-asan/python
 else
   echo "sanitize.sh: build/python not built (scripts/build.sh): the mpm plot rows are left out" >&2
-  exclude="$exclude|/plot_"
+  exclude="/plot_"
 fi
 cd build-asan
-if [ "${1:-}" = "--all" ]; then
-  shift
-  ctest --output-on-failure -j"$(nproc)" --timeout 7200 "$@"
+# The whole suite. The tests scale the time limits they give solves by the build's slowdown
+# (tests/test_budget.hpp); ctest's per-test timeout here is 30 minutes (tests/CMakeLists.txt).
+if [ -n "$exclude" ]; then
+  ctest --output-on-failure -j"$(nproc)" -E "$exclude" "$@"
 else
-  ctest --output-on-failure -j"$(nproc)" --timeout 1500 -E "$exclude" "$@"
+  ctest --output-on-failure -j"$(nproc)" "$@"
 fi

@@ -1,6 +1,17 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The sanitized build runs about 16x slower (docs/reliability.md): the tests scale the time limits
+# they give solves by MPM_TEST_SLOWDOWN (tests/test_budget.hpp), and ctest's per-test timeout,
+# which catches a hang, is longer there.
+if(MPM_SANITIZE)
+  set(MPM_TEST_SLOWDOWN 20)
+  set(MPM_TEST_TIMEOUT 1800)
+else()
+  set(MPM_TEST_SLOWDOWN 1)
+  set(MPM_TEST_TIMEOUT 600)
+endif()
+
 # One executable per test_*.cpp file; each registers its tests with ctest.
 file(GLOB MPM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${MPM_TEST_SOURCES})
@@ -10,9 +21,10 @@ foreach(src ${MPM_TEST_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     MPM_CLI_PATH="$<TARGET_FILE:mpm_cli>"
-    MPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    MPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    MPM_TEST_SLOWDOWN=${MPM_TEST_SLOWDOWN})
   add_dependencies(${name} mpm_cli)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${MPM_TEST_TIMEOUT})
 endforeach()
 
 # The installed package works for a downstream project: install into a scratch prefix, then

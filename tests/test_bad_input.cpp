@@ -322,6 +322,11 @@ std::vector<Case> number_cases() {
       run("plan_rate_negative", cat(plan10, {"--rate", "-1", "--out", "{D}/out"}), {"--rate", "sampling rate"}),
       run("plan_rate_nan", cat(plan10, {"--rate", "nan", "--out", "{D}/out"}), {"--rate", "nan"}),
       run("plan_solver_unknown", cat(plan10, {"--solver", "simplex"}), {"--solver", "unknown solver"}),
+      run("plan_time_limit_zero", cat(plan10, {"--time-limit", "0"}), {"--time-limit", "positive"}),
+      run("plan_time_limit_nan", cat(plan10, {"--time-limit", "nan"}), {"--time-limit", "nan"}),
+      run("plan_time_limit_text", cat(plan10, {"--time-limit", "1min"}), {"--time-limit", "1min"}),
+      run("pareto_time_limit_negative", {"pareto", "--points", "2", "--N", "10", "--time-limit", "-5", "--json"},
+          {"--time-limit", "-5"}),
       run("pareto_points_one", {"pareto", "--points", "1", "--N", "10", "--json"}, {"--points", "[2, 1000]"}),
       run("pareto_points_nan", {"pareto", "--points", "nan", "--N", "10", "--json"}, {"--points", "nan"}),
       // bad_alloc (exit 3) before: the front reserved a billion points.

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "cli_runner.hpp"
+#include "test_budget.hpp"
 #include "mpm/io/plan_json.hpp"
 #include "mpm/io/task_yaml.hpp"
 
@@ -319,7 +320,7 @@ const json& model_json() {
 
 TEST(CliPlan, DefaultThesisCaseIsAValidOptimalTrajectory) {
   const fs::path dir = fresh_dir("plan-out") / "nested";  // created by mpm (parents too)
-  const std::vector<std::string> args{"plan", "--json", "--out", dir.string()};
+  const std::vector<std::string> args = mpm_test::scaled_time_limit({"plan", "--json", "--out", dir.string()});
   const CliRun r = run_mpm(args);
   ASSERT_EQ(r.exit_code, 0) << describe(args, r);
   json j;
@@ -444,6 +445,30 @@ TEST(CliPlanTask, UnconvergedSolveExitsOneAndStillReports) {
   EXPECT_TRUE(fs::exists(dir / "knots.csv") && fs::exists(dir / "samples.csv"));
 }
 
+TEST(CliPlanTask, TimeLimitOptionOverridesTheTasks) {
+  {  // a generous task limit cut to a microsecond: the solve stops at time_limit, exit 1
+    const fs::path task = write_task("long-limit", "solver:\n  time_limit: 600\n");
+    const std::vector<std::string> a{"plan", task.string(), "--time-limit", "1e-6", "--json"};
+    const CliRun r = run_mpm(a);
+    EXPECT_EQ(r.exit_code, 1) << describe(a, r);
+    json j;
+    ASSERT_NO_THROW(j = json::parse(r.out)) << describe(a, r);
+    EXPECT_EQ(j["status"], "time_limit");
+  }
+  {  // a task limit too short to converge, lifted from the command line
+    const fs::path task = write_task("short-limit", "solver:\n  time_limit: 1e-6\n");
+    const std::vector<std::string> cut{"plan", task.string(), "--json"};
+    const CliRun r0 = run_mpm(cut);
+    EXPECT_EQ(r0.exit_code, 1) << describe(cut, r0);
+    const std::vector<std::string> a{"plan", task.string(), "--time-limit", "600", "--json"};
+    const CliRun r = run_mpm(a);
+    EXPECT_EQ(r.exit_code, 0) << describe(a, r);
+    json j;
+    ASSERT_NO_THROW(j = json::parse(r.out)) << describe(a, r);
+    EXPECT_EQ(j["status"], "converged");
+  }
+}
+
 TEST(CliPlanTask, RobotOptionOverridesTheTasksRobotAndNOverridesN) {
   const fs::path missing_robot = scratch_dir() / "no-such-robot.yaml";
   const fs::path task = write_task("robot-named", "robot: " + missing_robot.string() + "\n");
@@ -561,7 +586,8 @@ TEST(PlanJson, ReaderNamesTheBadField) {
 TEST(CliPareto, FrontIsMonotoneAndConverged) {
   const fs::path dir = fresh_dir("pareto-out");
   // N = 20 keeps the six solves (two anchors, four points) short.
-  const std::vector<std::string> a{"pareto", "--points", "4", "--N", "20", "--json", "--out", dir.string()};
+  const std::vector<std::string> a =
+      mpm_test::scaled_time_limit({"pareto", "--points", "4", "--N", "20", "--json", "--out", dir.string()});
   const CliRun r = run_mpm(a);
   ASSERT_EQ(r.exit_code, 0) << describe(a, r);
   json j;
@@ -611,8 +637,8 @@ TEST(CliPareto, FrontIsMonotoneAndConverged) {
 
 TEST(CliPlan, PoseGoalTaskReachesThePose) {
   const fs::path task = fs::path(MPM_SOURCE_DIR) / "examples/tasks/cartesian_via_point.yaml";
-  if (!fs::exists(task)) GTEST_SKIP() << task << " not present";
-  const std::vector<std::string> a{"plan", task.string(), "--json"};
+  ASSERT_TRUE(fs::exists(task)) << task << " is shipped";
+  const std::vector<std::string> a = mpm_test::scaled_time_limit({"plan", task.string(), "--json"});
   const CliRun r = run_mpm(a);
   ASSERT_EQ(r.exit_code, 0) << describe(a, r);
   const json j = json::parse(r.out);

@@ -23,7 +23,8 @@ using mpm_test::expect_failure;
 using mpm_test::fresh_path;
 using mpm_test::run_json;
 
-// One model trained once for the suite (a few seconds): the default options but a seed of its own.
+// A model trained once for the training test (a few seconds): the default options but a seed of
+// its own.
 const NefikModel& trained() {
   static const NefikModel m = [] {
     NefikTrainOptions o = default_nefik_train_options();
@@ -31,6 +32,14 @@ const NefikModel& trained() {
     o.anfis.seed = 7;
     return train_nefik(default_model(), o);
   }();
+  return m;
+}
+
+// The shipped model (trained by the same code): for the tests whose subject is a model's
+// queries, files or checks rather than training, so that only the training tests pay for one.
+const NefikModel& shipped() {
+  static const NefikModel m =
+      load_nefik(std::string(MPM_SOURCE_DIR) + "/examples/models/nefik_default.json", default_model());
   return m;
 }
 
@@ -95,7 +104,7 @@ TEST(Nefik, HeldOutTenThousandPositionsMeetTheTarget) {
 
 TEST(Nefik, NewtonStepsOnlyImproveTheGuessAndFkClosesTheLoop) {
   const Model& model = default_model();
-  const NefikModel& m = trained();
+  const NefikModel& m = shipped();
   NefikWorkspace ws(m);
   Eigen::MatrixXd P, T;
   sample_nefik_positions(model, 2000, 99, P, T);
@@ -115,7 +124,7 @@ TEST(Nefik, NewtonStepsOnlyImproveTheGuessAndFkClosesTheLoop) {
 
 TEST(Nefik, QueriesAllocateNothing) {
   const Model& model = default_model();
-  const NefikModel& m = trained();
+  const NefikModel& m = shipped();
   NefikWorkspace ws(m);
   Eigen::MatrixXd P, T;
   sample_nefik_positions(model, 100, 17, P, T);
@@ -151,7 +160,7 @@ TEST(Nefik, TrainingIsDeterministicForASeed) {
 
 TEST(Nefik, SaveLoadRoundTripGivesBitIdenticalAnswers) {
   const Model& model = default_model();
-  const NefikModel& m = trained();
+  const NefikModel& m = shipped();
   const std::string path = fresh_path("nefik-roundtrip.json").string();
   save_nefik(m, path);
   const NefikModel back = load_nefik(path, model);
@@ -171,16 +180,16 @@ TEST(Nefik, SaveLoadRoundTripGivesBitIdenticalAnswers) {
 
 TEST(Nefik, RefusesAModelTrainedForAnotherRobot) {
   const std::string path = fresh_path("nefik-other.json").string();
-  save_nefik(trained(), path);
+  save_nefik(shipped(), path);
   Model other = default_model();
   other.geometry.a += 1e-3;  // a slightly longer upper link: another robot
   EXPECT_THROW(load_nefik(path, other), InputError);
-  EXPECT_THROW(check_nefik_robot(other, trained(), "model"), InputError);
-  EXPECT_NO_THROW(check_nefik_robot(default_model(), trained(), "model"));
+  EXPECT_THROW(check_nefik_robot(other, shipped(), "model"), InputError);
+  EXPECT_NO_THROW(check_nefik_robot(default_model(), shipped(), "model"));
 }
 
 TEST(Nefik, MalformedModelFilesAreInputErrors) {
-  const nlohmann::json good = nefik_to_json(trained());
+  const nlohmann::json good = nefik_to_json(shipped());
   auto expect_bad = [](const nlohmann::json& j, const std::string& what) {
     const std::string path = fresh_path("nefik-bad.json").string();
     write_text(path, j.dump());
@@ -222,8 +231,7 @@ TEST(Nefik, TrainOptionsAreChecked) {
 }
 
 TEST(Nefik, ShippedModelMeetsTheTarget) {
-  const std::string path = std::string(MPM_SOURCE_DIR) + "/examples/models/nefik_default.json";
-  const NefikModel m = load_nefik(path, default_model());
+  const NefikModel& m = shipped();
   const NefikEvaluation ev = evaluate_nefik(default_model(), m, 10000, 31337);
   EXPECT_LE(ev.rmse_refined, 1e-4);
   EXPECT_LE(ev.rmse_anfis, 1e-4);
@@ -266,7 +274,7 @@ TEST(NefikCli, BadInputsFailWithAMessage) {
                  {"mpm: error:", "--samples"});
   expect_failure({"nefik", "train", "--out", (fresh_path("no-such-folder") / "m.json").string()}, {"--out"});
   const std::string good = fresh_path("nefik-cli-good.json").string();
-  save_nefik(trained(), good);
+  save_nefik(shipped(), good);
   expect_failure({"nefik", "ik", "--model", good, "--position", "0", "nan", "0.2"}, {"--position"});
   // A robot file for another robot: the model is refused.
   const std::string robot = fresh_path("other-robot.yaml").string();

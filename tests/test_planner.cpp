@@ -15,6 +15,7 @@
 #include "mpm/optim/augmented_lagrangian.hpp"
 #include "mpm/planning/planner.hpp"
 #include "mpm/planning/transcription.hpp"
+#include "test_budget.hpp"
 
 namespace {
 
@@ -25,8 +26,15 @@ using Eigen::VectorXd;
 
 const Model& robot() { return default_model(); }
 
+// A thesis case with its solve's time limit scaled for this build (tests/test_budget.hpp).
+Task thesis(ThesisCase c, int N) {
+  Task t = thesis_case(c, N);
+  t.solver.time_limit = mpm_test::time_limit(t.solver.time_limit);
+  return t;
+}
+
 Task fd_task(Discretisation d, bool world) {
-  Task t = thesis_case(ThesisCase::time_energy, 8);
+  Task t = thesis(ThesisCase::time_energy, 8);
   t.discretisation = d;
   t.weights.delta = 0.1;
   t.weights.Q.setConstant(0.3);
@@ -276,7 +284,7 @@ double s_curve_time(double dq, double v, double a, double j) {
 
 TEST(Planner, MinimumTimeEqualsTheAnalyticJerkLimitedTimeAndLimitsBindEverywhere) {
   const Model& m = robot();
-  const Task t = thesis_case(ThesisCase::min_time, 50);
+  const Task t = thesis(ThesisCase::min_time, 50);
   const PlanResult r = plan(m, t);
   ASSERT_EQ(r.status, "converged") << r.message;
   // The slowest joint is thL (dq = 1); its S-curve time is the lower bound of any plan, and the
@@ -308,7 +316,7 @@ TEST(Planner, MinimumTimeEqualsTheAnalyticJerkLimitedTimeAndLimitsBindEverywhere
 // of the Lagrangian wrt the controls vanishes off the bounds and points outwards at them;
 // multipliers of inequalities are >= 0 and complementary.
 TEST(Planner, KktConditionsHoldAtTheReturnedSolution) {
-  Task t = thesis_case(ThesisCase::time_energy, 20);
+  Task t = thesis(ThesisCase::time_energy, 20);
   const Transcription tr = transcribe(robot(), t);
   optim::AlSettings s;
   s.max_iterations = 20000;
@@ -346,17 +354,17 @@ TEST(Planner, KktConditionsHoldAtTheReturnedSolution) {
 
 TEST(Planner, TimeEnergyCaseRespectsEveryLimitAndTheWeightsMatchTheSingleObjectiveOptima) {
   const Model& m = robot();
-  const PlanResult r3 = plan(m, thesis_case(ThesisCase::time_energy, 50));
+  const PlanResult r3 = plan(m, thesis(ThesisCase::time_energy, 50));
   ASSERT_EQ(r3.status, "converged") << r3.message;
   EXPECT_LE(knot_violation(m, r3, Discretisation::piecewise_linear), 1e-5);
   EXPECT_LE(r3.max_violation, 1e-3) << r3.worst_violation;  // dense, between knots
-  const PlanResult r1 = plan(m, thesis_case(ThesisCase::min_time, 50));
-  const PlanResult r2 = plan(m, thesis_case(ThesisCase::min_energy, 50));
+  const PlanResult r1 = plan(m, thesis(ThesisCase::min_time, 50));
+  const PlanResult r2 = plan(m, thesis(ThesisCase::min_energy, 50));
   ASSERT_EQ(r1.status, "converged");
   ASSERT_EQ(r2.status, "converged") << r2.message;
   // Case 3 is scaled by 1/T* and 1/E* (docs/planning.md): the constants in the code must be the
   // optima the planner finds today (within 1 %), or the scaling would silently drift.
-  const Task c3 = thesis_case(ThesisCase::time_energy, 50);
+  const Task c3 = thesis(ThesisCase::time_energy, 50);
   EXPECT_NEAR(1 / c3.weights.w_t, r1.duration, 0.01 * r1.duration);
   EXPECT_NEAR(1 / c3.weights.U[0], r2.objective.energy, 0.01 * r2.objective.energy);
   // The compromise lies between the two optima.
@@ -368,7 +376,7 @@ TEST(Planner, TimeEnergyCaseRespectsEveryLimitAndTheWeightsMatchTheSingleObjecti
 TEST(Planner, OtherDiscretisationsConvergeWithinTheirLimits) {
   const Model& m = robot();
   for (auto d : {Discretisation::piecewise_constant, Discretisation::adams_bashforth}) {
-    Task t = thesis_case(ThesisCase::time_energy, 30);
+    Task t = thesis(ThesisCase::time_energy, 30);
     t.discretisation = d;
     const PlanResult r = plan(m, t);
     EXPECT_EQ(r.status, "converged") << to_string(d) << ": " << r.message;
@@ -380,20 +388,20 @@ TEST(Planner, OtherDiscretisationsConvergeWithinTheirLimits) {
 TEST(Planner, InfeasibleTasksAreNeverConvergedAndNameTheConstraint) {
   const Model& m = robot();
   {  // the th2 torque limit below its gravity torque at the start (2.46 N m)
-    Task t = thesis_case(ThesisCase::time_energy, 20);
+    Task t = thesis(ThesisCase::time_energy, 20);
     Vector5 tau_max = m.limits.tau_max;
     tau_max[3] = 1.0;
     t.limits.tau_max = tau_max;
-    t.solver.time_limit = 300;  // generous: CI runs tests in parallel on two cores
+    t.solver.time_limit = mpm_test::time_limit(300);  // generous: CI runs tests in parallel on two cores
     const PlanResult r = plan(m, t);
     EXPECT_EQ(r.status, "infeasible") << r.message;
     EXPECT_NE(r.message.find("tau"), std::string::npos) << r.message;
     EXPECT_GT(r.max_violation, 0.1);
   }
   {  // N h_max = 0.4 s, shorter than the 1 s the limits allow
-    Task t = thesis_case(ThesisCase::time_energy, 20);
+    Task t = thesis(ThesisCase::time_energy, 20);
     t.limits.h_max = 0.02;
-    t.solver.time_limit = 300;
+    t.solver.time_limit = mpm_test::time_limit(300);
     const PlanResult r = plan(m, t);
     EXPECT_EQ(r.status, "infeasible") << r.message;
     EXPECT_FALSE(r.message.empty());
@@ -402,7 +410,7 @@ TEST(Planner, InfeasibleTasksAreNeverConvergedAndNameTheConstraint) {
 }
 
 TEST(Planner, SameTaskGivesBitIdenticalResults) {
-  const Task t = thesis_case(ThesisCase::time_energy, 20);
+  const Task t = thesis(ThesisCase::time_energy, 20);
   const PlanResult a = plan(robot(), t), b = plan(robot(), t);
   ASSERT_EQ(a.knots.size(), b.knots.size());
   for (size_t k = 0; k < a.knots.size(); ++k) {
@@ -424,7 +432,7 @@ TEST(Planner, SameTaskGivesBitIdenticalResults) {
 TEST(Planner, ObjectiveIsNoWorseThanIpoptOnTheThesisCases) {
   const Model& m = robot();
   for (ThesisCase c : {ThesisCase::min_time, ThesisCase::min_energy, ThesisCase::time_energy}) {
-    Task t = thesis_case(c, 15);
+    Task t = thesis(c, 15);
     const PlanResult ours = plan(m, t);
     t.solver.solver = "ipopt-sparse";
     const PlanResult peer = plan(m, t);
@@ -459,7 +467,7 @@ TEST(Planner, RandomStartGoalPairs) {
   std::mt19937 rng(2026);
   int converged = 0, total = 0, infeasible_pairs = 0;
   while (total < 100) {
-    Task t = thesis_case(ThesisCase::time_energy, 15);
+    Task t = thesis(ThesisCase::time_energy, 15);
     Vector5 a, b;
     for (int i = 0; i < 5; ++i) {
       const double lo = i < 2 ? -2.0 : m.limits.q_min[i] + 0.05, hi = i < 2 ? 2.0 : m.limits.q_max[i] - 0.05;
@@ -468,7 +476,7 @@ TEST(Planner, RandomStartGoalPairs) {
     }
     t.start_q = a;
     t.goal.q = b;
-    t.solver.time_limit = 30;
+    t.solver.time_limit = mpm_test::time_limit(30);
     PlanResult r;
     try {
       r = plan(m, t);

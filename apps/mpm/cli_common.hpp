@@ -44,6 +44,21 @@ inline mpm::Model resolve_model(const Common& c) {
 }
 
 // Finite-value check for numeric options (CLI11 accepts "nan" and "inf" as doubles).
+/// A positive, finite number of seconds (--time-limit of plan, pareto and dataset).
+inline double parse_seconds(const std::string& text, const std::string& option) {
+  double v = 0;
+  try {
+    size_t used = 0;
+    v = std::stod(text, &used);
+    if (used != text.size()) v = 0;
+  } catch (const std::exception&) {
+    v = 0;
+  }
+  if (!std::isfinite(v) || !(v > 0))
+    throw mpm::InputError(option, "must be a positive number of seconds, got '" + text + "'");
+  return v;
+}
+
 inline void require_finite(const std::vector<double>& v, const std::string& name) {
   for (size_t i = 0; i < v.size(); ++i)
     if (!std::isfinite(v[i])) throw InputError(name + "[" + std::to_string(i) + "]", "value must be finite");

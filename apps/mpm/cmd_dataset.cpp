@@ -159,16 +159,7 @@ int run_dataset(const DatasetArgs& a) {
   o.seed = parse_seed(a.seed);
   o.N = static_cast<int>(parse_integer(a.N, "--N", 2, planning::kMaxIntervals));
   o.threads = static_cast<int>(parse_integer(a.threads, "--threads", 0, 4096));
-  double time_limit = 0;
-  try {
-    size_t used = 0;
-    time_limit = std::stod(a.time_limit, &used);
-    if (used != a.time_limit.size()) time_limit = 0;
-  } catch (const std::exception&) {
-    time_limit = 0;
-  }
-  if (!std::isfinite(time_limit) || !(time_limit > 0))
-    throw InputError("--time-limit", "must be a positive number of seconds, got '" + a.time_limit + "'");
+  const double time_limit = parse_seconds(a.time_limit, "--time-limit");
   std::tie(o.shard_index, o.shard_count) = parse_shard(a.shard);
   try {
     o.weights = mpm::planning::dataset_weights(a.weights);

@@ -36,10 +36,11 @@ using namespace mpm::cli;
 
 // Options shared by `plan` and `pareto`.
 struct PlanArgs {
-  std::string task;    // empty: the thesis's case 3
-  std::string solver;  // empty: the task's
-  std::string N;       // empty: the task's (a string, so that "nan" or "2.5" get our message)
-  std::string out;     // empty: no files
+  std::string task;        // empty: the thesis's case 3
+  std::string solver;      // empty: the task's
+  std::string N;           // empty: the task's (a string, so that "nan" or "2.5" get our message)
+  std::string out;         // empty: no files
+  std::string time_limit;  // empty: the task's solver.time_limit
 };
 
 std::string solver_list() {
@@ -72,10 +73,12 @@ struct Resolved {
 
 Resolved resolve_task(const PlanArgs& a, const Common& c) {
   Resolved r;
+  // A bad --time-limit or --N is reported before the task file is read.
+  const double time_limit = a.time_limit.empty() ? 0 : parse_seconds(a.time_limit, "--time-limit");
   if (a.task.empty()) {
     r.task = mpm::planning::thesis_case(mpm::planning::ThesisCase::time_energy, a.N.empty() ? 50 : parse_knots(a.N));
   } else {
-    const int n = a.N.empty() ? 0 : parse_knots(a.N);  // bad --N reported before the file is read
+    const int n = a.N.empty() ? 0 : parse_knots(a.N);
     r.task = mpm::load_task(a.task);
     if (n) r.task.N = n;
   }
@@ -84,6 +87,7 @@ Resolved resolve_task(const PlanArgs& a, const Common& c) {
       throw InputError("--solver", "unknown solver '" + a.solver + "' (one of: " + solver_list() + ")");
     r.task.solver.solver = a.solver;
   }
+  if (time_limit > 0) r.task.solver.time_limit = time_limit;
   const std::string robot = !c.robot.empty() ? c.robot : r.task.robot;
   const mpm::Model base = robot.empty() ? mpm::default_model() : mpm::load_model(robot);
   r.model = mpm::planning::apply_limit_overrides(base, r.task);
@@ -95,6 +99,8 @@ void add_plan_args(CLI::App* sub, PlanArgs& a, const std::string& out_files) {
   sub->add_option("TASK", a.task, "task YAML file (default: the thesis's case 3, time and energy)")->check(non_empty);
   sub->add_option("--solver", a.solver, "solver: " + solver_list() + " (default: the task's)");
   sub->add_option("--N", a.N, "number of intervals (default: the task's; >= 2)");
+  sub->add_option("--time-limit", a.time_limit, "wall-clock limit of each solve in seconds (default: the task's)")
+      ->type_name("SECONDS");
   sub->add_option("--out", a.out,
                   "folder (created if needed) for " + out_files + "; written only after a solve, all or none")
       ->check(non_empty);
