@@ -129,12 +129,12 @@ def as_task(task):
     raise TypeError(f"task must be a Task, a path, a dict or None, not {type(task).__name__}")
 
 
-def plan(task=None, *, robot=None, solver=None, N=None, verbose=False):
-    """Plans a task: `mpm plan [TASK] [--robot R] [--solver S] [--N N] --json` in Python.
+def plan(task=None, *, robot=None, solver=None, N=None, time_limit=None, verbose=False):
+    """Plans a task: `mpm plan [TASK] [--robot R] [--solver S] [--N N] [--time-limit S] --json`.
 
     task: a task-file path, a dict of task-file keys, a Task, or None (the thesis's case 3).
     robot: a Model or a robot-file path; it overrides the task's `robot:` (default: embedded).
-    solver, N: override the task's. verbose: the solver's log on stderr.
+    solver, N, time_limit (seconds): override the task's. verbose: the solver's log on stderr.
 
     Returns the result Record of SPEC §7: status, duration, objective.{total, time, energy,
     kinetic, singularity}, max_violation, iterations.{outer, inner}, solve_time_ms, knots
@@ -143,10 +143,10 @@ def plan(task=None, *, robot=None, solver=None, N=None, verbose=False):
     history. A solve that does not converge is a status, not an exception (the CLI's exit 1);
     bad input raises InputError.
     """
-    return _core._plan(as_task(task), robot, solver, N, verbose)
+    return _core._plan(as_task(task), robot, solver, N, time_limit, verbose)
 
 
-def pareto(task=None, points=None, *, robot=None, solver=None, N=None):
+def pareto(task=None, points=None, *, robot=None, solver=None, N=None, time_limit=None):
     """The time-energy Pareto front: `mpm pareto [TASK] --points K --json` in Python.
 
     Arguments as plan(); points = K >= 2 (from alpha = 1, minimum time, to 0, minimum energy).
@@ -156,7 +156,7 @@ def pareto(task=None, points=None, *, robot=None, solver=None, N=None):
     """
     if points is None:
         raise InputError("points: the number of points K >= 2 is required")
-    rec, plans = _core._pareto(as_task(task), points, robot, solver, N)
+    rec, plans = _core._pareto(as_task(task), points, robot, solver, N, time_limit)
     return _ParetoRecord(rec, plans)
 
 

@@ -811,10 +811,19 @@ struct Resolved {
   mpm::Model model;
 };
 
+// The CLI's --time-limit, as a keyword: a positive, finite number of seconds.
+double seconds_arg(const py::object& obj) {
+  const double v = number_arg(obj, "time_limit");
+  if (!std::isfinite(v) || !(v > 0))
+    throw InputError("time_limit", "must be a positive number of seconds, got " + mpm_python::shown(obj));
+  return v;
+}
+
 Resolved resolve(const py::object& task_obj, const py::object& robot, const py::object& solver, const py::object& N,
-                 bool verbose) {
+                 const py::object& time_limit, bool verbose) {
   Resolved r;
   const int n = N.is_none() ? 0 : knots_arg(N);
+  const double seconds = time_limit.is_none() ? 0 : seconds_arg(time_limit);
   if (task_obj.is_none())
     r.task = mpm::planning::thesis_case(mpm::planning::ThesisCase::time_energy, n ? n : 50);
   else
@@ -826,6 +835,7 @@ Resolved resolve(const py::object& task_obj, const py::object& robot, const py::
       throw InputError("solver", "unknown solver '" + s + "' (one of: " + solver_list() + ")");
     r.task.solver.solver = s;
   }
+  if (seconds > 0) r.task.solver.time_limit = seconds;
   if (verbose) r.task.solver.verbose = true;
   mpm::Model base;
   if (py::isinstance<mpm::Model>(robot)) {
@@ -866,7 +876,8 @@ const char* const kTaskArgDoc =
     "`task`: a Task (load_task, task_from_yaml, task_from_dict, thesis_case), or None for the\n"
     "thesis's case 3 (time and energy), as `mpm plan` without TASK. The package's plan()/pareto()\n"
     "also take a file path or a dict. `robot`: a Model or a robot-file path, over the task's\n"
-    "`robot:` over the embedded default. `solver`, `N`: override the task's (as --solver, --N).";
+    "`robot:` over the embedded default. `solver`, `N`, `time_limit`: override the task's (as\n"
+    "--solver, --N, --time-limit).";
 
 void bind_planning(py::module_& m) {
   py::class_<mpm::planning::Task>(m, "Task",
@@ -926,8 +937,9 @@ void bind_planning(py::module_& m) {
 
   m.def(
       "_plan",
-      [](const py::object& task, const py::object& robot, const py::object& solver, const py::object& N, bool verbose) {
-        const Resolved rs = resolve(task, robot, solver, N, verbose);
+      [](const py::object& task, const py::object& robot, const py::object& solver, const py::object& N,
+         const py::object& time_limit, bool verbose) {
+        const Resolved rs = resolve(task, robot, solver, N, time_limit, verbose);
         mpm::planning::PlanResult r;
         {
           py::gil_scoped_release release;
@@ -935,13 +947,14 @@ void bind_planning(py::module_& m) {
         }
         return record_from_json(mpm::plan_result_to_json(r));
       },
-      py::arg("task"), py::arg("robot"), py::arg("solver"), py::arg("N"), py::arg("verbose"), kTaskArgDoc);
+      py::arg("task"), py::arg("robot"), py::arg("solver"), py::arg("N"), py::arg("time_limit"), py::arg("verbose"),
+      kTaskArgDoc);
   m.def(
       "_pareto",
       [](const py::object& task, const py::object& points_obj, const py::object& robot, const py::object& solver,
-         const py::object& N) {
+         const py::object& N, const py::object& time_limit) {
         const int points = static_cast<int>(int_arg(points_obj, "points", 2, 1000, "an integer number of points"));
-        const Resolved rs = resolve(task, robot, solver, N, false);
+        const Resolved rs = resolve(task, robot, solver, N, time_limit, false);
         std::vector<mpm::planning::ParetoPoint> front;
         {
           py::gil_scoped_release release;
@@ -952,7 +965,8 @@ void bind_planning(py::module_& m) {
         for (const auto& p : front) plans.append(record_from_json(mpm::plan_result_to_json(p.result)));
         return py::make_tuple(rec, plans);
       },
-      py::arg("task"), py::arg("points"), py::arg("robot"), py::arg("solver"), py::arg("N"), kTaskArgDoc);
+      py::arg("task"), py::arg("points"), py::arg("robot"), py::arg("solver"), py::arg("N"), py::arg("time_limit"),
+      kTaskArgDoc);
   m.def(
       "_load_result",
       [](const py::object& path_obj) {

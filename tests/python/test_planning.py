@@ -105,6 +105,15 @@ def test_overrides_of_N_and_solver(task_file):
     assert "newton" in mpmplan.solver_names
 
 
+def test_time_limit_overrides_the_tasks(py_plan):
+    cut = mpmplan.plan(TASK, time_limit=1e-6)
+    assert cut.status == "time_limit"
+    lifted = mpmplan.plan(dict(TASK, solver={"time_limit": 1e-6}), time_limit=600)
+    assert without_timing(lifted.to_dict()) == without_timing(py_plan.to_dict())
+    front = mpmplan.pareto(TASK, 2, time_limit=1e-6)
+    assert [p.status for p in front.points] == ["time_limit", "time_limit"]
+
+
 def test_load_result_reads_the_clis_file(cli_plan, py_plan):
     j, out = cli_plan
     r = mpmplan.load_result(out / "trajectory.json")
