@@ -752,9 +752,31 @@ std::vector<Case> learning_cases() {
   return v;
 }
 
+// Every reader given a device: /dev/zero never ends, so reading it hung (or ran out of memory)
+// before; only regular files and pipes are read now (mpm::read_input_file, the package's
+// read_input_text for plot).
+std::vector<Case> device_cases() {
+  const std::vector<std::string> expect = {"/dev/zero", "a character device, not a regular file"};
+  auto dev = [&](std::string name, std::vector<std::string> argv) {
+    return Case{std::move(name), {}, std::move(argv), 2, expect};
+  };
+  return {
+      dev("robot_file_dev_zero", {"model", "--robot", "/dev/zero", "--json"}),
+      dev("task_file_dev_zero", {"plan", "/dev/zero", "--json"}),
+      dev("pareto_task_dev_zero", {"pareto", "/dev/zero", "--points", "2", "--json"}),
+      dev("view_result_dev_zero", {"view", "/dev/zero", "--out", "{D}/page.html"}),
+      dev("plot_result_dev_zero", {"plot", "/dev/zero", "--out", "{D}/figures"}),
+      dev("simulate_trajectory_dev_zero", {"simulate", "--trajectory", "/dev/zero", "--json"}),
+      dev("online_model_dev_zero", cat(cat({"online", "--model", "/dev/zero"}, cat(kFrom, kTo)), {"--json"})),
+      dev("train_data_dev_zero", {"train", "--data", "/dev/zero", "--out", "{D}/model.json"}),
+      dev("nefik_model_dev_zero", {"nefik", "eval", "--model", "/dev/zero", "--json"}),
+  };
+}
+
 std::vector<Case> all_cases() {
   std::vector<Case> v;
-  for (auto part : {robot_cases(), task_cases(), number_cases(), result_file_cases(), output_cases(), learning_cases()})
+  for (auto part : {robot_cases(), task_cases(), number_cases(), result_file_cases(), output_cases(), learning_cases(),
+                    device_cases()})
     v.insert(v.end(), part.begin(), part.end());
   return v;
 }

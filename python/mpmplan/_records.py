@@ -11,6 +11,8 @@ Batch results (array arguments of n rows) are Records of arrays with a leading a
 import copy
 import json
 import math
+import os
+import stat
 from collections.abc import Sequence
 
 import numpy as np
@@ -198,13 +200,40 @@ class RecordList(Sequence):
         return f"RecordList({len(self)} records)"
 
 
+# As the C++ readers (mpm::read_input_file): only regular files and pipes, at most 256 MiB.
+MAX_INPUT_BYTES = 256 << 20
+
+
+class UnreadableInput(Exception):
+    """An input that is not read at all: a device or socket (/dev/zero would never end), or too large."""
+
+
+def read_input_text(path):
+    """The UTF-8 text of an input file. UnreadableInput for a device, a socket or a file beyond
+    MAX_INPUT_BYTES; OSError and UnicodeDecodeError as open() and read() raise them."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        mode = None  # open() below reports why
+    if mode is not None and not (stat.S_ISREG(mode) or stat.S_ISFIFO(mode) or stat.S_ISDIR(mode)):
+        kind = ("a character device" if stat.S_ISCHR(mode) else "a block device" if stat.S_ISBLK(mode)
+                else "a socket" if stat.S_ISSOCK(mode) else "not a file")
+        raise UnreadableInput(f"{kind}, not a regular file")
+    with open(path, encoding="utf-8") as f:
+        text = f.read(MAX_INPUT_BYTES + 1)
+    if len(text) > MAX_INPUT_BYTES:
+        raise UnreadableInput(f"larger than {MAX_INPUT_BYTES >> 20} MiB")
+    return text
+
+
 def read_text(path):
     """The text of a result file; InputError naming the file when it cannot be read."""
     from ._core import InputError
 
     try:
-        with open(path, encoding="utf-8") as f:
-            return f.read()
+        return read_input_text(path)
+    except UnreadableInput as e:
+        raise InputError(f"{path}: cannot open result file: {e}") from None
     except IsADirectoryError:
         raise InputError(f"{path}: cannot open result file: is a directory") from None
     except OSError as e:

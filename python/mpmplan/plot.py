@@ -37,6 +37,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ._core import InputError  # noqa: E402
+from ._records import UnreadableInput, read_input_text  # noqa: E402
 
 JOINTS = ("thL", "thR", "th1", "th2", "th3")
 JOINT_UNITS = "rad"  # wheel and actuated Delta angles alike
@@ -215,8 +216,9 @@ def read_plan_csv(path):
 
 def _read_text(path):
     try:
-        with open(path, encoding="utf-8") as f:
-            return f.read()
+        return read_input_text(path)
+    except UnreadableInput as e:
+        raise ResultError(path, f"cannot read: {e}") from None
     except FileNotFoundError:
         raise ResultError(path, "no such file") from None
     except IsADirectoryError:

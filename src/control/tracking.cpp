@@ -327,12 +327,7 @@ TrackingResult track_plan(const Model& plan_model, const Model& robot, const Pla
 }
 
 planning::PlanResult read_plan_result_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "cannot open the result file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw InputError(path, "cannot read the result file");
-  const std::string text = ss.str();
+  const std::string text = read_input_file(path, "the result file");
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(path, "empty result file");
   nlohmann::json j;
   try {

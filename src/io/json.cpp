@@ -1,6 +1,8 @@
 #include "mpm/io/json.hpp"
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -174,6 +176,33 @@ nlohmann::json simulation_to_json(const SimulationOptions& si, const SimulationR
                        {"condition_number", json_number(sm.condition_number)}});
   j["samples"] = std::move(samples);
   return j;
+}
+
+std::string read_input_file(const std::string& path, const std::string& what, std::size_t max_bytes) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec) throw InputError(path, "cannot open " + what + ": " + ec.message());
+  if (fs::is_directory(st)) throw InputError(path, "cannot open " + what + ": is a directory");
+  if (!fs::is_regular_file(st) && !fs::is_fifo(st)) {
+    const char* kind = fs::is_character_file(st) ? "a character device"
+                       : fs::is_block_file(st)   ? "a block device"
+                       : fs::is_socket(st)       ? "a socket"
+                                                 : "not a file";
+    throw InputError(path, "cannot open " + what + ": " + kind + ", not a regular file");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "cannot open " + what + ": " + std::strerror(errno));
+  // Read in chunks so that a pipe that never ends stops at the bound instead of exhausting memory.
+  std::string text;
+  char buffer[1 << 16];
+  while (in.read(buffer, sizeof buffer) || in.gcount() > 0) {
+    if (text.size() + static_cast<std::size_t>(in.gcount()) > max_bytes)
+      throw InputError(path, what + " is larger than " + std::to_string(max_bytes >> 20) + " MiB");
+    text.append(buffer, static_cast<std::size_t>(in.gcount()));
+  }
+  if (in.bad()) throw InputError(path, "cannot read " + what);
+  return text;
 }
 
 void write_file_atomic(const std::string& path, const std::string& text) {

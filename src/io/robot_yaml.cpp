@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "mpm/io/json.hpp"
 #include "yaml_reader.hpp"
 
 namespace mpm {
@@ -141,16 +142,7 @@ Model model_from_yaml(const std::string& text, const std::string& source) {
   return m;
 }
 
-Model load_model(const std::string& path) {
-  // An ifstream opens a directory without error on Linux; reading it then yields no text.
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path, "cannot open robot file: is a directory");
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "cannot open robot file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return model_from_yaml(ss.str(), path);
-}
+Model load_model(const std::string& path) { return model_from_yaml(read_input_file(path, "robot file"), path); }
 
 std::string model_to_yaml(const Model& m) {
   YAML::Emitter out;

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "mpm/io/json.hpp"
 #include "yaml_reader.hpp"
 
 namespace mpm {
@@ -205,14 +206,7 @@ planning::Task task_from_yaml(const std::string& text, const std::string& source
 
 planning::Task load_task(const std::string& path) {
   namespace fs = std::filesystem;
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) throw InputError(path, "cannot open task file: is a directory");
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "cannot open task file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw InputError(path, "cannot read task file");
-  planning::Task t = task_from_yaml(ss.str(), path);
+  planning::Task t = task_from_yaml(read_input_file(path, "task file"), path);
   if (t.name.empty()) t.name = path;
   if (!t.robot.empty() && fs::path(t.robot).is_relative())
     t.robot = (fs::path(path).parent_path() / t.robot).lexically_normal().string();

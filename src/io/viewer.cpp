@@ -301,16 +301,7 @@ std::string html_escape(const std::string& s) {
   return out;
 }
 
-std::string read_text(const std::string& path, const std::string& what) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path, "cannot read " + what + ": is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "cannot open " + what);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw InputError(path, "cannot read " + what);
-  return ss.str();
-}
+std::string read_text(const std::string& path, const std::string& what) { return read_input_file(path, what); }
 
 }  // namespace
 

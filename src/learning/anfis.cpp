@@ -768,11 +768,10 @@ void save_anfis(const Anfis& anfis, const std::string& path) {
 }
 
 Anfis load_anfis(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) throw InputError(path, "cannot open file");
+  const std::string text = read_input_file(path, "the ANFIS model file");
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(file);
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path, std::string("not valid JSON: ") + e.what());
   }

@@ -292,17 +292,10 @@ void save_nefik(const NefikModel& nefik, const std::string& path) {
 }
 
 NefikModel load_nefik(const std::string& path) {
-  // An ifstream opens a directory without error on Linux; reading it then yields no text.
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError(path, "cannot open the NeFIK model file: is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "cannot open the NeFIK model file");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  const std::string text = read_input_file(path, "the NeFIK model file");
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(ss.str());
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range.406 for 1e999
     throw InputError(path, std::string("not valid JSON: ") + e.what());
   }

@@ -138,18 +138,12 @@ void check_header(const json& h, const std::string& where) {
 
 // The text of a file as lines; `complete` tells whether the last one ended with '\n'.
 std::vector<std::string> file_lines(const std::string& path, bool& last_complete, bool must_exist) {
-  // An ifstream opens a directory without error on Linux; reading it then yields no text.
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) fail(path, "cannot open the dataset file: is a directory");
-  std::ifstream in(path, std::ios::binary);
   last_complete = true;
-  if (!in) {
-    if (must_exist) fail(path, std::string("cannot open the dataset file: ") + std::strerror(errno));
-    return {};
-  }
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  std::error_code ec;
+  if (!must_exist && !std::filesystem::exists(path, ec)) return {};
+  // A dataset may be far larger than a model file (10^7 records at most, kMaxDatasetRecords).
+  constexpr std::size_t kMaxDatasetFileBytes = std::size_t{16} << 30;
+  const std::string text = read_input_file(path, "the dataset file", kMaxDatasetFileBytes);
   std::vector<std::string> lines;
   size_t begin = 0;
   while (begin < text.size()) {

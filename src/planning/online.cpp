@@ -1104,16 +1104,10 @@ void save_online_model(const OnlineModel& om, const std::string& path) {
 }
 
 OnlineModel load_online_model(const std::string& path) {
-  // An ifstream opens a directory without error on Linux; reading it then yields no text.
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path, "cannot open the model file: is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "cannot open the model file");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  const std::string text = read_input_file(path, "the model file");
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(ss.str());
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path, std::string("not valid JSON (truncated or damaged?): ") + e.what());
   }

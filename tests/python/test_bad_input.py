@@ -515,6 +515,11 @@ def result_rows():
         Row("load_result-array", LR, ["result.json", "expected a JSON object"], files={"result.json": "[1, 2, 3]"}),
         Row("load_result-binary_blob", LR, ["result.json", "not UTF-8"], files={"result.json": BLOB}),
         Row("load_result-directory", LR, ["result.json", "is a directory"], files={"result.json": FOLDER}),
+        # /dev/zero never ends: reading it hung before (only regular files and pipes are read).
+        Row("load_result-dev_zero", lambda c: mpmplan.load_result("/dev/zero"), ["/dev/zero", "character device"]),
+        Row("plan-task_dev_zero", lambda c: mpmplan.plan("/dev/zero"), ["/dev/zero", "character device"]),
+        Row("plan-robot_dev_zero", lambda c: mpmplan.plan(TASK_DICT, robot="/dev/zero"), ["/dev/zero", "character device"]),
+        Row("load_model-dev_zero", lambda c: mpmplan.load_model("/dev/zero"), ["/dev/zero", "character device"]),
         Row("load_result-missing", lambda c: mpmplan.load_result(c.path("nofile.json")), ["nofile.json", "cannot open result file"]),
         Row("load_result-knot_q_string", LR, ["result.json", "knots[3].q", "expected an array of 5 numbers"],
             files={"result.json": knot(q_string)}),

@@ -1,6 +1,7 @@
 #pragma once
 /// \file
 /// JSON forms of the library's results (the CLI's --json output, SPEC §7 names).
+#include <cstddef>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -42,6 +43,17 @@ nlohmann::json dynamics_to_json(const Model& model, DynamicsData& dyn, const Vec
 
 /// The options echoed, the error summary and the recorded `samples`.
 nlohmann::json simulation_to_json(const SimulationOptions& options, const SimulationResult& result);
+
+/// Input files larger than this are refused (read_input_file): a task, robot, result or model
+/// file is kilobytes to megabytes; datasets pass their own, larger bound.
+inline constexpr std::size_t kMaxInputFileBytes = std::size_t{256} << 20;  // 256 MiB
+
+/// The whole content of the input file `path` (`what` names it in messages: "task file"). Throws
+/// InputError naming the path when it cannot be opened or read (with the system's reason), when
+/// it is a folder, or a device or socket rather than a regular file or a pipe (/dev/zero or
+/// /dev/urandom would never end), or when it holds more than `max_bytes`.
+std::string read_input_file(const std::string& path, const std::string& what,
+                            std::size_t max_bytes = kMaxInputFileBytes);
 
 /// Writes `text` to `path` atomically (a temporary file in the same folder, then rename), so a
 /// failed run never leaves a half-written file. Throws InputError on failure.
