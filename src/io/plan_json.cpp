@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <random>
 
 #include "mpm/io/json.hpp"
 #include "mpm/model/model.hpp"
@@ -333,23 +335,52 @@ std::string pareto_csv(const std::vector<planning::ParetoPoint>& points) {
 }
 
 void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& files) {
+  namespace fs = std::filesystem;
   // Targets that write_file_atomic refuses (a folder, a device) fail before any file is replaced.
   for (const auto& f : files) {
     std::error_code ec;
-    const std::filesystem::file_status st = std::filesystem::status(f.first, ec);
-    if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
-      throw InputError(f.first, std::filesystem::is_directory(st) ? "is a folder, expected a file name"
-                                                                  : "exists and is not a regular file");
+    const fs::file_status st = fs::status(f.first, ec);
+    if (fs::exists(st) && !fs::is_regular_file(st))
+      throw InputError(f.first,
+                       fs::is_directory(st) ? "is a folder, expected a file name" : "exists and is not a regular file");
   }
-  size_t done = 0;
-  try {
-    for (; done < files.size(); ++done) write_file_atomic(files[done].first, files[done].second);
-  } catch (...) {
-    for (size_t i = 0; i < done; ++i) {
+  // Two phases: every file is written to a temporary next to its target first (where a full disk
+  // or a size limit fails), and only then renamed into place, so that a failure while writing
+  // leaves every target as it was, an earlier run's files included.
+  std::vector<fs::path> temps;
+  auto remove_temps = [&] {
+    for (const fs::path& t : temps) {
       std::error_code ec;
-      std::filesystem::remove(files[i].first, ec);
+      fs::remove(t, ec);
     }
-    throw;
+  };
+  std::random_device rd;
+  for (const auto& [path, text] : files) {
+    const fs::path target(path);
+    temps.push_back(target.parent_path() / (target.filename().string() + ".tmp" + std::to_string(rd())));
+    std::ofstream out(temps.back(), std::ios::binary);
+    if (!out) {
+      remove_temps();
+      throw InputError(path, "cannot create file");
+    }
+    out << text;
+    out.flush();
+    if (!out) {
+      out.close();
+      remove_temps();
+      throw InputError(path, "write failed");
+    }
+  }
+  for (size_t i = 0; i < files.size(); ++i) {
+    std::error_code ec;
+    fs::rename(temps[i], files[i].first, ec);
+    if (ec) {
+      // A rename within one folder fails only if the folder changed under us: the files renamed
+      // so far stay (each complete), the rest are not written.
+      const std::string reason = ec.message();
+      for (size_t j = i; j < temps.size(); ++j) fs::remove(temps[j], ec);
+      throw InputError(files[i].first, "cannot rename temporary file: " + reason);
+    }
   }
 }
 

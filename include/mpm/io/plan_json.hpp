@@ -54,9 +54,10 @@ nlohmann::json pareto_to_json(const std::vector<planning::ParetoPoint>& points);
 /// weight_time,weight_energy,duration,energy,status,max_violation — one row per point.
 std::string pareto_csv(const std::vector<planning::ParetoPoint>& points);
 
-/// Writes several files so that a failure leaves none of them behind: each is written with
-/// write_file_atomic (never half-written); if one fails, the ones already written by this call
-/// are removed again before the InputError propagates. `files` = (path, contents).
+/// Writes several files so that a failure leaves every target as it was: all are written to
+/// temporaries next to their targets first and renamed into place only when every one is
+/// complete (never half-written; an earlier run's files survive a failed write). `files` =
+/// (path, contents).
 void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& files);
 
 }  // namespace mpm
