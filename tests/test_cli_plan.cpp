@@ -446,27 +446,24 @@ TEST(CliPlanTask, UnconvergedSolveExitsOneAndStillReports) {
 }
 
 TEST(CliPlanTask, TimeLimitOptionOverridesTheTasks) {
-  {  // a generous task limit cut to a microsecond: the solve stops at time_limit, exit 1
-    const fs::path task = write_task("long-limit", "solver:\n  time_limit: 600\n");
-    const std::vector<std::string> a{"plan", task.string(), "--time-limit", "1e-6", "--json"};
+  // Runs `mpm plan TASK EXTRA... --json`, expects `exit_code` and returns the result's status.
+  auto status_of = [](const fs::path& task, std::vector<std::string> extra, int exit_code) {
+    std::vector<std::string> a{"plan", task.string()};
+    a.insert(a.end(), extra.begin(), extra.end());
+    a.push_back("--json");
     const CliRun r = run_mpm(a);
-    EXPECT_EQ(r.exit_code, 1) << describe(a, r);
+    EXPECT_EQ(r.exit_code, exit_code) << describe(a, r);
     json j;
-    ASSERT_NO_THROW(j = json::parse(r.out)) << describe(a, r);
-    EXPECT_EQ(j["status"], "time_limit");
-  }
-  {  // a task limit too short to converge, lifted from the command line
-    const fs::path task = write_task("short-limit", "solver:\n  time_limit: 1e-6\n");
-    const std::vector<std::string> cut{"plan", task.string(), "--json"};
-    const CliRun r0 = run_mpm(cut);
-    EXPECT_EQ(r0.exit_code, 1) << describe(cut, r0);
-    const std::vector<std::string> a{"plan", task.string(), "--time-limit", "600", "--json"};
-    const CliRun r = run_mpm(a);
-    EXPECT_EQ(r.exit_code, 0) << describe(a, r);
-    json j;
-    ASSERT_NO_THROW(j = json::parse(r.out)) << describe(a, r);
-    EXPECT_EQ(j["status"], "converged");
-  }
+    EXPECT_NO_THROW(j = json::parse(r.out)) << describe(a, r);
+    return j.is_object() ? j.value("status", "") : "";
+  };
+  // A generous task limit cut to a microsecond: the solve stops at time_limit, exit 1.
+  const fs::path long_limit = write_task("long-limit", "solver:\n  time_limit: 600\n");
+  EXPECT_EQ(status_of(long_limit, {"--time-limit", "1e-6"}, 1), "time_limit");
+  // A task limit too short to converge, lifted from the command line.
+  const fs::path short_limit = write_task("short-limit", "solver:\n  time_limit: 1e-6\n");
+  EXPECT_EQ(status_of(short_limit, {}, 1), "time_limit");
+  EXPECT_EQ(status_of(short_limit, {"--time-limit", "600"}, 0), "converged");
 }
 
 TEST(CliPlanTask, RobotOptionOverridesTheTasksRobotAndNOverridesN) {

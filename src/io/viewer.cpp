@@ -301,8 +301,6 @@ std::string html_escape(const std::string& s) {
   return out;
 }
 
-std::string read_text(const std::string& path, const std::string& what) { return read_input_file(path, what); }
-
 }  // namespace
 
 std::string viewer_html(const nlohmann::json& scene, const std::string& three_js, const std::string& orbit_controls_js,
@@ -348,13 +346,13 @@ std::pair<std::string, std::string> load_three_js() {
   if (!fs::is_regular_file(path, ec))
     throw InputError("three.js",
                      "not found at " + path + " (install Debian's libjs-three, or set MPM_THREE_JS to three.min.js)");
-  std::string three = read_text(path, "three.js");
+  std::string three = read_input_file(path, "three.js");
   if (three.find("REVISION") == std::string::npos)
     throw InputError(path, "does not look like three.js (no REVISION in it)");
   // Debian: .../three/three.min.js and .../three/examples/js/controls/OrbitControls.js.
   std::string orbit;
   const fs::path controls = fs::path(path).parent_path() / "examples/js/controls/OrbitControls.js";
-  if (fs::is_regular_file(controls, ec)) orbit = read_text(controls.string(), "OrbitControls.js");
+  if (fs::is_regular_file(controls, ec)) orbit = read_input_file(controls.string(), "OrbitControls.js");
   return {std::move(three), std::move(orbit)};
 }
 
