@@ -272,6 +272,39 @@ TEST(DynamicsConsistency, CoriolisQuadraticGravityIndependentOfVelocity) {
   }
 }
 
+// Traversing a path 1/s times as fast: inverse dynamics at (q, s qd, s^2 qdd) equals
+// s^2 rate + gravity + f(s qd) with the two parts of time_scaling_terms at (q, qd, qdd), for every
+// dynamics variant and with friction (the online planner's stretch search relies on it).
+TEST(DynamicsConsistency, TimeScalingTermsGiveTheTorqueAtEveryStretch) {
+  Rng rng(7);
+  const std::vector<Model> models = {model(), variant(DynamicsVariant::thesis),
+                                     variant(DynamicsVariant::thesis_simplified), with_friction()};
+  double worst = 0;
+  for (const Model& m : models) {
+    DynamicsData data(m);
+    for (int n = 0; n < 200; ++n) {
+      const Vector5 q = make_q(rng.uniform(-10, 10), rng.uniform(-10, 10), random_regular_theta(rng));
+      const Vector5 qd = rng.uniformN<5>(-2, 2), qdd = rng.uniformN<5>(-5, 5);
+      Vector5 rate, gravity;
+      mpm::time_scaling_terms(m, q, qd, qdd, rate, gravity);
+      for (const double s : {1.0, 0.8, 0.31, 0.05, 1.7}) {
+        const Vector5 tau = mpm::inverse_dynamics(m, data, q, s * qd, s * s * qdd);
+        const Vector5 scaled = s * s * rate + gravity + mpm::friction_torque(m, Vector5(s * qd));
+        const double e = (scaled - tau).cwiseAbs().maxCoeff() / std::max(1.0, tau.cwiseAbs().maxCoeff());
+        worst = std::max(worst, e);
+        EXPECT_LT(e, 1e-12) << mpm::to_string(m.dynamics) << " s = " << s;
+      }
+      // the gravity part is the torque holding q at rest
+      EXPECT_LT(rel_err(gravity, mpm::inverse_dynamics(m, data, q, Vector5::Zero(), Vector5::Zero())), 1e-12);
+    }
+  }
+  std::printf("  time-scaled torques: max relative error %.2e\n", worst);
+  Vector5 rate, gravity;  // a non-finite acceleration is refused (unassemblable: DynamicsBadInput)
+  EXPECT_THROW(mpm::time_scaling_terms(model(), make_q(0, 0, Vector3(1.3, 0.8, 1.4)), Vector5::Zero(),
+                                       Vector5::Constant(std::nan("")), rate, gravity),
+               mpm::InputError);
+}
+
 // ==========================================================================================
 // 4. Derivatives.
 TEST(DynamicsDerivatives, MatchFiniteDifferences) {
@@ -509,6 +542,8 @@ TEST(DynamicsBadInput, UnassemblableDeltaThrowsInputError) {
       const Vector5 q = make_q(0, 0, th), z = Vector5::Zero();
       EXPECT_THROW(mpm::inverse_dynamics(m, data, q, z, z), mpm::InputError) << th.transpose();
       EXPECT_THROW(mpm::dynamics_terms(m, data, q, z), mpm::InputError);
+      Vector5 rate, gravity;
+      EXPECT_THROW(mpm::time_scaling_terms(m, q, z, z, rate, gravity), mpm::InputError);
       EXPECT_THROW(mpm::mass_matrix(m, data, q), mpm::InputError);
       EXPECT_THROW(mpm::forward_dynamics(m, data, q, z, z), mpm::InputError);
       EXPECT_THROW(mpm::inverse_dynamics_derivatives(m, data, q, z, z), mpm::InputError);

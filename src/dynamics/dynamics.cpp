@@ -25,7 +25,8 @@ void build_or_throw(const Model& model, const Vector5& q, const Vector5& qd, Ele
 Vector5 friction_torque(const Model& model, const Vector5& qd) {
   const Friction& f = model.friction;
   Vector5 out;
-  for (int i = 0; i < 5; ++i) out[i] = f.viscous[i] * qd[i] + f.coulomb[i] * std::tanh(qd[i] / f.coulomb_velocity);
+  for (int i = 0; i < 5; ++i)  // (tanh skipped where there is no Coulomb friction: the default robot)
+    out[i] = f.viscous[i] * qd[i] + (f.coulomb[i] != 0 ? f.coulomb[i] * std::tanh(qd[i] / f.coulomb_velocity) : 0.0);
   return out;
 }
 
@@ -37,6 +38,16 @@ const Vector5& inverse_dynamics(const Model& model, DynamicsData& data, const Ve
   data.friction = friction_torque(model, qd);
   data.tau = detail::model_tau<double>(model, E, q.tail<3>(), qdd, model.gravity) + data.friction;
   return data.tau;
+}
+
+void time_scaling_terms(const Model& model, const Vector5& q, const Vector5& qd, const Vector5& qdd, Vector5& rate,
+                        Vector5& gravity) {
+  Elements E;
+  build_or_throw(model, q, qd, E);
+  if (!qdd.allFinite()) throw InputError("dynamics", "non-finite joint acceleration");
+  // tau is affine in gravity: the same mass elements give both parts.
+  rate = detail::model_tau<double>(model, E, q.tail<3>(), qdd, 0.0);
+  gravity = detail::model_tau<double>(model, E, q.tail<3>(), qdd, model.gravity) - rate;
 }
 
 namespace {

@@ -191,7 +191,9 @@ void build_projection(int N, OnlineWorkspace::Projection& p) {
   const double sigma = 1e-6 * rho;
   Eigen::MatrixXd K = p.H + p.C.transpose() * p.rho.asDiagonal() * p.C;
   K.diagonal().array() += sigma;
-  p.K.compute(K);
+  // Its inverse, once per N: each ADMM iteration is then one matrix-vector product instead of two
+  // triangular solves (which Eigen does not vectorise at these sizes).
+  p.K_inverse = K.llt().solve(Eigen::MatrixXd::Identity(N, N));
   p.goal_rows = C.bottomRows(3);
   p.goal_correction = p.goal_rows.transpose() * (p.goal_rows * p.goal_rows.transpose()).inverse();
   for (auto* v : {&p.l, &p.u, &p.z, &p.y, &p.zn, &p.zt}) v->resize(rows);
@@ -275,7 +277,7 @@ bool project_joint(OnlineWorkspace::Projection& p, Eigen::Ref<Eigen::RowVectorXd
     p.zn = p.rho.cwiseProduct(p.z) - p.y;
     p.rhs.noalias() = sigma * p.x + p.H * p.x0;
     p.rhs.noalias() += p.C.transpose() * p.zn;
-    p.xt = p.K.solve(p.rhs);
+    p.xt.noalias() = p.K_inverse * p.rhs;
     p.zt.noalias() = p.C * p.xt;
     p.x = alpha * p.xt + (1 - alpha) * p.x;
     p.zt = alpha * p.zt + (1 - alpha) * p.z;
@@ -365,7 +367,8 @@ void OnlineWorkspace::resize(int n, int m, int d) {
   jerk_r.resize(5, N);
   jerk.resize(5, N);
   const int G = N * (dense + 1) + 1;
-  for (auto* a : {&knot_qc, &knot_qr, &knot_dc, &knot_dr, &knot_ac, &knot_ar, &dense_q, &dense_d, &dense_a})
+  for (auto* a : {&knot_qc, &knot_qr, &knot_dc, &knot_dr, &knot_ac, &knot_ar, &dense_q, &dense_d, &dense_a, &tau_rate,
+                  &tau_gravity})
     a->resize(5, G);
 }
 
@@ -576,10 +579,10 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       // lambda >= the kinematic bound: qd = D / (lambda T), qdd = A / (lambda T)^2, jerk / (lambda T)^3.
       lambda = 1;
       set_by.clear();
-      auto raise = [&](double need, const std::string& why) {
+      auto raise = [&](double need, const char* limit, int j) {  // j < 0: no joint
         if (need > lambda * (1 + 1e-12)) {
           lambda = need;
-          set_by = why;
+          set_by = j < 0 ? std::string(limit) : limit_name(limit, j);
         }
       };
       for (int j = 0; j < 5; ++j) {
@@ -597,11 +600,11 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
         }
         const double amax = ws.dense_a.row(j).cwiseAbs().maxCoeff();
         const double jmax = ws.jerk.row(j).cwiseAbs().maxCoeff();
-        raise(std::max(dmax, dvertex) / (T * L.qd_max[j]), limit_name("qd_max", j));
-        raise(std::sqrt(amax / (T * T * L.qdd_max[j])), limit_name("qdd_max", j));
-        raise(std::cbrt(jmax / (T * T * T * L.qddd_max[j])), limit_name("qddd_max", j));
+        raise(std::max(dmax, dvertex) / (T * L.qd_max[j]), "qd_max", j);
+        raise(std::sqrt(amax / (T * T * L.qdd_max[j])), "qdd_max", j);
+        raise(std::cbrt(jmax / (T * T * T * L.qddd_max[j])), "qddd_max", j);
       }
-      raise(L.h_min * N / T, "h_min");
+      raise(L.h_min * N / T, "h_min", -1);
       if (lambda > options.max_time_scale) {
         r.status = "infeasible";
         char buf[200];
@@ -612,18 +615,29 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       }
 
       // Torque on the dense grid, with a small margin so that points between the samples hold too.
+      // The path is fixed while lambda varies, so the torques at every stretch come from one
+      // evaluation per grid point: tau(lambda) = rate / (lambda T)^2 + gravity + f(qd)
+      // (time_scaling_terms; the grid's rates and accelerations are per unit of normalised time).
+      bool assembles = true;
+      for (int g = 0; g < G && assembles; ++g) {
+        Vector5 rate, gravity;
+        try {
+          time_scaling_terms(model, q0 + ws.dense_q.col(g), ws.dense_d.col(g), ws.dense_a.col(g), rate, gravity);
+        } catch (const InputError&) {  // the path leaves the workspace
+          assembles = false;
+        }
+        ws.tau_rate.col(g) = rate;
+        ws.tau_gravity.col(g) = gravity;
+      }
       auto torque_ok = [&](double lam, std::string* which) {
-        const double Tl = lam * T;
+        if (!assembles) {
+          if (which) *which = "the workspace (the Delta cannot assemble)";
+          return false;
+        }
+        const double s = 1 / (lam * T);
         for (int g = 0; g < G; ++g) {
-          const Vector5 q = q0 + ws.dense_q.col(g);
-          const Vector5 qd = ws.dense_d.col(g) / Tl, qdd = ws.dense_a.col(g) / (Tl * Tl);
-          Vector5 tau;
-          try {
-            tau = inverse_dynamics(model, ws.dynamics, q, qd, qdd);
-          } catch (const InputError&) {  // the path leaves the workspace
-            if (which) *which = "the workspace (the Delta cannot assemble)";
-            return false;
-          }
+          const Vector5 tau = s * s * ws.tau_rate.col(g) + ws.tau_gravity.col(g) +
+                              friction_torque(model, Vector5(s * ws.dense_d.col(g)));
           for (int j = 0; j < 5; ++j) {
             const double margin = 1e-3 * (L.tau_max[j] - L.tau_min[j]);
             if (tau[j] > L.tau_max[j] - margin || tau[j] < L.tau_min[j] + margin) {

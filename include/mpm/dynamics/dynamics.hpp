@@ -45,6 +45,16 @@ void dynamics_terms(const Model& model, DynamicsData& data, const Vector5& q, co
 /// Fills data.M only.
 const Matrix5& mass_matrix(const Model& model, DynamicsData& data, const Vector5& q);
 
+/// The two parts of inverse dynamics along a time-scaled path. Traversing the same path 1/s
+/// times as fast (qd -> s qd, qdd -> s^2 qdd) scales the rigid-body terms exactly by s^2
+/// (velocities are linear in qd, accelerations linear in qdd and quadratic in qd) and leaves
+/// gravity as it is:
+///     tau(s) = s^2 rate + gravity + f(s qd),   rate = M qdd + c(q, qd),  gravity = g(q).
+/// One evaluation gives the torques at every time scale (the online planner's stretch search).
+/// Throws InputError like inverse_dynamics.
+void time_scaling_terms(const Model& model, const Vector5& q, const Vector5& qd, const Vector5& qdd, Vector5& rate,
+                        Vector5& gravity);
+
 /// Smooth friction f = viscous qd + coulomb tanh(qd / coulomb_velocity).
 Vector5 friction_torque(const Model& model, const Vector5& qd);
 

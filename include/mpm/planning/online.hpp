@@ -73,6 +73,8 @@ struct OnlineWorkspace {
   // (s units) of both parts; dense torque-check states.
   Eigen::Matrix<double, 5, Eigen::Dynamic> jerk_c, jerk_r, knot_qc, knot_qr, knot_dc, knot_dr, knot_ac, knot_ar;
   Eigen::Matrix<double, 5, Eigen::Dynamic> dense_q, dense_d, dense_a;
+  /// The dense grid's torques as functions of the stretch (time_scaling_terms).
+  Eigen::Matrix<double, 5, Eigen::Dynamic> tau_rate, tau_gravity;
   Eigen::Matrix<double, 5, Eigen::Dynamic> jerk;  ///< the answer's jerks (s units), after projection
   /// The per-joint projection onto the kinematic limits (a small QP solved by ADMM, see
   /// docs/online.md): rows of jerk, acceleration, rate, position and the goal in scaled jerks
@@ -82,7 +84,7 @@ struct OnlineWorkspace {
     Eigen::VectorXd row_norm;                            ///< the norms the rows were divided by
     Eigen::MatrixXd H;                                   ///< position-fit Hessian (interior knots)
     Eigen::VectorXd rho;                                 ///< ADMM penalty per row (equalities larger)
-    Eigen::LLT<Eigen::MatrixXd> K;                       ///< H + sigma I + C^T diag(rho) C
+    Eigen::MatrixXd K_inverse;                           ///< (H + sigma I + C^T diag(rho) C)^-1
     Eigen::MatrixXd goal_correction;                     ///< N x 3: E^T (E E^T)^-1 for the three goal rows
     Eigen::MatrixXd goal_rows;                           ///< 3 x N
     Eigen::VectorXd l, u, z, y, zn, x, x0, xt, zt, rhs;  ///< per-joint scratch
