@@ -203,6 +203,47 @@ TEST(OnlineRealise, StretchIsMinimal) {
   }
 }
 
+// The retry at a pre-stretched duration (OnlineOptions::retry_stretched): never a costlier answer
+// than the single pass, always a valid one, and on some shapes a cheaper one.
+TEST(OnlineRealise, RetryAtAPreStretchedDurationNeverCostsMoreAndStaysValid) {
+  std::mt19937_64 rng(17);
+  OnlineModel om = bare_model();
+  OnlineWorkspace ws(om);
+  OnlineOptions single;
+  single.retry_stretched = false;
+  int cheaper = 0, trials = 0;
+  double ratio_sum = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    auto [a, b] = random_pair(rng);
+    OnlineShape sh;
+    sh.q_start = a;
+    sh.q_goal = b;
+    sh.duration =
+        cycloid_min_time(robot(), a, b).duration * std::exp(std::uniform_real_distribution<double>(-0.7, 0.3)(rng));
+    sh.coefficients = Eigen::MatrixXd::Random(5, 8) * 2.0;
+    const OnlineResult one = realise_shape(robot(), om, ws, sh, {}, single);
+    const OnlineResult r = realise_shape(robot(), om, ws, sh);
+    ASSERT_EQ(one.plan.status, "converged") << one.plan.message;
+    ASSERT_EQ(r.plan.status, "converged") << r.plan.message;
+    EXPECT_EQ(r.plan.knots.back().q, b);
+    EXPECT_LE(recheck_violation(r.plan), 1e-9) << "trial " << trial;
+    EXPECT_EQ(r.predicted_duration, sh.duration);
+    EXPECT_NEAR(r.plan.duration, r.time_scale * sh.duration, 1e-12 * r.plan.duration);
+    EXPECT_EQ(r.scaled, r.time_scale > 1 + 1e-12);
+    const double c1 = trajectory_cost(om.weights, one.plan.knots), c = trajectory_cost(om.weights, r.plan.knots);
+    EXPECT_LE(c, c1) << "trial " << trial;
+    if (one.time_scale <= 1.01) {
+      EXPECT_EQ(c, c1) << "no retry below a 1 % stretch";
+    }
+    cheaper += c < c1;
+    ratio_sum += c / c1;
+    ++trials;
+  }
+  std::printf("  retry: %d of %d answers cheaper, mean cost ratio to the single pass %.4f\n", cheaper, trials,
+              ratio_sum / trials);
+  EXPECT_GT(cheaper, 0);
+}
+
 // An answer that would need more than 1000 intervals of at most h_max is refused (its
 // projection grows with N^2: seconds, not microseconds), and says why.
 TEST(OnlineRealise, AnswerNeedingTooManyIntervalsIsInfeasibleNotSlow) {

@@ -794,8 +794,9 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
 
 }  // namespace
 
-OnlineResult realise_shape(const Model& model, const OnlineModel& om, OnlineWorkspace& ws, const OnlineShape& shape,
-                           const BasePose& base, const OnlineOptions& options) {
+namespace {
+OnlineResult realise_shape_once(const Model& model, const OnlineModel& om, OnlineWorkspace& ws, const OnlineShape& shape,
+                                const BasePose& base, const OnlineOptions& options) {
   try {
     return realise_shape_unchecked(model, om, ws, shape, base, options);
   } catch (const InputError& e) {  // inverse dynamics at a configuration the Delta cannot assemble
@@ -807,6 +808,29 @@ OnlineResult realise_shape(const Model& model, const OnlineModel& om, OnlineWork
     res.predicted_duration = shape.duration;
     return res;
   }
+}
+}  // namespace
+
+OnlineResult realise_shape(const Model& model, const OnlineModel& om, OnlineWorkspace& ws, const OnlineShape& shape,
+                           const BasePose& base, const OnlineOptions& options) {
+  OnlineResult first = realise_shape_once(model, om, ws, shape, base, options);
+  if (!options.retry_stretched || first.plan.status != "converged" || first.time_scale <= 1.01) return first;
+  // The projection works at the predicted duration; where it cannot meet the limits there, the
+  // whole answer is stretched by what is left. Projected at a duration half-way to that stretch
+  // the shape usually meets more of them itself and needs less stretch in all: keep the cheaper
+  // answer by the planner's cost (docs/online.md, "From a prediction to a trajectory", step 6).
+  OnlineShape longer = shape;
+  const double pre = 0.5 * (1 + first.time_scale);
+  longer.duration *= pre;
+  OnlineResult second = realise_shape_once(model, om, ws, longer, base, options);
+  if (second.plan.status != "converged" || pre * second.time_scale > options.max_time_scale ||
+      !(trajectory_cost(om.weights, second.plan.knots) < trajectory_cost(om.weights, first.plan.knots)))
+    return first;
+  second.predicted_duration = shape.duration;
+  if (second.time_scale <= 1 + 1e-12) second.scaled_by = first.scaled_by;  // the pre-stretch's reason
+  second.time_scale *= pre;
+  second.scaled = true;
+  return second;
 }
 
 OnlineResult online_plan(const Model& model, const OnlineModel& om, OnlineWorkspace& ws, const Vector5& q_start,

@@ -112,6 +112,9 @@ struct OnlineOptions {
   /// predicted duration before any stretch (false: stretch only, as in the thesis's scaling).
   bool project = true;
   int projection_iterations = 50;  ///< ADMM iterations per joint at most
+  /// When the answer had to be stretched by lambda > 1.01, realise the shape once more with the
+  /// predicted duration stretched by (1 + lambda) / 2 and keep the answer of lower cost (eq. 6.5).
+  bool retry_stretched = true;
 };
 
 /// The answer in the plan result contract, plus what the safety pass did.
@@ -120,7 +123,7 @@ struct OnlineResult {
   bool in_domain = true;                ///< the query lies inside the training domain
   std::string domain_message;           ///< why not, when !in_domain
   double predicted_duration = 0;        ///< T before stretching
-  double time_scale = 1;                ///< lambda (duration = lambda T)
+  double time_scale = 1;                ///< lambda (duration = lambda T), the retry's pre-stretch included
   bool scaled = false;                  ///< lambda > 1
   std::string scaled_by;                ///< the limit that set lambda ("" when not scaled)
   double residual_scale = 1;            ///< beta (1: the prediction as is; 0: the bare cycloid shape)
