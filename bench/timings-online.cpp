@@ -92,6 +92,7 @@ void BM_OnlinePlan(benchmark::State& state) {
   OnlineWorkspace ws(om);
   OnlineOptions opt;
   opt.dense_samples = static_cast<int>(state.range(0));
+  opt.retry_stretched = state.range(1) != 0;
   const auto& p = pairs();
   std::vector<double> us;
   size_t i = 0, scaled = 0;
@@ -106,7 +107,8 @@ void BM_OnlinePlan(benchmark::State& state) {
   latency_counters(state, us);
   state.counters["scaled_fraction"] = static_cast<double>(scaled) / std::max<size_t>(1, i);
 }
-BENCHMARK(BM_OnlinePlan)->Arg(0)->Arg(4)->Arg(10);
+// Arguments: dense samples per interval, retry_stretched (0 / 1).
+BENCHMARK(BM_OnlinePlan)->Args({0, 0})->Args({4, 0})->Args({10, 0})->Args({4, 1});
 
 void BM_OfflinePlan(benchmark::State& state) {
   // The same pairs solved by the offline planner (its default solver, the model's N and weights).

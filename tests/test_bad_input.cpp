@@ -617,6 +617,8 @@ std::vector<Case> learning_cases() {
   v.push_back(online("online_dense_negative", {}, cat(cat(shipped, q), {"--dense", "-1"}), {"--dense", "0 to 1000"}));
   v.push_back(online("online_max_time_scale_nan", {}, cat(cat(shipped, q), {"--max-time-scale", "nan"}),
                      {"--max-time-scale", "1 to 1000"}));
+  v.push_back(online("online_retry_stretched_with_a_value", {}, cat(cat(shipped, q), {"--retry-stretched=maybe"}),
+                     {"--retry-stretched", "maybe"}));
   v.push_back(online("online_out_under_a_file", {{Input::text, "file", "x"}},
                      cat(cat(shipped, q), {"--out", "{D}/file/out"}), {"--out", "is not a folder"}));
   v.push_back(online("online_out_empty", {}, cat(cat(shipped, q), {"--out", ""}), {"--out", "empty string"}));

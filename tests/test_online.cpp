@@ -209,8 +209,9 @@ TEST(OnlineRealise, RetryAtAPreStretchedDurationNeverCostsMoreAndStaysValid) {
   std::mt19937_64 rng(17);
   OnlineModel om = bare_model();
   OnlineWorkspace ws(om);
-  OnlineOptions single;
-  single.retry_stretched = false;
+  OnlineOptions single, retry;
+  retry.retry_stretched = true;
+  EXPECT_FALSE(OnlineOptions{}.retry_stretched);  // off by default: the latency target
   int cheaper = 0, trials = 0;
   double ratio_sum = 0;
   for (int trial = 0; trial < 40; ++trial) {
@@ -222,7 +223,7 @@ TEST(OnlineRealise, RetryAtAPreStretchedDurationNeverCostsMoreAndStaysValid) {
         cycloid_min_time(robot(), a, b).duration * std::exp(std::uniform_real_distribution<double>(-0.7, 0.3)(rng));
     sh.coefficients = Eigen::MatrixXd::Random(5, 8) * 2.0;
     const OnlineResult one = realise_shape(robot(), om, ws, sh, {}, single);
-    const OnlineResult r = realise_shape(robot(), om, ws, sh);
+    const OnlineResult r = realise_shape(robot(), om, ws, sh, {}, retry);
     ASSERT_EQ(one.plan.status, "converged") << one.plan.message;
     ASSERT_EQ(r.plan.status, "converged") << r.plan.message;
     EXPECT_EQ(r.plan.knots.back().q, b);

@@ -27,6 +27,7 @@ struct OnlineArgs {
   double rate = 1000;
   int dense = mpm::planning::OnlineOptions{}.dense_samples;
   double max_time_scale = mpm::planning::OnlineOptions{}.max_time_scale;
+  bool retry_stretched = mpm::planning::OnlineOptions{}.retry_stretched;
 };
 
 int run_train(const TrainArgs& a) {
@@ -105,6 +106,7 @@ int run_online(const OnlineArgs& a) {
   pl::OnlineOptions opt;
   opt.dense_samples = a.dense;
   opt.max_time_scale = a.max_time_scale;
+  opt.retry_stretched = a.retry_stretched;
   const pl::OnlineResult r = pl::online_plan(model, om, ws, q0, qT, base, opt);
   const nlohmann::json j = mpm::planning::online_result_to_json(r, a.model);
   if (!a.out.empty()) {
@@ -153,6 +155,9 @@ void add_online_commands(CLI::App& app, std::vector<Command>& out) {
   on->add_option("--rate", oa->rate, "samples.csv rate in Hz (default 1000)");
   on->add_option("--dense", oa->dense, "limit checks per interval besides the knots (default 4)");
   on->add_option("--max-time-scale", oa->max_time_scale, "largest duration stretch before infeasible (default 20)");
+  on->add_flag("--retry-stretched", oa->retry_stretched,
+               "realise a stretched answer once more at a pre-stretched duration and keep the cheaper one "
+               "(about 2 % lower cost on held-out pairs, up to twice the latency)");
   out.push_back({on, [oa] { return run_online(*oa); }});
 }
 

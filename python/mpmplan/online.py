@@ -34,15 +34,17 @@ def _numbers(value, n, name, what):
     return [float(v) for v in a]
 
 
-def online(planner, start, goal, *, robot=None, base=(0.0, 0.0, 0.0), dense=4, max_time_scale=20.0):
+def online(planner, start, goal, *, robot=None, base=(0.0, 0.0, 0.0), dense=4, max_time_scale=20.0,
+           retry_stretched=False):
     """Plans start -> goal (joints [thL, thR, th1, th2, th3], goal reached at rest) with a trained
     online model: an OnlinePlanner or a model-file path. robot: a Model or robot-file path (default:
     the embedded robot; it must be the one the model was trained for). Returns the Record of
     `mpm online --json`: the plan result of SPEC §7 plus `online` (in_domain, domain_message,
     predicted_duration, time_scale, scaled, scaled_by, residual_scale, predict_us, total_us).
-    Bad input raises InputError."""
+    retry_stretched: realise a stretched answer once more at a pre-stretched duration and keep the
+    cheaper one (`mpm online --retry-stretched`). Bad input raises InputError."""
     if not isinstance(planner, OnlinePlanner):
         planner = OnlinePlanner(planner)
     joints = "joint angles [thL, thR, th1, th2, th3]"
     return _core._online(planner, _robot(robot), _numbers(start, 5, "start", joints), _numbers(goal, 5, "goal", joints),
-                         _numbers(base, 3, "base", "numbers [x, y, phi]"), dense, max_time_scale)
+                         _numbers(base, 3, "base", "numbers [x, y, phi]"), dense, max_time_scale, retry_stretched)

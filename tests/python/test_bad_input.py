@@ -674,6 +674,8 @@ def online_rows():
         Row("online-max_time_scale_nan", O(max_time_scale=NAN), ["max_time_scale", "1 to 1000"]),
         Row("online-max_time_scale_zero", O(max_time_scale=0), ["max_time_scale", "1 to 1000"]),
         Row("online-max_time_scale_string", O(max_time_scale="x"), ["max_time_scale", "expected a number"]),
+        Row("online-retry_stretched_string", O(retry_stretched="yes"), ["retry_stretched", "True or False"]),
+        Row("online-retry_stretched_number", O(retry_stretched=1), ["retry_stretched", "True or False"]),
         Row("online-planner_not_a_path", lambda c: mpmplan.online(5, Q0, Q1), [], raises=TypeError),
         Row("online-singular_start_infeasible", O(start=SINGULAR), ["status=infeasible", "start", "tau th1"], raises=None,
             result=online_summary),

@@ -159,3 +159,27 @@ def test_thesis_cases():
     assert isinstance(t, mpmplan.Task) and t.N == 12
     with pytest.raises(mpmplan.InputError, match="^case: expected 1, 2 or 3, got 4$"):
         mpmplan.thesis_case(4)
+
+
+# Two pairs whose single-pass answers are stretched by more than 25 % (drawn from the dataset's
+# box), and one the retry cannot improve: the retry never gives a costlier answer and keeps the
+# goal, the status and the duration = time_scale x predicted_duration bookkeeping.
+RETRY_PAIRS = [([-1.7509, 0.328, 1.5775, 1.5199, 1.1165], [1.8603, -1.4214, 0.9574, 0.8344, 1.3639]),
+               ([1.4998, 1.2673, 1.579, 0.8686, 1.3675], [-1.1229, -1.3236, 1.0647, 0.8185, 0.7768]),
+               ([-0.4936, -1.1323, 1.0638, 0.7712, 1.1327], [-0.1896, 1.9509, 1.0378, 0.7433, 0.833])]
+
+
+def test_online_retry_stretched_is_never_costlier(source_dir):
+    planner = mpmplan.OnlinePlanner(str(source_dir / "examples" / "models" / "online_default.json"))
+    cheaper = 0
+    for a, b in RETRY_PAIRS:
+        single = mpmplan.online(planner, a, b)
+        retry = mpmplan.online(planner, a, b, retry_stretched=True)
+        assert single.status == retry.status == "converged"
+        assert single.online.time_scale > 1.25
+        np.testing.assert_allclose(retry.knots[-1].q, b, atol=1e-12)
+        assert retry.duration == pytest.approx(retry.online.time_scale * retry.online.predicted_duration, rel=1e-12)
+        assert retry.online.predicted_duration == single.online.predicted_duration
+        assert retry.objective.total <= single.objective.total
+        cheaper += retry.objective.total < 0.95 * single.objective.total
+    assert cheaper >= 1

@@ -114,7 +114,7 @@ struct OnlineOptions {
   int projection_iterations = 50;  ///< ADMM iterations per joint at most
   /// When the answer had to be stretched by lambda > 1.01, realise the shape once more with the
   /// predicted duration stretched by (1 + lambda) / 2 and keep the answer of lower cost (eq. 6.5).
-  bool retry_stretched = true;
+  bool retry_stretched = false;
 };
 
 /// The answer in the plan result contract, plus what the safety pass did.
