@@ -24,6 +24,14 @@
 #include "mpm/model/model.hpp"
 
 namespace mpm::planning {
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
 namespace {
 
 using nlohmann::json;
@@ -35,13 +43,6 @@ constexpr double kSampleMargin = 0.05;  // rad inside each joint limit (as tests
 // unassemblable or cannot be held at rest is a bad box, not something to loop on forever.
 constexpr int kMaxRedraws = 1000;
 constexpr const char* kInfeasibleTaskSolver = "none (infeasible task)";  // plan(): fixed-state torque
-
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 
 // A uniform in [0, 1) from the top 53 bits: the same on every platform, unlike
 // std::uniform_real_distribution whose algorithm the standard leaves to the library.

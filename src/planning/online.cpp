@@ -137,13 +137,6 @@ struct PlanCursor {
   }
 };
 
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
 double quantile(std::vector<double> v, double p) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -792,11 +785,8 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   return res;
 }
 
-}  // namespace
-
-namespace {
-OnlineResult realise_shape_once(const Model& model, const OnlineModel& om, OnlineWorkspace& ws, const OnlineShape& shape,
-                                const BasePose& base, const OnlineOptions& options) {
+OnlineResult realise_shape_once(const Model& model, const OnlineModel& om, OnlineWorkspace& ws,
+                                const OnlineShape& shape, const BasePose& base, const OnlineOptions& options) {
   try {
     return realise_shape_unchecked(model, om, ws, shape, base, options);
   } catch (const InputError& e) {  // inverse dynamics at a configuration the Delta cannot assemble

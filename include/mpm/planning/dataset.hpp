@@ -21,6 +21,10 @@ namespace mpm::planning {
 /// beyond it the index lists alone take gigabytes. Larger sets: several datasets, other seeds.
 inline constexpr int kMaxDatasetRecords = 10000000;
 
+/// SplitMix64 (Steele, Lea & Flood 2014): the hash behind the records' seeds (record i depends
+/// on (seed, i) only) and the online trainer's held-out split; the same on every platform.
+std::uint64_t splitmix64(std::uint64_t x);
+
 struct DatasetOptions {
   int count = 1000;  ///< records 0 .. count-1 (of the whole dataset, all shards)
   std::uint64_t seed = 1;
