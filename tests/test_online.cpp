@@ -203,6 +203,26 @@ TEST(OnlineRealise, StretchIsMinimal) {
   }
 }
 
+// The O(N) products of the projection against its dense matrix, for several N.
+TEST(OnlineRealise, ProjectionRowsEqualTheDenseMatrixProducts) {
+  OnlineModel om = bare_model();
+  OnlineWorkspace ws(om);
+  for (int N : {2, 3, 20, 57}) {
+    ws.resize(N, 8, 4);
+    const OnlineWorkspace::Projection& p = ws.projection;
+    ASSERT_EQ(p.C.rows(), 5 * N);
+    for (int trial = 0; trial < 5; ++trial) {
+      const Eigen::VectorXd x = Eigen::VectorXd::Random(N), w = Eigen::VectorXd::Random(5 * N);
+      Eigen::VectorXd z(5 * N), g(N);
+      projection_rows(p, N, x, z);
+      projection_rows_transpose(p, N, w, g);
+      const Eigen::VectorXd z_ref = p.C * x, g_ref = p.C.transpose() * w;
+      EXPECT_LE((z - z_ref).cwiseAbs().maxCoeff(), 1e-12 * (1 + z_ref.cwiseAbs().maxCoeff())) << "N = " << N;
+      EXPECT_LE((g - g_ref).cwiseAbs().maxCoeff(), 1e-12 * (1 + g_ref.cwiseAbs().maxCoeff())) << "N = " << N;
+    }
+  }
+}
+
 // The retry at a pre-stretched duration (OnlineOptions::retry_stretched): never a costlier answer
 // than the single pass, always a valid one, and on some shapes a cheaper one.
 TEST(OnlineRealise, RetryAtAPreStretchedDurationNeverCostsMoreAndStaysValid) {

@@ -193,6 +193,58 @@ void build_projection(int N, OnlineWorkspace::Projection& p) {
   for (auto* v : {&p.x, &p.x0, &p.xt, &p.rhs}) v->resize(N);
 }
 
+}  // namespace
+
+// z = C x without forming the product: C maps scaled jerks to the rows' states, which one
+// forward integration gives in O(N) (the dense product is O(N^2); rows normalised as in C).
+void projection_rows(const OnlineWorkspace::Projection& p, int N, const Eigen::VectorXd& x, Eigen::VectorXd& z) {
+  const double ds = 1.0 / N, inv_s3 = static_cast<double>(N) * N * N;
+  const int rA = N, rD = 2 * N - 1, rDm = 3 * N - 2, rQ = 4 * N - 2, rE = 5 * N - 3;
+  double q = 0, d = 0, a = 0;
+  for (int k = 0; k < N; ++k) {
+    const double j = x[k] * inv_s3;
+    z[k] = j;
+    z[rDm + k] = d + a * (ds / 2) + j * (ds * ds / 8);
+    step(q, d, a, j, ds);
+    if (k + 1 < N) {
+      z[rA + k] = a;
+      z[rD + k] = d;
+      z[rQ + k] = q;
+    }
+  }
+  z[rE] = q;
+  z[rE + 1] = d;
+  z[rE + 2] = a;
+  z.head(5 * N).array() /= p.row_norm.array();
+}
+
+// g = C^T w by the adjoint of the same integration, O(N).
+void projection_rows_transpose(const OnlineWorkspace::Projection& p, int N, const Eigen::VectorXd& w,
+                               Eigen::VectorXd& g) {
+  const double ds = 1.0 / N, inv_s3 = static_cast<double>(N) * N * N;
+  const int rA = N, rD = 2 * N - 1, rDm = 3 * N - 2, rQ = 4 * N - 2, rE = 5 * N - 3;
+  auto wn = [&](int r) { return w[r] / p.row_norm[r]; };
+  // adjoints of the state (q, d, a) after interval k
+  double Lq = wn(rE), Ld = wn(rE + 1), La = wn(rE + 2);
+  for (int k = N - 1; k >= 0; --k) {
+    if (k + 1 < N) {
+      Lq += wn(rQ + k);
+      Ld += wn(rD + k);
+      La += wn(rA + k);
+    }
+    const double wm = wn(rDm + k);
+    double gj = wn(k) + Lq * (ds * ds * ds / 6) + Ld * (ds * ds / 2) + La * ds + wm * (ds * ds / 8);
+    g[k] = gj * inv_s3;
+    // back through the step to the state before interval k, plus the midpoint row's share
+    const double Lq0 = Lq, Ld0 = Lq * ds + Ld + wm, La0 = Lq * (ds * ds / 2) + Ld * ds + La + wm * (ds / 2);
+    Lq = Lq0;
+    Ld = Ld0;
+    La = La0;
+  }
+}
+
+namespace {
+
 // Times t where the rate d + a t + j t^2 / 2 of a constant-jerk interval vanishes (the position's
 // interior extrema); returns how many (0 to 2), not restricted to the interval.
 int rate_zeros(double d, double a, double j, double roots[2]) {
@@ -256,7 +308,7 @@ bool project_joint(OnlineWorkspace::Projection& p, Eigen::Ref<Eigen::RowVectorXd
   bound(rE, 1, delta, delta);
   bound(rE + 1, 2, 0, 0);
   p.x0 = jerk.transpose() * s3;
-  p.zt.noalias() = p.C * p.x0;
+  projection_rows(p, N, p.x0, p.zt);
   const double tol = 1e-9;
   if (((p.zt - p.u).array() <= tol * p.u.cwiseAbs().array().max(1e-12)).all() &&
       ((p.l - p.zt).array() <= tol * p.l.cwiseAbs().array().max(1e-12)).all())
@@ -269,16 +321,17 @@ bool project_joint(OnlineWorkspace::Projection& p, Eigen::Ref<Eigen::RowVectorXd
   for (int it = 0; it < iterations && !converged; ++it) {
     p.zn = p.rho.cwiseProduct(p.z) - p.y;
     p.rhs.noalias() = sigma * p.x + p.H * p.x0;
-    p.rhs.noalias() += p.C.transpose() * p.zn;
+    projection_rows_transpose(p, N, p.zn, p.xt);
+    p.rhs += p.xt;
     p.xt.noalias() = p.K_inverse * p.rhs;
-    p.zt.noalias() = p.C * p.xt;
+    projection_rows(p, N, p.xt, p.zt);
     p.x = alpha * p.xt + (1 - alpha) * p.x;
     p.zt = alpha * p.zt + (1 - alpha) * p.z;
     p.zn = (p.zt + p.y.cwiseQuotient(p.rho)).cwiseMax(p.l).cwiseMin(p.u);
     p.y += p.rho.cwiseProduct(p.zt - p.zn);
     p.z = p.zn;
     if (it % 10 == 9) {
-      p.zt.noalias() = p.C * p.x;
+      projection_rows(p, N, p.x, p.zt);
       const double primal = (p.zt - p.z).cwiseAbs().maxCoeff();
       converged = primal <= 1e-6 * std::max(1.0, p.z.cwiseAbs().maxCoeff());
     }
@@ -613,7 +666,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       // (time_scaling_terms; the grid's rates and accelerations are per unit of normalised time).
       bool assembles = true;
       for (int g = 0; g < G && assembles; ++g) {
-        Vector5 rate, gravity;
+        Vector5 rate = Vector5::Zero(), gravity = Vector5::Zero();
         try {
           time_scaling_terms(model, q0 + ws.dense_q.col(g), ws.dense_d.col(g), ws.dense_a.col(g), rate, gravity);
         } catch (const InputError&) {  // the path leaves the workspace

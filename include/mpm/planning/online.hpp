@@ -92,6 +92,13 @@ struct OnlineWorkspace {
   void resize(int N, int M, int dense);
 };
 
+/// projection.C x and projection.C^T w (C: the 5N x N rows of OnlineWorkspace::Projection for N
+/// intervals) in O(N), by integrating the jerks forward and the adjoint backward; what each ADMM
+/// iteration uses instead of the dense products (tests/test_online.cpp checks them against C).
+void projection_rows(const OnlineWorkspace::Projection& p, int N, const Eigen::VectorXd& x, Eigen::VectorXd& z);
+void projection_rows_transpose(const OnlineWorkspace::Projection& p, int N, const Eigen::VectorXd& w,
+                               Eigen::VectorXd& g);
+
 /// The eight features of a pair: the wheel displacements and the Delta joints at both ends.
 /// The wheel angles themselves do not enter: the dynamics do not depend on them.
 void online_features(const Vector5& q_start, const Vector5& q_goal, Eigen::Ref<Eigen::VectorXd> out);
