@@ -108,7 +108,7 @@ void BM_OnlinePlan(benchmark::State& state) {
   state.counters["scaled_fraction"] = static_cast<double>(scaled) / std::max<size_t>(1, i);
 }
 // Arguments: dense samples per interval, retry_stretched (0 / 1).
-BENCHMARK(BM_OnlinePlan)->Args({0, 0})->Args({4, 0})->Args({10, 0})->Args({4, 1});
+BENCHMARK(BM_OnlinePlan)->Args({0, 1})->Args({4, 1})->Args({10, 1})->Args({4, 0});
 
 void BM_OfflinePlan(benchmark::State& state) {
   // The same pairs solved by the offline planner (its default solver, the model's N and weights).

@@ -225,13 +225,15 @@ TEST(OnlineRealise, ProjectionRowsEqualTheDenseMatrixProducts) {
 
 // The retry at a pre-stretched duration (OnlineOptions::retry_stretched): never a costlier answer
 // than the single pass, always a valid one, and on some shapes a cheaper one.
+const OnlineModel& shipped();  // below, with the shipped model's tests
+
 TEST(OnlineRealise, RetryAtAPreStretchedDurationNeverCostsMoreAndStaysValid) {
   std::mt19937_64 rng(17);
   OnlineModel om = bare_model();
   OnlineWorkspace ws(om);
   OnlineOptions single, retry;
-  retry.retry_stretched = true;
-  EXPECT_FALSE(OnlineOptions{}.retry_stretched);  // off by default: the latency target
+  single.retry_stretched = false;
+  EXPECT_TRUE(OnlineOptions{}.retry_stretched);
   int cheaper = 0, trials = 0;
   double ratio_sum = 0;
   for (int trial = 0; trial < 40; ++trial) {
@@ -253,16 +255,40 @@ TEST(OnlineRealise, RetryAtAPreStretchedDurationNeverCostsMoreAndStaysValid) {
     EXPECT_EQ(r.scaled, r.time_scale > 1 + 1e-12);
     const double c1 = trajectory_cost(om.weights, one.plan.knots), c = trajectory_cost(om.weights, r.plan.knots);
     EXPECT_LE(c, c1) << "trial " << trial;
-    if (one.time_scale <= 1.01) {
-      EXPECT_EQ(c, c1) << "no retry below a 1 % stretch";
+    if (one.time_scale <= 1.05) {
+      EXPECT_EQ(c, c1) << "no retry below a 5 % stretch";
     }
     cheaper += c < c1;
     ratio_sum += c / c1;
     ++trials;
   }
-  std::printf("  retry: %d of %d answers cheaper, mean cost ratio to the single pass %.4f\n", cheaper, trials,
-              ratio_sum / trials);
-  EXPECT_GT(cheaper, 0);
+  std::printf("  retry on random shapes: %d of %d answers cheaper, mean cost ratio to the single pass %.4f\n", cheaper,
+              trials, ratio_sum / trials);
+  // Learned answers of three pairs of the dataset's box that one pass stretches by more than 25 %:
+  // the retry makes the first and the third about 10 % cheaper.
+  const OnlineModel& learned = shipped();
+  OnlineWorkspace lws(learned);
+  const std::vector<std::pair<Vector5, Vector5>> pairs = {
+      {(Vector5() << -1.7509, 0.328, 1.5775, 1.5199, 1.1165).finished(),
+       (Vector5() << 1.8603, -1.4214, 0.9574, 0.8344, 1.3639).finished()},
+      {(Vector5() << 1.4998, 1.2673, 1.579, 0.8686, 1.3675).finished(),
+       (Vector5() << -1.1229, -1.3236, 1.0647, 0.8185, 0.7768).finished()},
+      {(Vector5() << -0.4936, -1.1323, 1.0638, 0.7712, 1.1327).finished(),
+       (Vector5() << -0.1896, 1.9509, 1.0378, 0.7433, 0.833).finished()}};
+  int learned_cheaper = 0;
+  for (const auto& [a, b] : pairs) {
+    const OnlineResult one = online_plan(robot(), learned, lws, a, b, {}, single);
+    const OnlineResult r = online_plan(robot(), learned, lws, a, b, {}, retry);
+    ASSERT_EQ(r.plan.status, "converged") << r.plan.message;
+    EXPECT_GT(one.time_scale, 1.25);
+    EXPECT_LE(recheck_violation(r.plan), 1e-9);
+    EXPECT_NEAR(r.plan.duration, r.time_scale * r.predicted_duration, 1e-12 * r.plan.duration);
+    const double c1 = trajectory_cost(learned.weights, one.plan.knots),
+                 c = trajectory_cost(learned.weights, r.plan.knots);
+    EXPECT_LE(c, c1);
+    learned_cheaper += c < 0.95 * c1;
+  }
+  EXPECT_GE(learned_cheaper, 2);
 }
 
 // An answer that would need more than 1000 intervals of at most h_max is refused (its

@@ -155,9 +155,9 @@ void add_online_commands(CLI::App& app, std::vector<Command>& out) {
   on->add_option("--rate", oa->rate, "samples.csv rate in Hz (default 1000)");
   on->add_option("--dense", oa->dense, "limit checks per interval besides the knots (default 4)");
   on->add_option("--max-time-scale", oa->max_time_scale, "largest duration stretch before infeasible (default 20)");
-  on->add_flag("--retry-stretched", oa->retry_stretched,
-               "realise a stretched answer once more at a pre-stretched duration and keep the cheaper one "
-               "(about 2 % lower cost on held-out pairs, up to twice the latency)");
+  on->add_flag("--retry-stretched,!--no-retry-stretched", oa->retry_stretched,
+               "realise an answer stretched by more than 5 % once more at a pre-stretched duration and keep the "
+               "cheaper one (default; --no-retry-stretched: one pass, about 2 % costlier on held-out pairs)");
   out.push_back({on, [oa] { return run_online(*oa); }});
 }
 

@@ -35,14 +35,14 @@ def _numbers(value, n, name, what):
 
 
 def online(planner, start, goal, *, robot=None, base=(0.0, 0.0, 0.0), dense=4, max_time_scale=20.0,
-           retry_stretched=False):
+           retry_stretched=True):
     """Plans start -> goal (joints [thL, thR, th1, th2, th3], goal reached at rest) with a trained
     online model: an OnlinePlanner or a model-file path. robot: a Model or robot-file path (default:
     the embedded robot; it must be the one the model was trained for). Returns the Record of
     `mpm online --json`: the plan result of SPEC §7 plus `online` (in_domain, domain_message,
     predicted_duration, time_scale, scaled, scaled_by, residual_scale, predict_us, total_us).
-    retry_stretched: realise a stretched answer once more at a pre-stretched duration and keep the
-    cheaper one (`mpm online --retry-stretched`). Bad input raises InputError."""
+    retry_stretched: realise an answer stretched by more than 5 % once more at a pre-stretched
+    duration and keep the cheaper one (default; False is `mpm online --no-retry-stretched`). Bad input raises InputError."""
     if not isinstance(planner, OnlinePlanner):
         planner = OnlinePlanner(planner)
     joints = "joint angles [thL, thR, th1, th2, th3]"

@@ -857,11 +857,12 @@ OnlineResult realise_shape_once(const Model& model, const OnlineModel& om, Onlin
 OnlineResult realise_shape(const Model& model, const OnlineModel& om, OnlineWorkspace& ws, const OnlineShape& shape,
                            const BasePose& base, const OnlineOptions& options) {
   OnlineResult first = realise_shape_once(model, om, ws, shape, base, options);
-  if (!options.retry_stretched || first.plan.status != "converged" || first.time_scale <= 1.01) return first;
+  if (!options.retry_stretched || first.plan.status != "converged" || first.time_scale <= 1.05) return first;
   // The projection works at the predicted duration; where it cannot meet the limits there, the
   // whole answer is stretched by what is left. Projected at a duration half-way to that stretch
   // the shape usually meets more of them itself and needs less stretch in all: keep the cheaper
-  // answer by the planner's cost (docs/online.md, "From a prediction to a trajectory", step 6).
+  // answer by the planner's cost (docs/online.md, "From a prediction to a trajectory", step 5).
+  // Below a 5 % stretch the gain is small and the second pass would double the median latency.
   OnlineShape longer = shape;
   const double pre = 0.5 * (1 + first.time_scale);
   longer.duration *= pre;

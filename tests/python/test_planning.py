@@ -173,8 +173,8 @@ def test_online_retry_stretched_is_never_costlier(source_dir):
     planner = mpmplan.OnlinePlanner(str(source_dir / "examples" / "models" / "online_default.json"))
     cheaper = 0
     for a, b in RETRY_PAIRS:
-        single = mpmplan.online(planner, a, b)
-        retry = mpmplan.online(planner, a, b, retry_stretched=True)
+        single = mpmplan.online(planner, a, b, retry_stretched=False)
+        retry = mpmplan.online(planner, a, b)
         assert single.status == retry.status == "converged"
         assert single.online.time_scale > 1.25
         np.testing.assert_allclose(retry.knots[-1].q, b, atol=1e-12)

@@ -119,9 +119,9 @@ struct OnlineOptions {
   /// predicted duration before any stretch (false: stretch only, as in the thesis's scaling).
   bool project = true;
   int projection_iterations = 50;  ///< ADMM iterations per joint at most
-  /// When the answer had to be stretched by lambda > 1.01, realise the shape once more with the
+  /// When the answer had to be stretched by lambda > 1.05, realise the shape once more with the
   /// predicted duration stretched by (1 + lambda) / 2 and keep the answer of lower cost (eq. 6.5).
-  bool retry_stretched = false;
+  bool retry_stretched = true;
 };
 
 /// The answer in the plan result contract, plus what the safety pass did.
