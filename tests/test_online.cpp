@@ -133,6 +133,19 @@ TEST(OnlineShape, DerivativesMatchFiniteDifferencesAndVanishAtTheEnds) {
 
 // --------------------------------------------------------------------------- realise_shape
 
+// A shape from a to b lasting the cycloid's minimum time times exp(U(log_lo, log_hi)), with
+// random basis coefficients in [-amplitude, amplitude].
+OnlineShape random_shape(std::mt19937_64& rng, const Vector5& a, const Vector5& b, double log_lo, double log_hi,
+                         double amplitude) {
+  OnlineShape sh;
+  sh.q_start = a;
+  sh.q_goal = b;
+  sh.duration =
+      cycloid_min_time(robot(), a, b).duration * std::exp(std::uniform_real_distribution<double>(log_lo, log_hi)(rng));
+  sh.coefficients = Eigen::MatrixXd::Random(5, 8) * amplitude;
+  return sh;
+}
+
 TEST(OnlineRealise, ReachesTheGoalExactlyAndHoldsEveryLimitDensely) {
   std::mt19937_64 rng(11);
   OnlineModel om = bare_model();
@@ -140,13 +153,9 @@ TEST(OnlineRealise, ReachesTheGoalExactlyAndHoldsEveryLimitDensely) {
   int scaled = 0, damped = 0;
   for (int trial = 0; trial < 60; ++trial) {
     auto [a, b] = random_pair(rng);
-    OnlineShape sh;
-    sh.q_start = a;
-    sh.q_goal = b;
-    // Anything from far too fast to leisurely, with a random residual.
-    sh.duration =
-        cycloid_min_time(robot(), a, b).duration * std::exp(std::uniform_real_distribution<double>(-1, 1)(rng));
-    sh.coefficients = Eigen::MatrixXd::Random(5, 8) * 4.0;  // up to ~0.3 rad: some leave the limits
+    // Anything from far too fast to leisurely, with a random residual up to ~0.3 rad: some leave
+    // the limits.
+    const OnlineShape sh = random_shape(rng, a, b, -1, 1, 4.0);
     const OnlineResult r = realise_shape(robot(), om, ws, sh);
     ASSERT_EQ(r.plan.status, "converged") << r.plan.message;
     ASSERT_GE(r.plan.knots.size(), 21u);
@@ -238,12 +247,7 @@ TEST(OnlineRealise, RetryAtAPreStretchedDurationNeverCostsMoreAndStaysValid) {
   double ratio_sum = 0;
   for (int trial = 0; trial < 40; ++trial) {
     auto [a, b] = random_pair(rng);
-    OnlineShape sh;
-    sh.q_start = a;
-    sh.q_goal = b;
-    sh.duration =
-        cycloid_min_time(robot(), a, b).duration * std::exp(std::uniform_real_distribution<double>(-0.7, 0.3)(rng));
-    sh.coefficients = Eigen::MatrixXd::Random(5, 8) * 2.0;
+    const OnlineShape sh = random_shape(rng, a, b, -0.7, 0.3, 2.0);
     const OnlineResult one = realise_shape(robot(), om, ws, sh, {}, single);
     const OnlineResult r = realise_shape(robot(), om, ws, sh, {}, retry);
     ASSERT_EQ(one.plan.status, "converged") << one.plan.message;

@@ -190,7 +190,7 @@ void build_projection(int N, OnlineWorkspace::Projection& p) {
   p.goal_rows = C.bottomRows(3);
   p.goal_correction = p.goal_rows.transpose() * (p.goal_rows * p.goal_rows.transpose()).inverse();
   for (auto* v : {&p.l, &p.u, &p.z, &p.y, &p.zn, &p.zt}) v->resize(rows);
-  for (auto* v : {&p.x, &p.x0, &p.xt, &p.rhs}) v->resize(N);
+  for (auto* v : {&p.x, &p.x0, &p.hx0, &p.xt, &p.rhs}) v->resize(N);
 }
 
 }  // namespace
@@ -233,13 +233,11 @@ void projection_rows_transpose(const OnlineWorkspace::Projection& p, int N, cons
       La += wn(rA + k);
     }
     const double wm = wn(rDm + k);
-    double gj = wn(k) + Lq * (ds * ds * ds / 6) + Ld * (ds * ds / 2) + La * ds + wm * (ds * ds / 8);
-    g[k] = gj * inv_s3;
-    // back through the step to the state before interval k, plus the midpoint row's share
-    const double Lq0 = Lq, Ld0 = Lq * ds + Ld + wm, La0 = Lq * (ds * ds / 2) + Ld * ds + La + wm * (ds / 2);
-    Lq = Lq0;
-    Ld = Ld0;
-    La = La0;
+    g[k] = (wn(k) + Lq * (ds * ds * ds / 6) + Ld * (ds * ds / 2) + La * ds + wm * (ds * ds / 8)) * inv_s3;
+    // back through the step to the state before interval k (q's adjoint passes unchanged), plus
+    // the midpoint row's share; a before d, which it reads
+    La += Lq * (ds * ds / 2) + Ld * ds + wm * (ds / 2);
+    Ld += Lq * ds + wm;
   }
 }
 
@@ -317,10 +315,11 @@ bool project_joint(OnlineWorkspace::Projection& p, Eigen::Ref<Eigen::RowVectorXd
   p.z = p.zt.cwiseMax(p.l).cwiseMin(p.u);
   p.y.setZero();
   const double alpha = 1.6, sigma = 1e-6 * p.rho[0];
+  p.hx0.noalias() = p.H * p.x0;  // the fit's linear term: the same in every iteration
   bool converged = false;
   for (int it = 0; it < iterations && !converged; ++it) {
     p.zn = p.rho.cwiseProduct(p.z) - p.y;
-    p.rhs.noalias() = sigma * p.x + p.H * p.x0;
+    p.rhs = sigma * p.x + p.hx0;
     projection_rows_transpose(p, N, p.zn, p.xt);
     p.rhs += p.xt;
     p.xt.noalias() = p.K_inverse * p.rhs;

@@ -80,14 +80,14 @@ struct OnlineWorkspace {
   /// docs/online.md): rows of jerk, acceleration, rate, position and the goal in scaled jerks
   /// x = jerk / N^3, each row normalised; the ADMM matrix factored once per N.
   struct Projection {
-    Eigen::MatrixXd C;                                   ///< 5N x N, unit rows
-    Eigen::VectorXd row_norm;                            ///< the norms the rows were divided by
-    Eigen::MatrixXd H;                                   ///< position-fit Hessian (interior knots)
-    Eigen::VectorXd rho;                                 ///< ADMM penalty per row (equalities larger)
-    Eigen::MatrixXd K_inverse;                           ///< (H + sigma I + C^T diag(rho) C)^-1
-    Eigen::MatrixXd goal_correction;                     ///< N x 3: E^T (E E^T)^-1 for the three goal rows
-    Eigen::MatrixXd goal_rows;                           ///< 3 x N
-    Eigen::VectorXd l, u, z, y, zn, x, x0, xt, zt, rhs;  ///< per-joint scratch
+    Eigen::MatrixXd C;                                        ///< 5N x N, unit rows
+    Eigen::VectorXd row_norm;                                 ///< the norms the rows were divided by
+    Eigen::MatrixXd H;                                        ///< position-fit Hessian (interior knots)
+    Eigen::VectorXd rho;                                      ///< ADMM penalty per row (equalities larger)
+    Eigen::MatrixXd K_inverse;                                ///< (H + sigma I + C^T diag(rho) C)^-1
+    Eigen::MatrixXd goal_correction;                          ///< N x 3: E^T (E E^T)^-1 for the three goal rows
+    Eigen::MatrixXd goal_rows;                                ///< 3 x N
+    Eigen::VectorXd l, u, z, y, zn, x, x0, hx0, xt, zt, rhs;  ///< per-joint scratch
   } projection;
   void resize(int N, int M, int dense);
 };
