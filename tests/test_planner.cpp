@@ -131,7 +131,7 @@ TEST(Transcription, TransitionHessianMatchesFiniteDifferencesOfTheJacobian) {
       for (int i = 1; i < nx; ++i) x[i] += 0.01 * U(rng);
       VectorXd lambda(nx);
       for (int i = 0; i < nx; ++i) lambda[i] = U(rng);
-      lambda.segment<3>(tr.layout.base).setZero();
+      if (tr.layout.base >= 0) lambda.segment<3>(tr.layout.base).setZero();
       auto d = st.create_data();
       st.calc(*d, x, u);
       st.calc_diff(*d, x, u);

@@ -83,6 +83,23 @@ bool world_pose_and_jacobian(const Model& model, Data& kin, const Eigen::Vector3
   return true;
 }
 
+/// The acceleration at the start of interval k and the jerk over it, as each discretisation
+/// defines them from the knot acceleration (piecewise-linear), the control v and, for
+/// Adams–Bashforth, the previous interval's v.
+struct IntervalInputs {
+  Vector5 acc0, jerk;
+};
+IntervalInputs interval_inputs(Discretisation disc, int k, const Vector5& knot_qdd, const Vector5& v,
+                               const Vector5& v_prev) {
+  switch (disc) {
+    case Discretisation::piecewise_linear: return {knot_qdd, v};
+    case Discretisation::piecewise_constant: return {v, Vector5::Zero()};
+    case Discretisation::adams_bashforth:
+      return {k > 0 ? Vector5(1.5 * v - 0.5 * v_prev) : v, Vector5::Zero()};
+  }
+  throw std::logic_error("interval_inputs");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Stage data and model
 // ---------------------------------------------------------------------------------------------
@@ -109,6 +126,7 @@ struct MpmStageData : optim::StageData {
   // physical values at the knot and the interval midpoint
   double h = 0;
   Vector5 v, q, qd, a, q_m, qd_m, a_m, tau_k, tau_m;
+  Vector5 acc0, jerk;  // at the interval start, and over the interval
   MatrixXd Jz;  // scratch
   MatrixXd Jtau_k, Jtau_m, Jq_m, Jqd_m, Ja_m;
   MatrixXd Dacc, Dj;  // acceleration at the interval start and jerk, d/dz
@@ -160,7 +178,7 @@ class MpmStage final : public optim::StageModel {
   // The joint transition is polynomial in h and linear in everything else, so its second
   // derivatives are the h-rows: d^2 f / dh dz and d^2 f / dh^2. The base pose's second
   // derivatives are left out (Gauss–Newton there; its co-state is zero without world goals).
-  void add_transition_hessian(optim::StageData& base_data, const VecRef& x, const VecRef&, const VecRef& lambda,
+  void add_transition_hessian(optim::StageData& base_data, const VecRef&, const VecRef&, const VecRef& lambda,
                               MatrixXd& H) const override {
     auto& d = static_cast<MpmStageData&>(base_data);
     const int nx = this->nx(), iu = nx, iq = L_.q, iqd = L_.qd;
@@ -168,8 +186,8 @@ class MpmStage final : public optim::StageModel {
     const bool pl = disc_ == Discretisation::piecewise_linear;
     const bool ab = disc_ == Discretisation::adams_bashforth && k_ > 0;
     const Vector5 lq = lambda.segment<5>(iq), lqd = lambda.segment<5>(iqd);
-    const Vector5 acc0 = pl ? d.a : (ab ? Vector5(1.5 * d.v - 0.5 * x.segment<5>(L_.v_prev)) : d.v);
-    const Vector5 j = pl ? d.v : Vector5::Zero();
+    const Vector5& acc0 = d.acc0;
+    const Vector5& j = d.jerk;
     // row = d/dz of lambda . (d f / d h), per unit of h; then scaled by hs.
     auto row = d.Jr.row(0);  // scratch (Jr is not needed after calc_diff)
     row.setZero();
@@ -256,23 +274,18 @@ class MpmStage final : public optim::StageModel {
     d.qd = x.segment<5>(iqd);
     const bool pl = disc_ == Discretisation::piecewise_linear;
     const bool ab = disc_ == Discretisation::adams_bashforth && k_ > 0;
-    // Acceleration at the knot and the (effective, constant) one over the interval.
-    Vector5 a_int;  // piecewise-constant / AB: the interval's constant acceleration
-    if (pl) {
-      d.a = x.segment<5>(L_.qdd);
-    } else {
-      d.a = d.v;
-    }
-    if (ab)
-      a_int = 1.5 * d.v - 0.5 * x.segment<5>(L_.v_prev);
-    else
-      a_int = d.v;
-    const Vector5 j = pl ? d.v : Vector5::Zero();  // jerk
-    const Vector5 acc0 = pl ? d.a : a_int;         // acceleration at the interval start
+    // The acceleration at the knot, and at the interval start and the jerk over it.
+    d.a = pl ? Vector5(x.segment<5>(L_.qdd)) : d.v;
+    const IntervalInputs in = interval_inputs(
+        disc_, k_, d.a, d.v, L_.v_prev >= 0 ? Vector5(x.segment<5>(L_.v_prev)) : Vector5::Zero());
+    d.acc0 = in.acc0;
+    d.jerk = in.jerk;
+    const Vector5& acc0 = d.acc0;
+    const Vector5& j = d.jerk;
 
     // --- transition --------------------------------------------------------------------
     d.x_next = x;
-    d.x_next[L_.t] = x[L_.t] + h;
+    if (L_.t >= 0) d.x_next[L_.t] = x[L_.t] + h;
     if (ab) {
       const Vector5 qd_prev = x.segment<5>(L_.qd_prev);
       d.x_next.segment<5>(iq) = d.q + h * (1.5 * d.qd - 0.5 * qd_prev);
@@ -288,12 +301,14 @@ class MpmStage final : public optim::StageModel {
       d.x_next.segment<5>(L_.v_prev) = d.v;
     }
     Eigen::Matrix<double, 3, 8> Jb;
-    const BasePose b0{x[L_.base], x[L_.base + 1], x[L_.base + 2]};
-    const BasePose b1 =
-        integrate_base_polynomial(model_, b0, d.qd.head<2>(), acc0.head<2>(), j.head<2>(), h, diff ? &Jb : nullptr);
-    d.x_next[L_.base] = b1.x;
-    d.x_next[L_.base + 1] = b1.y;
-    d.x_next[L_.base + 2] = b1.phi;
+    if (L_.base >= 0) {
+      const BasePose b0{x[L_.base], x[L_.base + 1], x[L_.base + 2]};
+      const BasePose b1 =
+          integrate_base_polynomial(model_, b0, d.qd.head<2>(), acc0.head<2>(), j.head<2>(), h, diff ? &Jb : nullptr);
+      d.x_next[L_.base] = b1.x;
+      d.x_next[L_.base + 1] = b1.y;
+      d.x_next[L_.base + 2] = b1.phi;
+    }
 
     // --- midpoint state (the constant-jerk / constant-acceleration model of the interval) ---
     const double hm = 0.5 * h;
@@ -372,7 +387,7 @@ class MpmStage final : public optim::StageModel {
     MatrixXd& F = d.Fz;
     F.setZero();
     F.leftCols(nx).setIdentity();
-    F(L_.t, iu) = hs_;
+    if (L_.t >= 0) F(L_.t, iu) = hs_;
     if (ab) {
       F.block(iq, iqd, 5, 5).diagonal().setConstant(1.5 * h);
       F.block(iq, L_.qd_prev, 5, 5).diagonal().setConstant(-0.5 * h);
@@ -397,7 +412,7 @@ class MpmStage final : public optim::StageModel {
       F.middleRows(L_.v_prev, 5).setZero();
       F.block(L_.v_prev, iu + 1, 5, 5) = vs_.asDiagonal();
     }
-    {  // base: inputs (phi0, qd_wheels, acc0_wheels, j_wheels, h)
+    if (L_.base >= 0) {  // base: inputs (phi0, qd_wheels, acc0_wheels, j_wheels, h)
       const int ib = L_.base;
       F.block(ib, ib + 2, 3, 1) = Jb.col(0);
       F.block(ib, iqd, 3, 2) += Jb.middleCols<2>(1);
@@ -537,8 +552,10 @@ class MpmStage final : public optim::StageModel {
     }
   }
 
+  // sqrt(det J J^T) does not depend on the base pose (J's world rows are the body rows rotated
+  // about z), so without the pose in the state the body frame serves.
   void manipulability_at(MpmStageData& d, const VecRef& x, bool diff, double& w, Vector5& dw) const {
-    const BasePose base{x[L_.base], x[L_.base + 1], x[L_.base + 2]};
+    const BasePose base = L_.base >= 0 ? BasePose{x[L_.base], x[L_.base + 1], x[L_.base + 2]} : BasePose{0, 0, 0};
     if (forward_kinematics(model_, d.kin, base, d.q) != FkFailure::none)
       throw InputError("manipulability", "the Delta cannot be assembled");
     jacobian(model_, d.kin, base, d.q);
@@ -682,20 +699,36 @@ class MpmTerminal final : public optim::TerminalModel {
   StateLayout L_;
 };
 
-StateLayout layout_for(Discretisation d) {
+/// The state holds the elapsed time only for a via-point at a given time, and the base pose only
+/// for a world goal or a world via-point: nothing else depends on them (the cost and every other
+/// row are functions of the joint state), so carrying them would only widen every Riccati stage
+/// (19 -> 15 states for the thesis cases). The knots get both back by integration.
+StateLayout layout_for(const Task& task) {
+  bool time = false, base = task.goal.kind != Goal::Kind::joints;
+  for (const ViaPoint& vp : task.via_points) {
+    time = time || vp.timed();
+    base = base || vp.kind != ViaPoint::Kind::joints;
+  }
   StateLayout L;
-  switch (d) {
-    case Discretisation::piecewise_linear:
-      L.qdd = 14;
-      L.nx = 19;
-      break;
-    case Discretisation::piecewise_constant: L.nx = 14; break;
+  int next = 0;
+  auto take = [&next](int n) {
+    const int at = next;
+    next += n;
+    return at;
+  };
+  L.t = time ? take(1) : -1;
+  L.base = base ? take(3) : -1;
+  L.q = take(5);
+  L.qd = take(5);
+  switch (task.discretisation) {
+    case Discretisation::piecewise_linear: L.qdd = take(5); break;
+    case Discretisation::piecewise_constant: break;
     case Discretisation::adams_bashforth:
-      L.qd_prev = 14;
-      L.v_prev = 19;
-      L.nx = 24;
+      L.qd_prev = take(5);
+      L.v_prev = take(5);
       break;
   }
+  L.nx = next;
   return L;
 }
 
@@ -749,7 +782,7 @@ Transcription transcribe(const Model& model_in, const Task& task) {
   const int N = task.N;
   const Discretisation disc = task.discretisation;
   const bool pl = disc == Discretisation::piecewise_linear;
-  tr.layout = layout_for(disc);
+  tr.layout = layout_for(task);
   const StateLayout& L = tr.layout;
   const Limits& lim = tr.model.limits;
 
@@ -805,9 +838,11 @@ Transcription transcribe(const Model& model_in, const Task& task) {
   tr.problem.terminal = std::make_shared<MpmTerminal>(tr, n_eq_terminal);
 
   tr.problem.x0 = Eigen::VectorXd::Zero(L.nx);
-  tr.problem.x0[L.base] = task.start_base.x;
-  tr.problem.x0[L.base + 1] = task.start_base.y;
-  tr.problem.x0[L.base + 2] = task.start_base.phi;
+  if (L.base >= 0) {
+    tr.problem.x0[L.base] = task.start_base.x;
+    tr.problem.x0[L.base + 1] = task.start_base.y;
+    tr.problem.x0[L.base + 2] = task.start_base.phi;
+  }
   tr.problem.x0.segment<5>(L.q) = task.start_q;
   tr.problem.x0.segment<5>(L.qd) = task.start_qd;
   if (pl) tr.problem.x0.segment<5>(L.qdd) = task.start_qdd;
@@ -836,13 +871,14 @@ std::vector<Knot> knots_from_solution(const Transcription& tr, const std::vector
                                       const std::vector<Eigen::VectorXd>& us) {
   const StateLayout& L = tr.layout;
   const int N = tr.task.N;
-  const bool pl = tr.task.discretisation == Discretisation::piecewise_linear;
+  const Discretisation disc = tr.task.discretisation;
+  const bool pl = disc == Discretisation::piecewise_linear;
   std::vector<Knot> knots(N + 1);
   DynamicsData dyn(tr.model);
+  Data kin(tr.model);
   for (int k = 0; k <= N; ++k) {
     const Eigen::VectorXd& x = xs[k];
     Knot& kn = knots[k];
-    kn.t = x[L.t];
     kn.h = k < N ? tr.h_scale * us[k][0] : 0.0;
     kn.q = x.segment<5>(L.q);
     kn.qd = x.segment<5>(L.qd);
@@ -850,13 +886,28 @@ std::vector<Knot> knots_from_solution(const Transcription& tr, const std::vector
       kn.qdd = x.segment<5>(L.qdd);
     else
       kn.qdd = k < N ? Vector5(tr.v_scale.cwiseProduct(us[k].tail<5>())) : Vector5::Zero();
-    kn.base = {x[L.base], x[L.base + 1], x[L.base + 2]};
+    // The time and the base pose: from the state where it carries them, else integrated along
+    // the intervals exactly as the transition would have.
+    if (k == 0) {
+      kn.t = 0;
+      kn.base = tr.task.start_base;
+    } else {
+      const Knot& prev = knots[k - 1];
+      kn.t = prev.t + prev.h;
+      const Vector5 v = tr.v_scale.cwiseProduct(us[k - 1].tail<5>());
+      const Vector5 v_prev =
+          L.v_prev >= 0 ? Vector5(xs[k - 1].segment<5>(L.v_prev)) : Vector5::Zero();
+      const IntervalInputs in = interval_inputs(disc, k - 1, prev.qdd, v, v_prev);
+      kn.base = integrate_base_polynomial(tr.model, prev.base, prev.qd.head<2>(), in.acc0.head<2>(),
+                                          in.jerk.head<2>(), prev.h);
+    }
+    if (L.t >= 0) kn.t = x[L.t];
+    if (L.base >= 0) kn.base = {x[L.base], x[L.base + 1], x[L.base + 2]};
     try {
       kn.tau = inverse_dynamics(tr.model, dyn, kn.q, kn.qd, kn.qdd);
     } catch (const InputError&) {
       kn.tau.setConstant(std::numeric_limits<double>::quiet_NaN());
     }
-    Data kin(tr.model);
     if (forward_kinematics(tr.model, kin, kn.base, kn.q) == FkFailure::none)
       kn.pose = kin.pose;
     else

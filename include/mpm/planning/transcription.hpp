@@ -3,8 +3,8 @@
 /// The transcription of a planning task (SPEC §5) into an optim::Problem: one stage per interval
 /// with decision variables u_k = (h_k / h_scale, v_k / v_scale), v_k the jerk (piecewise-linear
 /// accelerations) or the acceleration (piecewise-constant, Adams–Bashforth). The state carries
-/// the elapsed time, the base pose and the joint state, so via-points at given times and world
-/// goals are stage-local constraints. docs/planning.md describes every row.
+/// the joint state, and the elapsed time and the base pose where a via-point at a given time or
+/// a world goal needs them, so those are stage-local constraints. docs/planning.md describes every row.
 #include <vector>
 
 #include "mpm/optim/problem.hpp"
@@ -12,13 +12,14 @@
 
 namespace mpm::planning {
 
-/// Where each part of the state lives (-1: not in this discretisation's state).
+/// Where each part of the state lives (-1: not in this task's state). The elapsed time is there
+/// only for via-points at given times, the base pose only for world goals and world via-points.
 struct StateLayout {
   int nx = 0;
-  int t = 0;         ///< elapsed time
-  int base = 1;      ///< x_m, y_m, phi_m
-  int q = 4;         ///< 5 joint angles
-  int qd = 9;        ///< 5 joint rates
+  int t = -1;        ///< elapsed time
+  int base = -1;     ///< x_m, y_m, phi_m
+  int q = 0;         ///< 5 joint angles
+  int qd = 5;        ///< 5 joint rates
   int qdd = -1;      ///< 5 accelerations (piecewise_linear)
   int qd_prev = -1;  ///< previous knot's rates (adams_bashforth)
   int v_prev = -1;   ///< previous interval's acceleration (adams_bashforth)
