@@ -20,6 +20,55 @@ using Clock = std::chrono::steady_clock;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 }  // namespace
 
+/// A matrix's non-zeros by column, taken from its values (an exact zero is skipped, so the
+/// pattern is always right). The transition Jacobians of a stage are mostly identity and
+/// diagonal blocks (the thesis transcription: 30 of 225 entries of F_x, 30 of 90 of F_u), and
+/// the Riccati recursion's products with them are most of its work when done densely.
+struct ColumnSparse {
+  Eigen::VectorXi start, row;
+  VectorXd val;
+  int rows = 0, cols = 0;
+
+  void reserve(int r, int c) {
+    rows = r;
+    cols = c;
+    start = Eigen::VectorXi::Zero(c + 1);
+    row = Eigen::VectorXi::Zero(r * c);
+    val = VectorXd::Zero(r * c);
+  }
+  void assign(const MatrixXd& A) {
+    int n = 0;
+    for (int j = 0; j < cols; ++j) {
+      start[j] = n;
+      for (int i = 0; i < rows; ++i)
+        if (A(i, j) != 0) {
+          row[n] = i;
+          val[n++] = A(i, j);
+        }
+    }
+    start[cols] = n;
+  }
+  /// out = V A (V has `rows` columns).
+  template <class Out>
+  void left_product(const MatrixXd& V, Out& out) const {
+    for (int j = 0; j < cols; ++j) {
+      auto oj = out.col(j);
+      oj.setZero();
+      for (int p = start[j]; p < start[j + 1]; ++p) oj += val[p] * V.col(row[p]);
+    }
+  }
+  /// out += A^T B (B has `rows` rows).
+  template <class In, class Out>
+  void add_transpose_product(const In& B, Out& out) const {
+    for (int b = 0; b < B.cols(); ++b)
+      for (int a = 0; a < cols; ++a) {
+        double sum = 0;
+        for (int p = start[a]; p < start[a + 1]; ++p) sum += val[p] * B(row[p], b);
+        out(a, b) += sum;
+      }
+  }
+};
+
 const char* to_string(InnerSolver s) { return s == InnerSolver::newton ? "newton" : "lbfgs"; }
 
 struct AlSolver::Impl {
@@ -50,6 +99,12 @@ struct AlSolver::Impl {
   // Riccati workspace.
   std::vector<MatrixXd> K;
   std::vector<VectorXd> kff;
+  std::vector<ColumnSparse> Fx_sparse, Fu_sparse;  // of dat[k]'s Jacobians (calc_diff_all)
+  std::vector<VectorXd> Vx_at;                     // value function of the last backward pass at each stage
+  std::vector<MatrixXd> Vxx_at;
+  bool values_valid = false;
+  double mu_of_values = 0;
+  int last_changed_stage = -1;
   VectorXd Vx, Qx, Qu, ax, au, tmp_u;
   MatrixXd Vxx, Qxx, Quu, Qux, axx, axu, auu, VF, VFu, CD, Hzz;
   Eigen::LLT<MatrixXd> llt;
@@ -100,6 +155,11 @@ struct AlSolver::Impl {
     wd.resize(N);
     K.resize(N);
     kff.resize(N);
+    Fx_sparse.resize(N);
+    Fu_sparse.resize(N);
+    Vx_at.assign(N + 1, VectorXd::Zero(nx));
+    Vxx_at.assign(N + 1, MatrixXd::Zero(nx, nx));
+    values_valid = false;
     int max_nc = 0, max_nu = 0;
     for (int k = 0; k < N; ++k) {
       const StageModel& m = *problem.stages[k];
@@ -118,6 +178,8 @@ struct AlSolver::Impl {
       for (auto* v : {&bm_lo, &bm_hi, &bdm_lo, &bdm_hi, &dus}) v->push_back(VectorXd::Zero(m.nu()));
       K[k] = MatrixXd::Zero(m.nu(), nx);
       kff[k] = VectorXd::Zero(m.nu());
+      Fx_sparse[k].reserve(nx, nx);
+      Fu_sparse[k].reserve(nx, m.nu());
       max_nc = std::max(max_nc, m.nc());
       max_nu = std::max(max_nu, m.nu());
     }
@@ -212,9 +274,12 @@ struct AlSolver::Impl {
   }
 
   bool calc_diff_all() {
+    values_valid = false;  // a new linearisation: the stored value functions are stale
     for (int k = 0; k < N; ++k) {
       pb->stages[k]->calc_diff(*dat[k], xs[k], us[k]);
       coefficients(dat[k]->c, lam[k], pb->stages[k]->n_eq(), w[k], wd[k]);
+      Fx_sparse[k].assign(dat[k]->Fx);
+      Fu_sparse[k].assign(dat[k]->Fu);
     }
     pb->terminal->calc_diff(*tdat, xs[N]);
     coefficients(tdat->c, lamN, pb->terminal->n_eq(), wN, wdN);
@@ -309,14 +374,22 @@ struct AlSolver::Impl {
     }
   }
   // Re-selects the model's active rows at the linearised step; returns how many changed.
+  // last_changed_stage: the highest stage index whose rows changed (N: the terminal rows), -1 if
+  // none; the next backward pass can start there (the value functions above it are unchanged).
   int predict_active_set() {
     int changed = 0;
+    last_changed_stage = -1;
+    int at = 0;
     auto update = [&](double lam_i, double c_i, double c_pred, double& wm_i, double& wdm_i) {
       const bool was = wdm_i > 0;
       model_row(lam_i, c_i, c_pred, rho, wm_i, wdm_i);
-      changed += was != (wdm_i > 0);
+      if (was != (wdm_i > 0)) {
+        ++changed;
+        last_changed_stage = at;
+      }
     };
     for (int k = 0; k < N; ++k) {
+      at = k;
       const StageData& d = *dat[k];
       const int n_eq = pb->stages[k]->n_eq(), nc = static_cast<int>(d.c.size());
       auto cp = c_pred.head(nc);  // the linearised rows at the step, as two matrix-vector products
@@ -335,6 +408,7 @@ struct AlSolver::Impl {
         }
       }
     }
+    at = N;
     for (int i = pb->terminal->n_eq(); i < tdat->c.size(); ++i) {
       const double cp = tdat->c[i] + tdat->Cx.row(i).dot(dxs[N]);
       update(lamN[i], tdat->c[i], cp, wmN[i], wdmN[i]);
@@ -349,14 +423,26 @@ struct AlSolver::Impl {
   }
 
   // Backward pass with Gauss–Newton AL Hessians; false if Q_uu was not positive definite.
-  bool backward(double mu, bool second_order) {
-    const TerminalModel& tm = *pb->terminal;
-    (void)tm;
-    Vx.noalias() = tdat->lx + tdat->Cx.transpose() * wmN;
-    Vxx = tdat->lxx;
-    for (int i = 0; i < wmN.size(); ++i)
-      if (wdmN[i] > 0) Vxx.noalias() += wdmN[i] * tdat->Cx.row(i).transpose() * tdat->Cx.row(i);
-    for (int k = N - 1; k >= 0; --k) {
+  // top < N: a pass after an active-set change at stages <= top only, with the same mu as the
+  // last complete pass: the value functions above top are reused.
+  bool backward(double mu, bool second_order, int top) {
+    if (top >= N || top < 0 || !values_valid || mu != mu_of_values) {
+      top = N;
+      values_valid = false;
+    }
+    if (top == N) {
+      Vx.noalias() = tdat->lx + tdat->Cx.transpose() * wmN;
+      Vxx = tdat->lxx;
+      for (int i = 0; i < wmN.size(); ++i)
+        if (wdmN[i] > 0) Vxx.noalias() += wdmN[i] * tdat->Cx.row(i).transpose() * tdat->Cx.row(i);
+      Vx_at[N] = Vx;
+      Vxx_at[N] = Vxx;
+    } else {
+      Vx = Vx_at[top];
+      Vxx = Vxx_at[top];
+    }
+    values_valid = false;  // until this pass completes
+    for (int k = std::min(top, N) - 1; k >= 0; --k) {
       const StageModel& m = *pb->stages[k];
       const StageData& d = *dat[k];
       const int nu = m.nu(), nc = m.nc();
@@ -391,19 +477,21 @@ struct AlSolver::Impl {
         au.head(nu) += bm_hi[k] - bm_lo[k];
         auu.diagonal().head(nu) += bdm_hi[k] + bdm_lo[k];
       }
-      // Q function
+      // Q function (the products with F_x and F_u by their non-zeros)
+      const ColumnSparse& Fx = Fx_sparse[k];
+      const ColumnSparse& Fu = Fu_sparse[k];
       Qx = ax;
-      Qx.noalias() += d.Fx.transpose() * Vx;
+      Fx.add_transpose_product(Vx, Qx);
       Qu = au;
-      Qu.noalias() += d.Fu.transpose() * Vx;
-      VF.noalias() = Vxx * d.Fx;
+      Fu.add_transpose_product(Vx, Qu);
+      Fx.left_product(Vxx, VF);
       Qxx = axx;
-      Qxx.noalias() += d.Fx.transpose() * VF;
+      Fx.add_transpose_product(VF, Qxx);
       Qux = axu.transpose();
-      Qux.noalias() += d.Fu.transpose() * VF;
-      VFu.noalias() = Vxx * d.Fu;
+      Fu.add_transpose_product(VF, Qux);
+      Fu.left_product(Vxx, VFu);
       Quu = auu;
-      Quu.noalias() += d.Fu.transpose() * VFu;
+      Fu.add_transpose_product(VFu, Quu);
       if (second_order) {  // DDP: the co-state-weighted curvature of the transition
         Hzz.setZero();
         m.add_transition_hessian(*dat[k], xs[k], us[k], Vx, Hzz);
@@ -418,19 +506,19 @@ struct AlSolver::Impl {
       llt.solveInPlace(kff[k]);
       K[k] = -Qux;
       llt.solveInPlace(K[k]);
-      // Value function (with the regularised Quu the expressions stay consistent).
-      tmp_u.noalias() = Quu * kff[k];
+      // Value function. With K = -Quu^-1 Qux and k = -Quu^-1 Qu for the regularised Quu, the
+      // full expressions Qxx + K^T Quu K + K^T Qux + Qux^T K and Qx + K^T Quu k + K^T Qu + Qux^T k
+      // reduce exactly to these.
       Vx = Qx;
-      Vx.noalias() += K[k].transpose() * tmp_u;
-      Vx.noalias() += K[k].transpose() * Qu;
       Vx.noalias() += Qux.transpose() * kff[k];
       Vxx = Qxx;
-      VFu.noalias() = K[k].transpose() * Quu;  // reuse as nx x nu scratch
-      Vxx.noalias() += VFu * K[k];
-      Vxx.noalias() += K[k].transpose() * Qux;
       Vxx.noalias() += Qux.transpose() * K[k];
       Vxx = 0.5 * (Vxx + Vxx.transpose()).eval();
+      Vx_at[k] = Vx;
+      Vxx_at[k] = Vxx;
     }
+    values_valid = true;
+    mu_of_values = mu;
     return true;
   }
 
@@ -438,8 +526,9 @@ struct AlSolver::Impl {
   // until they are. (Falling back to the Gauss–Newton step when the transition's curvature makes
   // Q_uu indefinite was tried: more iterations on the thesis cases, worse optima.) False when mu
   // runs away.
-  bool regularised_backward(double& mu) {
-    while (!backward(mu, st.second_order_dynamics)) {
+  bool regularised_backward(double& mu, int top) {
+    while (!backward(mu, st.second_order_dynamics, top)) {
+      top = N;
       mu = std::max(mu * 10, 1e-8);
       if (mu > 1e12) return false;
     }
@@ -487,18 +576,20 @@ struct AlSolver::Impl {
       for (int attempt = 0; attempt < 12 && !accepted; ++attempt) {
         double slope = 0;  // the AL's directional derivative along the step
         model_from_current();
+        int top = N;  // the first pass of a step is complete, the later ones restart where rows changed
         for (int pass = 0;; ++pass) {
-          if (!regularised_backward(mu)) return InnerExit::numerical;
+          if (!regularised_backward(mu, top)) return InnerExit::numerical;
           ++passes_total;
           linear_rollout();
           slope = directional_derivative();
           if (pass + 1 >= st.newton_active_set_passes || predict_active_set() == 0) break;
+          top = last_changed_stage + 1;
         }
         if (slope > -1e-14 * (1 + std::abs(current))) {
           // The active-set search can end on a piece whose step is not a descent direction:
           // fall back to the plain step, and stop if that has no descent left either.
           model_from_current();
-          if (!regularised_backward(mu)) return InnerExit::numerical;
+          if (!regularised_backward(mu, N)) return InnerExit::numerical;
           linear_rollout();
           slope = directional_derivative();
           if (slope > -1e-14 * (1 + std::abs(current))) return InnerExit::stalled;

@@ -94,8 +94,7 @@ IntervalInputs interval_inputs(Discretisation disc, int k, const Vector5& knot_q
   switch (disc) {
     case Discretisation::piecewise_linear: return {knot_qdd, v};
     case Discretisation::piecewise_constant: return {v, Vector5::Zero()};
-    case Discretisation::adams_bashforth:
-      return {k > 0 ? Vector5(1.5 * v - 0.5 * v_prev) : v, Vector5::Zero()};
+    case Discretisation::adams_bashforth: return {k > 0 ? Vector5(1.5 * v - 0.5 * v_prev) : v, Vector5::Zero()};
   }
   throw std::logic_error("interval_inputs");
 }
@@ -127,7 +126,7 @@ struct MpmStageData : optim::StageData {
   double h = 0;
   Vector5 v, q, qd, a, q_m, qd_m, a_m, tau_k, tau_m;
   Vector5 acc0, jerk;  // at the interval start, and over the interval
-  MatrixXd Jz;  // scratch
+  MatrixXd Jz;         // scratch
   MatrixXd Jtau_k, Jtau_m, Jq_m, Jqd_m, Ja_m;
   MatrixXd Dacc, Dj;  // acceleration at the interval start and jerk, d/dz
   MatrixXd Jr;        // cost residual Jacobian
@@ -276,8 +275,8 @@ class MpmStage final : public optim::StageModel {
     const bool ab = disc_ == Discretisation::adams_bashforth && k_ > 0;
     // The acceleration at the knot, and at the interval start and the jerk over it.
     d.a = pl ? Vector5(x.segment<5>(L_.qdd)) : d.v;
-    const IntervalInputs in = interval_inputs(
-        disc_, k_, d.a, d.v, L_.v_prev >= 0 ? Vector5(x.segment<5>(L_.v_prev)) : Vector5::Zero());
+    const IntervalInputs in =
+        interval_inputs(disc_, k_, d.a, d.v, L_.v_prev >= 0 ? Vector5(x.segment<5>(L_.v_prev)) : Vector5::Zero());
     d.acc0 = in.acc0;
     d.jerk = in.jerk;
     const Vector5& acc0 = d.acc0;
@@ -895,11 +894,10 @@ std::vector<Knot> knots_from_solution(const Transcription& tr, const std::vector
       const Knot& prev = knots[k - 1];
       kn.t = prev.t + prev.h;
       const Vector5 v = tr.v_scale.cwiseProduct(us[k - 1].tail<5>());
-      const Vector5 v_prev =
-          L.v_prev >= 0 ? Vector5(xs[k - 1].segment<5>(L.v_prev)) : Vector5::Zero();
+      const Vector5 v_prev = L.v_prev >= 0 ? Vector5(xs[k - 1].segment<5>(L.v_prev)) : Vector5::Zero();
       const IntervalInputs in = interval_inputs(disc, k - 1, prev.qdd, v, v_prev);
-      kn.base = integrate_base_polynomial(tr.model, prev.base, prev.qd.head<2>(), in.acc0.head<2>(),
-                                          in.jerk.head<2>(), prev.h);
+      kn.base = integrate_base_polynomial(tr.model, prev.base, prev.qd.head<2>(), in.acc0.head<2>(), in.jerk.head<2>(),
+                                          prev.h);
     }
     if (L.t >= 0) kn.t = x[L.t];
     if (L.base >= 0) kn.base = {x[L.base], x[L.base + 1], x[L.base + 2]};
