@@ -348,6 +348,42 @@ TEST(DynamicsDerivatives, MatchFiniteDifferences) {
               worst_qd, worst_qdd);
 }
 
+// Without friction the rates enter tau only through the velocity terms n(qd) = tau(qd) - tau(0),
+// a quadratic form, so Euler's identity for homogeneous functions of degree 2 holds exactly:
+// (d tau / d qd) qd = 2 n(qd). The closed-form rate Jacobian must satisfy it to round-off (a
+// finite-difference check cannot be this tight).
+TEST(DynamicsDerivatives, RateJacobianSatisfiesEulersIdentityForTheQuadraticVelocityTerms) {
+  Rng rng(7);
+  double worst = 0;
+  for (Model m : {model(), variant(DynamicsVariant::thesis), variant(DynamicsVariant::thesis_simplified)}) {
+    m.friction.viscous.setZero();  // friction is not quadratic in the rates
+    m.friction.coulomb.setZero();
+    DynamicsData data(m), plain(m);
+    for (int s = 0; s < 200; ++s) {
+      const Vector5 q = make_q(rng.uniform(-10, 10), rng.uniform(-10, 10), random_regular_theta(rng));
+      const Vector5 qd = rng.uniformN<5>(-2, 2), qdd = rng.uniformN<5>(-5, 5);
+      mpm::inverse_dynamics_derivatives(m, data, q, qd, qdd);
+      const Vector5 tau = mpm::inverse_dynamics(m, plain, q, qd, qdd);  // a copy: the call returns plain.tau
+      const Vector5 n = tau - mpm::inverse_dynamics(m, plain, q, Vector5::Zero(), qdd);
+      const Vector5 lhs = data.dtau_dqd * qd;
+      const double scale = std::max(1.0, (2 * n).norm());
+      const double err = (lhs - 2 * n).norm() / scale;
+      worst = std::max(worst, err);
+      EXPECT_LT(err, 1e-12) << mpm::to_string(m.dynamics) << " sample " << s;
+      // Each column is the derivative along one rate: the polarisation of the same quadratic form,
+      // n(qd + e_j) - n(qd - e_j) = 2 (d n / d qd) e_j exactly.
+      for (int j = 0; j < 5; ++j) {
+        const Vector5 np = mpm::inverse_dynamics(m, plain, q, qd + Vector5::Unit(j), qdd);
+        const Vector5 nm = mpm::inverse_dynamics(m, plain, q, qd - Vector5::Unit(j), qdd);
+        const double ej = (data.dtau_dqd.col(j) - 0.5 * (np - nm)).norm() / std::max(1.0, data.dtau_dqd.col(j).norm());
+        worst = std::max(worst, ej);
+        EXPECT_LT(ej, 1e-12) << mpm::to_string(m.dynamics) << " column " << j;
+      }
+    }
+  }
+  std::printf("  rate Jacobian against the quadratic form's identities: %.2e (relative)\n", worst);
+}
+
 // tau does not depend on the wheel angles (and the base pose is not an input at all).
 TEST(DynamicsDerivatives, TorqueIndependentOfWheelAngles) {
   Rng rng(6);

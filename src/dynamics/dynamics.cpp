@@ -102,14 +102,15 @@ const Vector5& forward_dynamics(const Model& model, DynamicsData& data, const Ve
 
 void inverse_dynamics_derivatives(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd,
                                   const Vector5& qdd) {
-  using AD = detail::Dual<8>;
-  // Seeds: directions 0..2 = th1..th3, 3..7 = qdot.
+  // Forward mode in the three Delta angles only; the rates enter the velocity terms as a
+  // quadratic form, whose Jacobian is assembled in closed form (model_velocity_jacobian). Dual<8>
+  // over (th, qd) gave the same to round-off at twice the cost (6.9 against 3.6 us for the
+  // angles alone; bench_dynamics).
+  using AD = detail::Dual<3>;
   detail::Vec3<AD> th;
   detail::Vec5<AD> qd_ad;
   for (int i = 0; i < 3; ++i) th[i] = AD(q[2 + i], i);
-  for (int j = 0; j < 5; ++j) {
-    qd_ad[j] = AD(qd[j], 3 + j);
-  }
+  for (int j = 0; j < 5; ++j) qd_ad[j] = AD(qd[j]);
   if (!q.allFinite() || !qd.allFinite() || !qdd.allFinite())
     throw InputError("dynamics", "non-finite joint position, velocity or acceleration");
   detail::MassElements<AD> E;
@@ -121,8 +122,8 @@ void inverse_dynamics_derivatives(const Model& model, DynamicsData& data, const 
   for (int r = 0; r < 5; ++r) {
     data.tau[r] = tau[r].v + data.friction[r];
     for (int k = 0; k < 3; ++k) data.dtau_ds(r, 5 + k) = tau[r].d[k];
-    for (int j = 0; j < 5; ++j) data.dtau_dqd(r, j) = tau[r].d[3 + j];
   }
+  data.dtau_dqd = detail::model_velocity_jacobian(model, E);
   const Friction& f = model.friction;
   for (int i = 0; i < 5; ++i) {
     const double t = std::tanh(qd[i] / f.coulomb_velocity);

@@ -4,6 +4,7 @@
 // floor, X_M forward, z up); every vector below is expressed in it. The base twist is
 // (v, omega) = ((r/2)(qdL + qdR), (r/d)(qdR - qdL)); M accelerates at (vdot, v omega, 0).
 #include <Eigen/Dense>
+#include <type_traits>
 
 #include "mpm/kinematics/detail/delta_impl.hpp"
 #include "mpm/model/model.hpp"
@@ -32,7 +33,21 @@ struct MassElements {
   Vec3<S> alpha0[kBodies];
   Vec3<S> platform;  // ^B p
   Mat3<S> Jp;
+  // Values (any scalar) for the velocity Jacobian (velocity_jacobian): each point's Delta
+  // Jacobian Jr (r_dot = ... + Jr thd) and the derivative of its bias Jrdot thd wrt thd.
+  Eigen::Matrix3d Jr_value[kPoints];
+  Eigen::Matrix3d dbias_dthd[kPoints];
+  Eigen::Matrix<double, 5, 1> qd_value;
 };
+
+inline double value_of(double x) { return x; }
+
+/// The values of a matrix of any scalar.
+template <class Derived>
+auto values_of(const Eigen::MatrixBase<Derived>& m) {
+  using S = typename Derived::Scalar;
+  return m.unaryExpr([](const S& x) { return value_of(x); }).eval();
+}
 
 template <class S>
 Vec3<S> z_cross(const Vec3<S>& a) {
@@ -58,14 +73,21 @@ bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& q
   E.platform = p;
   E.Jp = DJ.Jp;
   const Vec3<S> thd = qd.template tail<3>();
-  // Jpdot thd = sum_k (dJp/dth_k thd_k) thd
+  // The values for the velocity Jacobian are kept for the derivative scalars only (the plain
+  // inverse dynamics does not need them).
+  constexpr bool keep = !std::is_same_v<S, double>;
+  if constexpr (keep) E.qd_value = values_of(qd);
+  // Jpdot thd = sum_k (dJp/dth_k thd_k) thd; its derivative wrt thd_j is dJp_j thd + Jpdot e_j.
   Mat3<S> Jpdot = Mat3<S>::Zero();
   const Mat3<S> A_inv = delta_A_inverse<S>(DJ);
+  Eigen::Matrix3d dp_bias_dthd = Eigen::Matrix3d::Zero();
   for (int k = 0; k < 3; ++k) {
     Mat3<S> dJp;
     delta_jacobian_derivative<S>(g, c, sn, DJ, A_inv, k, dJp);
     Jpdot += dJp * thd[k];
+    if constexpr (keep) dp_bias_dthd.col(k) = values_of(dJp) * E.qd_value.template tail<3>();
   }
+  if constexpr (keep) dp_bias_dthd += values_of(Jpdot);
   const Vec3<S> p_bias = Jpdot * thd;
 
   // Base rows: v = Vv qd, omega = Vw qd.
@@ -77,9 +99,14 @@ bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& q
   const Vec3<S> ex(S(1.0), S(0.0), S(0.0)), ez(S(0.0), S(0.0), S(1.0));
 
   // A point at r with Delta Jacobian Jr (3x3) and bias rddot0 = Jrdot thd.
-  auto point = [&](int k, double m, const Vec3<S>& r, const Mat3<S>& Jr, const Vec3<S>& rdd0) {
+  auto point = [&](int k, double m, const Vec3<S>& r, const Mat3<S>& Jr, const Vec3<S>& rdd0,
+                   const Eigen::Matrix3d& drdd0) {
     E.mass[k] = m;
     E.r[k] = r;
+    if constexpr (keep) {
+      E.Jr_value[k] = values_of(Jr);
+      E.dbias_dthd[k] = drdd0;
+    }
     Mat35<S>& V = E.V[k];
     // Column j: Vv_j e_x + Vw_j e_z x r (wheels), then Jr (Delta).
     for (int j = 0; j < 2; ++j) {
@@ -95,11 +122,11 @@ bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& q
         Vec3<S>(rdd0.x() - om2 * r.x() - two_om * rd.y(), rdd0.y() + v * om - om2 * r.y() + two_om * rd.x(), rdd0.z());
   };
   const Vec3<S> B0(S(-g.l_b), S(0.0), S(g.h));
-  point(0, in.m_c, Vec3<S>(S(-g.l_a), S(0.0), S(0.0)), Mat3<S>::Zero(), Vec3<S>::Zero());
-  point(1, in.m_p, B0 + p, DJ.Jp, p_bias);
+  point(0, in.m_c, Vec3<S>(S(-g.l_a), S(0.0), S(0.0)), Mat3<S>::Zero(), Vec3<S>::Zero(), Eigen::Matrix3d::Zero());
+  point(1, in.m_p, B0 + p, DJ.Jp, p_bias, dp_bias_dthd);
   for (int i = 0; i < 3; ++i) {
     const Vec3<S> ci(S(g.u * kDirX[i]), S(g.u * kDirY[i]), S(0.0));
-    point(2 + i, in.m_a, B0 + p + ci, DJ.Jp, p_bias);
+    point(2 + i, in.m_a, B0 + p + ci, DJ.Jp, p_bias, dp_bias_dthd);
   }
   for (int i = 0; i < 3; ++i) {
     Vec3<S> bi, dbi;
@@ -108,9 +135,12 @@ bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& q
     Mat3<S> Jr = Mat3<S>::Zero();
     Jr.col(i) = dbi;
     const S thd2 = thd[i] * thd[i];
-    point(5 + i, in.m_a, Ai + bi, Jr, -bi * thd2);
+    // bias -b_i thd_i^2 (the centre G_i: half of it); its derivative wrt thd_i is -2 b_i thd_i.
+    Eigen::Matrix3d dbias = Eigen::Matrix3d::Zero();
+    if constexpr (keep) dbias.col(i) = -2.0 * E.qd_value[2 + i] * values_of(bi);
+    point(5 + i, in.m_a, Ai + bi, Jr, -bi * thd2, dbias);
     Jr.col(i) = dbi * S(0.5);
-    point(8 + i, in.m_b, Ai + bi * S(0.5), Jr, -bi * (S(0.5) * thd2));
+    point(8 + i, in.m_b, Ai + bi * S(0.5), Jr, -bi * (S(0.5) * thd2), 0.5 * dbias);
     // Lower link as a thin uniform rod: inertia m b^2/12 (1 - u u^T) about its centre,
     // spinning at omega e_z + thd_i k_i with k_i = dir_i x e_z fixed in M.
     const Vec3<S> ki(S(kDirY[i]), S(-kDirX[i]), S(0.0));
@@ -152,13 +182,11 @@ Vec5<S> coupled_tau(const Model& model, const MassElements<S>& E, const Vec5<dou
   return tau;
 }
 
-inline double value_of(double x) { return x; }
-
 /// M = sum_k m_k V_k^T V_k + sum_b W_b^T I_b W_b + I_f (wheels) of the coupled model: the
 /// coefficient of qddot in coupled_tau, assembled directly (from the values, for any scalar).
 template <class S>
 Eigen::Matrix<double, 5, 5> coupled_mass_matrix(const Model& model, const MassElements<S>& E) {
-  auto val = [](const auto& m) { return m.unaryExpr([](const S& x) { return value_of(x); }).eval(); };
+  auto val = [](const auto& m) { return values_of(m); };
   Eigen::Matrix<double, 5, 5> M = Eigen::Matrix<double, 5, 5>::Zero();
   for (int k = 0; k < MassElements<S>::kPoints; ++k) {
     const Eigen::Matrix<double, 3, 5> V = val(E.V[k]);
@@ -172,6 +200,63 @@ Eigen::Matrix<double, 5, 5> coupled_mass_matrix(const Model& model, const MassEl
   M(0, 0) += model.inertia.I_f;
   M(1, 1) += model.inertia.I_f;
   return M;
+}
+
+/// d beta_k / d qd (3 x 5) of point k, from the values: beta = (0, v om, 0) - om^2 (r_x, r_y, 0)
+/// + 2 om e_z x r_dot + Jrdot thd with v = Vv qd, om = Vw qd, r_dot = Jr thd (+ the base terms).
+template <class S>
+Eigen::Matrix<double, 3, 5> point_bias_velocity_jacobian(const Model& model, const MassElements<S>& E, int k) {
+  const Geometry& g = model.geometry;
+  Eigen::Matrix<double, 1, 5> Vv, Vw;
+  Vv << 0.5 * g.r, 0.5 * g.r, 0, 0, 0;
+  Vw << -g.r / g.d, g.r / g.d, 0, 0, 0;
+  const Eigen::Matrix<double, 5, 1>& qd = E.qd_value;
+  const double v = Vv.dot(qd.transpose()), om = Vw.dot(qd.transpose());
+  const Eigen::Vector3d r = values_of(E.r[k]);
+  const Eigen::Matrix3d& Jr = E.Jr_value[k];
+  const Eigen::Vector3d rd = Jr * qd.tail<3>();
+  Eigen::Matrix<double, 3, 5> D = Eigen::Matrix<double, 3, 5>::Zero();
+  D.rightCols<3>() = E.dbias_dthd[k];
+  D.row(0) += (-2 * om * r.x() - 2 * rd.y()) * Vw;
+  D.row(1) += om * Vv + v * Vw + (-2 * om * r.y() + 2 * rd.x()) * Vw;
+  D.block<1, 3>(0, 2) -= 2 * om * Jr.row(1);
+  D.block<1, 3>(1, 2) += 2 * om * Jr.row(0);
+  return D;
+}
+
+/// d tau / d qd of the coupled model without friction (the velocity terms are a quadratic form in
+/// qd; M, the gravity and the partial velocities V, W do not depend on qd), from the values of E.
+/// Equal to the forward-mode derivative to round-off (tests/test_dynamics.cpp).
+template <class S>
+Eigen::Matrix<double, 5, 5> coupled_velocity_jacobian(const Model& model, const MassElements<S>& E) {
+  Eigen::Matrix<double, 5, 5> D = Eigen::Matrix<double, 5, 5>::Zero();
+  for (int k = 0; k < MassElements<S>::kPoints; ++k) {
+    const Eigen::Matrix<double, 3, 5> V = values_of(E.V[k]);
+    D.noalias() += E.mass[k] * V.transpose() * point_bias_velocity_jacobian(model, E, k);
+  }
+  const Geometry& g = model.geometry;
+  Eigen::Matrix<double, 1, 5> Vw;
+  Vw << -g.r / g.d, g.r / g.d, 0, 0, 0;
+  const Eigen::Matrix<double, 5, 1>& qd = E.qd_value;
+  const double om = Vw.dot(qd.transpose());
+  for (int b = 0; b < MassElements<S>::kBodies; ++b) {
+    const Eigen::Matrix<double, 3, 5> W = values_of(E.W[b]);
+    const Eigen::Matrix3d I = values_of(E.I[b]);
+    const Eigen::Vector3d w = W * qd, Iw = I * w;
+    // d(w x I w)/d qd_j = (W e_j) x I w + w x I W e_j; alpha0 of link i = (e_z x k_i) thd_i om.
+    Eigen::Matrix<double, 3, 5> F;
+    for (int j = 0; j < 5; ++j) F.col(j) = W.col(j).cross(Iw) + w.cross(I * W.col(j));
+    if (b >= 2) {
+      const int i = b - 2;
+      const Eigen::Vector3d ki(kDirY[i], -kDirX[i], 0.0);
+      const Eigen::Vector3d zk(-ki.y(), ki.x(), 0.0);
+      Eigen::Matrix<double, 3, 5> dalpha = zk * (qd[2 + i] * Vw);
+      dalpha.col(2 + i) += zk * om;
+      F.noalias() += I * dalpha;
+    }
+    D.noalias() += W.transpose() * F;
+  }
+  return D;
 }
 
 /// The thesis's model (Ch. 5, sign of lambda fixed, ERRATA D3): tau = H qdd + G, plus for the
@@ -203,6 +288,22 @@ Vec5<S> model_tau(const Model& model, const MassElements<S>& E, const Vec3<S>& t
     case DynamicsVariant::thesis_simplified: return thesis_tau<S>(model, E, th, qdd, grav, false);
   }
   return Vec5<S>::Zero();
+}
+
+/// d tau / d qd of the model's variant without friction, from the values of E.
+template <class S>
+Eigen::Matrix<double, 5, 5> model_velocity_jacobian(const Model& model, const MassElements<S>& E) {
+  Eigen::Matrix<double, 5, 5> D = Eigen::Matrix<double, 5, 5>::Zero();
+  switch (model.dynamics) {
+    case DynamicsVariant::coupled: return coupled_velocity_jacobian<S>(model, E);
+    case DynamicsVariant::thesis: {  // the platform load through Jp^T: a_P's bias is the only qd term
+      const double m = model.inertia.m_p + 3 * model.inertia.m_a;
+      D.bottomRows<3>() = m * values_of(E.Jp).transpose() * point_bias_velocity_jacobian<S>(model, E, 1);
+      return D;
+    }
+    case DynamicsVariant::thesis_simplified: return D;
+  }
+  return D;
 }
 
 }  // namespace mpm::detail
