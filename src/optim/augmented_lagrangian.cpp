@@ -105,8 +105,13 @@ struct AlSolver::Impl {
   bool values_valid = false;
   double mu_of_values = 0;
   int last_changed_stage = -1;
-  VectorXd Vx, Qx, Qu, ax, au, tmp_u;
-  MatrixXd Vxx, Qxx, Quu, Qux, axx, axu, auu, VF, VFu, CD, Hzz;
+  // The AL derivatives of each stage on the model's active rows (al_derivatives), recomputed
+  // where stage_dirty is set: by a new model (model_from_current) or an active-set change.
+  std::vector<VectorXd> ax_of, au_of;
+  std::vector<MatrixXd> axx_of, axu_of, auu_of;
+  std::vector<char> stage_dirty;
+  VectorXd Vx, Qx, Qu, tmp_u;
+  MatrixXd Vxx, Qxx, Quu, Qux, VF, VFu, CD, Hzz;
   Eigen::LLT<MatrixXd> llt;
   // L-BFGS-B buffers.
   VectorXd z, z_lb, z_ub, z_grad, z_best;
@@ -157,6 +162,18 @@ struct AlSolver::Impl {
     kff.resize(N);
     Fx_sparse.resize(N);
     Fu_sparse.resize(N);
+    ax_of.assign(N, VectorXd::Zero(nx));
+    au_of.resize(N);
+    axx_of.assign(N, MatrixXd::Zero(nx, nx));
+    axu_of.resize(N);
+    auu_of.resize(N);
+    for (int k = 0; k < N; ++k) {
+      const int nu = problem.stages[k]->nu();
+      au_of[k] = VectorXd::Zero(nu);
+      axu_of[k] = MatrixXd::Zero(nx, nu);
+      auu_of[k] = MatrixXd::Zero(nu, nu);
+    }
+    stage_dirty.assign(N, 1);
     Vx_at.assign(N + 1, VectorXd::Zero(nx));
     Vxx_at.assign(N + 1, MatrixXd::Zero(nx, nx));
     values_valid = false;
@@ -192,10 +209,8 @@ struct AlSolver::Impl {
     wdmN = VectorXd::Zero(problem.terminal->nc());
     Vx = VectorXd::Zero(nx);
     Qx = VectorXd::Zero(nx);
-    ax = VectorXd::Zero(nx);
     Vxx = MatrixXd::Zero(nx, nx);
     Qxx = MatrixXd::Zero(nx, nx);
-    axx = MatrixXd::Zero(nx, nx);
     VF = MatrixXd::Zero(nx, nx);
     CD = MatrixXd::Zero(std::max(max_nc, problem.terminal->nc()), nx + max_nu);
     c_pred = VectorXd::Zero(max_nc);
@@ -346,6 +361,7 @@ struct AlSolver::Impl {
   // The model at the current point's active set (the plain Gauss–Newton AL step).
   void model_from_current() {
     for (int k = 0; k < N; ++k) {
+      stage_dirty[k] = 1;
       wm[k] = w[k];
       wdm[k] = wd[k];
       if (bounds_in_al) model_bounds(k, us[k]);
@@ -386,6 +402,7 @@ struct AlSolver::Impl {
       if (was != (wdm_i > 0)) {
         ++changed;
         last_changed_stage = at;
+        if (at < N) stage_dirty[at] = 1;
       }
     };
     for (int k = 0; k < N; ++k) {
@@ -422,6 +439,47 @@ struct AlSolver::Impl {
     return dd;
   }
 
+  // The AL's derivatives at stage k on the model's active rows: the cost's plus, over the rows
+  // with a positive model curvature (equalities and active inequalities; wm is 0 elsewhere),
+  // C^T wm and the Gauss–Newton curvature rho C^T C, and the bound rows.
+  void al_derivatives(int k) {
+    const StageModel& m = *pb->stages[k];
+    const StageData& d = *dat[k];
+    const int nu = m.nu(), nc = m.nc();
+    VectorXd& ax = ax_of[k];
+    VectorXd& au = au_of[k];
+    MatrixXd& axx = axx_of[k];
+    MatrixXd& axu = axu_of[k];
+    MatrixXd& auu = auu_of[k];
+    ax = d.lx;
+    au = d.lu;
+    axx = d.lxx;
+    axu = d.lxu;
+    auu = d.luu;
+    // Gather the active rows, scaled by sqrt(rho), into CD = [Cx Cu].
+    int na = 0;
+    for (int i = 0; i < nc; ++i) {
+      if (wdm[k][i] <= 0) continue;
+      ax.noalias() += wm[k][i] * d.Cx.row(i).transpose();
+      au.noalias() += wm[k][i] * d.Cu.row(i).transpose();
+      const double sr = std::sqrt(wdm[k][i]);
+      CD.block(na, 0, 1, nx) = sr * d.Cx.row(i);
+      CD.block(na, nx, 1, nu) = sr * d.Cu.row(i);
+      ++na;
+    }
+    if (na > 0) {
+      const auto A = CD.topLeftCorner(na, nx);
+      const auto B = CD.block(0, nx, na, nu);
+      axx.noalias() += A.transpose() * A;
+      axu.noalias() += A.transpose() * B;
+      auu.noalias() += B.transpose() * B;
+    }
+    if (bounds_in_al) {
+      au.head(nu) += bm_hi[k] - bm_lo[k];
+      auu.diagonal().head(nu) += bdm_hi[k] + bdm_lo[k];
+    }
+  }
+
   // Backward pass with Gauss–Newton AL Hessians; false if Q_uu was not positive definite.
   // top < N: a pass after an active-set change at stages <= top only, with the same mu as the
   // last complete pass: the value functions above top are reused.
@@ -444,39 +502,18 @@ struct AlSolver::Impl {
     values_valid = false;  // until this pass completes
     for (int k = std::min(top, N) - 1; k >= 0; --k) {
       const StageModel& m = *pb->stages[k];
-      const StageData& d = *dat[k];
-      const int nu = m.nu(), nc = m.nc();
-      // AL derivatives of the stage
-      ax = d.lx;
-      ax.noalias() += d.Cx.transpose() * wm[k];
-      au = d.lu;
-      au.noalias() += d.Cu.transpose() * wm[k];
-      axx = d.lxx;
-      axu = d.lxu;
-      auu = d.luu;
-      {
-        // Gauss–Newton penalty curvature rho C^T C over the active rows only (usually few of
-        // the stage's rows): gather them, scaled by sqrt(rho), into CD = [Cx Cu].
-        int na = 0;
-        for (int i = 0; i < nc; ++i) {
-          if (wdm[k][i] <= 0) continue;
-          const double sr = std::sqrt(wdm[k][i]);
-          CD.block(na, 0, 1, nx) = sr * d.Cx.row(i);
-          CD.block(na, nx, 1, nu) = sr * d.Cu.row(i);
-          ++na;
-        }
-        if (na > 0) {
-          const auto A = CD.topLeftCorner(na, nx);
-          const auto B = CD.block(0, nx, na, nu);
-          axx.noalias() += A.transpose() * A;
-          axu.noalias() += A.transpose() * B;
-          auu.noalias() += B.transpose() * B;
-        }
+      const int nu = m.nu();
+      // AL derivatives of the stage: they change only with the stage's active rows, so the
+      // active-set passes after the first recompute them only where rows changed.
+      if (stage_dirty[k]) {
+        al_derivatives(k);
+        stage_dirty[k] = 0;
       }
-      if (bounds_in_al) {
-        au.head(nu) += bm_hi[k] - bm_lo[k];
-        auu.diagonal().head(nu) += bdm_hi[k] + bdm_lo[k];
-      }
+      const VectorXd& ax = ax_of[k];
+      const VectorXd& au = au_of[k];
+      const MatrixXd& axx = axx_of[k];
+      const MatrixXd& axu = axu_of[k];
+      const MatrixXd& auu = auu_of[k];
       // Q function (the products with F_x and F_u by their non-zeros)
       const ColumnSparse& Fx = Fx_sparse[k];
       const ColumnSparse& Fu = Fu_sparse[k];
@@ -830,12 +867,9 @@ void AlSolver::setup(const Problem& problem, const AlSettings& settings) {
   int max_nu = 0;
   for (const auto& s : problem.stages) max_nu = std::max(max_nu, s->nu());
   I.Qu = VectorXd::Zero(max_nu);
-  I.au = VectorXd::Zero(max_nu);
   I.tmp_u = VectorXd::Zero(max_nu);
   I.Quu = MatrixXd::Zero(max_nu, max_nu);
-  I.auu = MatrixXd::Zero(max_nu, max_nu);
   I.Qux = MatrixXd::Zero(max_nu, I.nx);
-  I.axu = MatrixXd::Zero(I.nx, max_nu);
   I.VFu = MatrixXd::Zero(I.nx, max_nu);
   I.llt = Eigen::LLT<MatrixXd>(max_nu);
   I.Hzz = MatrixXd::Zero(I.nx + max_nu, I.nx + max_nu);
