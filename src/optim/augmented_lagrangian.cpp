@@ -78,9 +78,9 @@ struct AlSolver::Impl {
   bool bounds_in_al = true;  // newton: bounds are AL inequalities; lbfgs: exact (L-BFGS-B)
 
   // Iterate and trial trajectories with their stage data.
-  std::vector<VectorXd> us, xs, us_try, xs_try, grad, costate;
-  std::vector<std::unique_ptr<StageData>> dat, dat_try;
-  std::unique_ptr<TerminalData> tdat, tdat_try;
+  std::vector<VectorXd> us, xs, us_try, xs_try, us_best, xs_best, grad, costate;
+  std::vector<std::unique_ptr<StageData>> dat, dat_try, dat_best;  // best: the step extension's
+  std::unique_ptr<TerminalData> tdat, tdat_try, tdat_best;
   // Multipliers: stage rows, bound rows (lower, upper), terminal rows.
   std::vector<VectorXd> lam, lam_lo, lam_hi;
   VectorXd lamN;
@@ -145,14 +145,17 @@ struct AlSolver::Impl {
     bounds_in_al = st.inner == InnerSolver::newton;
     us.resize(N);
     us_try.resize(N);
+    us_best.resize(N);
     grad.resize(N);
     lam_lo.resize(N);
     lam_hi.resize(N);
     xs.assign(N + 1, VectorXd::Zero(nx));
     xs_try.assign(N + 1, VectorXd::Zero(nx));
+    xs_best.assign(N + 1, VectorXd::Zero(nx));
     costate.assign(N + 1, VectorXd::Zero(nx));
     dat.clear();
     dat_try.clear();
+    dat_best.clear();
     for (auto* v : {&wm, &wdm, &bm_lo, &bm_hi, &bdm_lo, &bdm_hi, &dus}) v->clear();
     dxs.assign(N + 1, VectorXd::Zero(nx));
     lam.resize(N);
@@ -182,8 +185,10 @@ struct AlSolver::Impl {
       const StageModel& m = *problem.stages[k];
       dat.push_back(m.create_data());
       dat_try.push_back(m.create_data());
+      dat_best.push_back(m.create_data());
       us[k] = VectorXd::Zero(m.nu());
       us_try[k] = VectorXd::Zero(m.nu());
+      us_best[k] = VectorXd::Zero(m.nu());
       grad[k] = VectorXd::Zero(m.nu());
       lam[k] = VectorXd::Zero(m.nc());
       lam_lo[k] = VectorXd::Zero(m.nu());
@@ -202,6 +207,7 @@ struct AlSolver::Impl {
     }
     tdat = problem.terminal->create_data();
     tdat_try = problem.terminal->create_data();
+    tdat_best = problem.terminal->create_data();
     lamN = VectorXd::Zero(problem.terminal->nc());
     wN = VectorXd::Zero(problem.terminal->nc());
     wdN = VectorXd::Zero(problem.terminal->nc());
@@ -588,6 +594,14 @@ struct AlSolver::Impl {
     return std::isfinite(tdat_try->cost) && tdat_try->c.allFinite();
   }
 
+  // Exchanges the trial trajectory with the step extension's best one (O(1): buffers swap).
+  void swap_trial_and_best() {
+    us_try.swap(us_best);
+    xs_try.swap(xs_best);
+    dat_try.swap(dat_best);
+    std::swap(tdat_try, tdat_best);
+  }
+
   void accept_trial() {
     us.swap(us_try);
     xs.swap(xs_try);
@@ -640,16 +654,17 @@ struct AlSolver::Impl {
             if (alpha == 1 && st.newton_step_extension > 1) {
               // Near a saddle of the AL the regularised step is short: extend it while the merit
               // keeps falling.
-              double best_alpha = 1, last = 1;
+              // The best trial so far is kept in the `best` buffers, so the winner need not be
+              // rolled out again.
+              swap_trial_and_best();
               for (double a = 2; a <= st.newton_step_extension; a *= 2) {
-                last = a;
                 if (!forward(a)) break;
                 const double t = merit(us_try, dat_try, *tdat_try);
                 if (!(t < best_trial)) break;
                 best_trial = t;
-                best_alpha = a;
+                swap_trial_and_best();
               }
-              if (last != best_alpha) forward(best_alpha);  // the trial buffers hold the last try
+              swap_trial_and_best();  // the trial buffers hold the best step again
             }
             accept_trial();
             current = best_trial;
