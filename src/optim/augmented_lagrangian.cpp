@@ -36,7 +36,8 @@ struct ColumnSparse {
     row = Eigen::VectorXi::Zero(r * c);
     val = VectorXd::Zero(r * c);
   }
-  void assign(const MatrixXd& A) {
+  template <class Matrix>
+  void assign(const Matrix& A) {
     int n = 0;
     for (int j = 0; j < cols; ++j) {
       start[j] = n;
@@ -56,6 +57,12 @@ struct ColumnSparse {
       oj.setZero();
       for (int p = start[j]; p < start[j + 1]; ++p) oj += val[p] * V.col(row[p]);
     }
+  }
+  /// out += A x.
+  template <class In, class Out>
+  void add_product(const In& x, Out& out) const {
+    for (int j = 0; j < cols; ++j)
+      for (int p = start[j]; p < start[j + 1]; ++p) out[row[p]] += val[p] * x[j];
   }
   /// out += A^T B (B has `rows` rows).
   template <class In, class Out>
@@ -391,8 +398,9 @@ struct AlSolver::Impl {
     for (int k = 0; k < N; ++k) {
       dus[k] = kff[k];
       dus[k].noalias() += K[k] * dxs[k];
-      dxs[k + 1].noalias() = dat[k]->Fx * dxs[k];
-      dxs[k + 1].noalias() += dat[k]->Fu * dus[k];
+      dxs[k + 1].setZero();
+      Fx_sparse[k].add_product(dxs[k], dxs[k + 1]);
+      Fu_sparse[k].add_product(dus[k], dxs[k + 1]);
     }
   }
   // Re-selects the model's active rows at the linearised step; returns how many changed.
