@@ -566,6 +566,31 @@ TEST(DynamicsBadInput, NonFiniteInputsThrowInputError) {
   }
 }
 
+// The non-throwing variant of the solvers' trial points: the same torque where inverse_dynamics
+// answers, false (and no exception) for every input it refuses.
+TEST(DynamicsBadInput, TryInverseDynamicsAgreesOrRefusesWithoutThrowing) {
+  Rng rng(11);
+  for (const Model& m : {model(), with_friction(), variant(DynamicsVariant::thesis)}) {
+    DynamicsData a(m), b(m);
+    for (int s = 0; s < 50; ++s) {
+      const Vector5 q = make_q(rng.uniform(-3, 3), rng.uniform(-3, 3), random_regular_theta(rng));
+      const Vector5 qd = rng.uniformN<5>(-2, 2), qdd = rng.uniformN<5>(-5, 5);
+      ASSERT_TRUE(mpm::try_inverse_dynamics(m, a, q, qd, qdd));
+      EXPECT_EQ(a.tau, mpm::inverse_dynamics(m, b, q, qd, qdd));  // bit for bit: one code path
+    }
+    const Vector5 q = make_q(0, 0, Vector3(1.3, 0.8, 1.4)), z = Vector5::Zero();
+    for (int i = 0; i < 5; ++i) {
+      Vector5 bad = z;
+      bad[i] = std::nan("");
+      EXPECT_FALSE(mpm::try_inverse_dynamics(m, a, q + bad, z, z));
+      EXPECT_FALSE(mpm::try_inverse_dynamics(m, a, q, bad, z));
+      EXPECT_FALSE(mpm::try_inverse_dynamics(m, a, q, z, bad));
+      bad[i] = std::numeric_limits<double>::infinity();
+      EXPECT_FALSE(mpm::try_inverse_dynamics(m, a, q, z, bad));
+    }
+  }
+}
+
 TEST(DynamicsBadInput, UnassemblableDeltaThrowsInputError) {
   const std::vector<Vector3> candidates = {Vector3(0.65, 3.0, 0.65), Vector3(-1.5, -1.5, -1.5), Vector3(3.0, 3.0, 3.0),
                                            Vector3(0.0, 3.1, 0.0)};
@@ -577,6 +602,7 @@ TEST(DynamicsBadInput, UnassemblableDeltaThrowsInputError) {
       ++tested;
       const Vector5 q = make_q(0, 0, th), z = Vector5::Zero();
       EXPECT_THROW(mpm::inverse_dynamics(m, data, q, z, z), mpm::InputError) << th.transpose();
+      EXPECT_FALSE(mpm::try_inverse_dynamics(m, data, q, z, z)) << th.transpose();  // no throw
       EXPECT_THROW(mpm::dynamics_terms(m, data, q, z), mpm::InputError);
       Vector5 rate, gravity;
       EXPECT_THROW(mpm::time_scaling_terms(m, q, z, z, rate, gravity), mpm::InputError);

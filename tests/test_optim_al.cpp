@@ -3,27 +3,9 @@
 // the adjoint gradient against finite differences, and no allocation inside a solve.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
+#include "count_mallocs.hpp"  // Eigen's heap goes through malloc, not operator new: count malloc
 #include "mpm/optim/augmented_lagrangian.hpp"
 #include "toy_problems.hpp"
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// GCC 12 sees free() of a pointer from the replaced operator new as mismatched; it is not.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t n) {
-  if (g_counting.load()) ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -140,12 +122,12 @@ TEST(AugmentedLagrangian, NewtonSolveAllocatesNothingAfterSetup) {
   solver.setup(p, settings(InnerSolver::newton));
   const std::vector<VectorXd> us0 = min_time_warm_start(o, 1.5 * min_time_analytic(o));
   ASSERT_EQ(solver.solve(us0).status, Status::converged);
-  g_allocations = 0;
-  g_counting = true;
+  mpm_test::g_mallocs = 0;
+  mpm_test::g_counting = true;
   const SolverResults& r = solver.solve(us0);
-  g_counting = false;
+  mpm_test::g_counting = false;
   EXPECT_EQ(r.status, Status::converged);
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(mpm_test::g_mallocs.load(), 0);
 }
 
 }  // namespace

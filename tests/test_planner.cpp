@@ -9,8 +9,10 @@
 #include <cstdio>
 #include <random>
 
+#include "count_mallocs.hpp"  // Eigen's heap goes through malloc: count malloc, not operator new
 #include "mpm/dynamics/dynamics.hpp"
 #include "mpm/io/error.hpp"
+#include "mpm/io/task_yaml.hpp"
 #include "mpm/kinematics/base.hpp"
 #include "mpm/optim/augmented_lagrangian.hpp"
 #include "mpm/planning/planner.hpp"
@@ -112,6 +114,42 @@ TEST(Transcription, StageDerivativesMatchFiniteDifferences) {
         worst = std::max(worst, (td->Cx.col(i) - (cp - td2->c) / 2e-6).cwiseAbs().maxCoeff());
       }
       EXPECT_LT(worst, 5e-6) << to_string(disc) << (world ? " with a world goal and via-point" : "");
+    }
+}
+
+// The Pinocchio/aligator rule on the real transcription: after setup, a whole Newton solve
+// (every MPM stage's calc/calc_diff, the Riccati passes, the line search, the outer loop) calls
+// malloc not once. Each of the three discretisations on the thesis's case 3, and the default one
+// on the example task with a world goal and a world via-point, is solved twice, the second time
+// counted. (A solve
+// that does not converge names its worst row at the end, a string: that report may allocate.)
+TEST(Planner, NewtonSolveAllocatesNothingAfterSetup) {
+  for (auto disc :
+       {Discretisation::piecewise_linear, Discretisation::piecewise_constant, Discretisation::adams_bashforth})
+    for (bool world : {false, true}) {
+      // The world rows are the same code for every discretisation; the example converges at
+      // N = 10 with the default one.
+      if (world && disc != Discretisation::piecewise_linear) continue;
+      Task task = world ? mpm::load_task(std::string(MPM_SOURCE_DIR) + "/examples/tasks/cartesian_via_point.yaml")
+                        : thesis_case(ThesisCase::time_energy, 12);
+      task.N = world ? 10 : 12;
+      task.discretisation = disc;
+      const Transcription tr = transcribe(robot(), task);
+      optim::AlSettings s;
+      s.max_iterations = 1000;
+      optim::AlSolver solver;
+      solver.setup(tr.problem, s);
+      const optim::SolverResults& first = solver.solve(tr.warm_start);
+      const long iterations = first.inner_iterations;
+      mpm_test::g_mallocs = 0;
+      mpm_test::g_counting = true;
+      const optim::SolverResults& r = solver.solve(tr.warm_start);
+      mpm_test::g_counting = false;
+      ASSERT_EQ(r.status, optim::Status::converged) << to_string(disc) << (world ? " world" : "");
+      EXPECT_GT(r.inner_iterations, 10) << to_string(disc);          // a real solve, not a no-op
+      EXPECT_EQ(r.inner_iterations, iterations) << to_string(disc);  // the same solve again
+      EXPECT_EQ(mpm_test::g_mallocs.load(), 0)
+          << to_string(disc) << (world ? " world" : "") << ": " << optim::to_string(r.status);
     }
 }
 

@@ -30,13 +30,23 @@ Vector5 friction_torque(const Model& model, const Vector5& qd) {
   return out;
 }
 
-const Vector5& inverse_dynamics(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd,
-                                const Vector5& qdd) {
+bool try_inverse_dynamics(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd,
+                          const Vector5& qdd) noexcept {
+  if (!q.allFinite() || !qd.allFinite() || !qdd.allFinite()) return false;
   Elements E;
-  build_or_throw(model, q, qd, E);
-  if (!qdd.allFinite()) throw InputError("dynamics", "non-finite joint acceleration");
+  if (!detail::build_mass_elements<double>(model, q.tail<3>(), qd, E)) return false;
   data.friction = friction_torque(model, qd);
   data.tau = detail::model_tau<double>(model, E, q.tail<3>(), qdd, model.gravity) + data.friction;
+  return true;
+}
+
+const Vector5& inverse_dynamics(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd,
+                                const Vector5& qdd) {
+  if (!try_inverse_dynamics(model, data, q, qd, qdd)) {  // say why
+    Elements E;
+    build_or_throw(model, q, qd, E);
+    throw InputError("dynamics", "non-finite joint acceleration");
+  }
   return data.tau;
 }
 

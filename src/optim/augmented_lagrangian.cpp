@@ -564,7 +564,8 @@ struct AlSolver::Impl {
       Vx.noalias() += Qux.transpose() * kff[k];
       Vxx = Qxx;
       Vxx.noalias() += Qux.transpose() * K[k];
-      Vxx = 0.5 * (Vxx + Vxx.transpose()).eval();
+      for (int i = 0; i < nx; ++i)  // symmetrise in place (an expression with .eval() would allocate)
+        for (int j = i + 1; j < nx; ++j) Vxx(i, j) = Vxx(j, i) = 0.5 * (Vxx(i, j) + Vxx(j, i));
       Vx_at[k] = Vx;
       Vxx_at[k] = Vxx;
     }

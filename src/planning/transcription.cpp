@@ -162,11 +162,9 @@ class MpmStage final : public optim::StageModel {
 
   void calc(optim::StageData& base_data, const VecRef& x, const VecRef& u) const override {
     auto& d = static_cast<MpmStageData&>(base_data);
-    try {
-      evaluate(d, x, u, false);
-    } catch (const InputError&) {  // the Delta cannot be assembled at a trial point
-      d.cost = std::numeric_limits<double>::quiet_NaN();
-    }
+    // A trial point where the Delta cannot be assembled gets a NaN cost, without an exception
+    // (which would allocate inside the line search).
+    if (!evaluate(d, x, u, false)) d.cost = std::numeric_limits<double>::quiet_NaN();
   }
 
   void calc_diff(optim::StageData& base_data, const VecRef& x, const VecRef& u) const override {
@@ -255,8 +253,9 @@ class MpmStage final : public optim::StageModel {
     return 0;
   }
 
-  // Everything of the stage in one place; `diff` adds the derivatives.
-  void evaluate(MpmStageData& d, const VecRef& x, const VecRef& u, bool diff) const {
+  // Everything of the stage in one place; `diff` adds the derivatives. Without `diff`, false
+  // means the point is outside the model's domain (nothing thrown); with `diff` that throws.
+  bool evaluate(MpmStageData& d, const VecRef& x, const VecRef& u, bool diff) const {
     const int nx = this->nx();
     const int iq = L_.q, iqd = L_.qd;
     d.h = hs_ * u[0];
@@ -267,7 +266,7 @@ class MpmStage final : public optim::StageModel {
     if (!(h >= 0.5 * model_.limits.h_min)) {
       d.cost = std::numeric_limits<double>::quiet_NaN();
       if (diff) throw std::domain_error("sampling period below h_min / 2");
-      return;
+      return false;
     }
     d.q = x.segment<5>(iq);
     d.qd = x.segment<5>(iqd);
@@ -322,8 +321,11 @@ class MpmStage final : public optim::StageModel {
       d.tau_k = d.dyn_k.tau;
       d.tau_m = d.dyn_m.tau;
     } else {
-      d.tau_k = inverse_dynamics(model_, d.dyn_k, d.q, d.qd, d.a);
-      d.tau_m = inverse_dynamics(model_, d.dyn_m, d.q_m, d.qd_m, d.a_m);
+      if (!try_inverse_dynamics(model_, d.dyn_k, d.q, d.qd, d.a) ||
+          !try_inverse_dynamics(model_, d.dyn_m, d.q_m, d.qd_m, d.a_m))
+        return false;
+      d.tau_k = d.dyn_k.tau;
+      d.tau_m = d.dyn_m.tau;
     }
 
     // --- cost: h [tau^T U tau + w_t + qd^T Q qd + delta omega] ----------------------------
@@ -332,7 +334,7 @@ class MpmStage final : public optim::StageModel {
     d.r.segment<5>(5) = sh * Q_sqrt_.cwiseProduct(d.qd);
     double omega = 0;
     Vector3 domega = Vector3::Zero();
-    if (weights_.delta > 0) singularity_measure(d, diff, omega, domega);
+    if (weights_.delta > 0 && !singularity_measure(d, diff, omega, domega)) return false;
     d.r[10] = std::sqrt(h * weights_.delta * omega);
     d.cost = d.r.squaredNorm() + weights_.w_t * h;
 
@@ -345,8 +347,10 @@ class MpmStage final : public optim::StageModel {
         d.c.head<5>() = d.q - via_->q;
       } else {
         if (!world_pose_and_jacobian(model_, d.kin, x.segment<3>(L_.base), d.q.tail<3>(), pose_k,
-                                     diff ? &Jpose : nullptr))
+                                     diff ? &Jpose : nullptr)) {
+          if (!diff) return false;
           throw InputError("via-point", "the Delta cannot be assembled");
+        }
         const int n = via_kind_rows();
         d.c.head(n) = (pose_k.head(n) - via_->pose.head(n)).cwiseQuotient(kPoseRowScale.head(n));
       }
@@ -363,10 +367,10 @@ class MpmStage final : public optim::StageModel {
     double manip = 0;
     Vector5 dmanip = Vector5::Zero();
     if (manip_min_ > 0) {
-      manipulability_at(d, x, diff, manip, dmanip);
+      if (!manipulability_at(d, x, diff, manip, dmanip)) return false;
       d.c[row++] = (manip_min_ - manip) / manip_min_;
     }
-    if (!diff) return;
+    if (!diff) return true;
 
     // ===================== derivatives ====================================================
     // acc0 (acceleration at the interval start) and j (jerk) as linear maps of z.
@@ -499,6 +503,7 @@ class MpmStage final : public optim::StageModel {
       for (int i = 0; i < 5; ++i) d.Cx(row, iq + i) = -dmanip[i] / manip_min_;
       ++row;
     }
+    return true;
   }
 
   const Vector5& block_value(const MpmStageData& d, Block b) const {
@@ -528,16 +533,19 @@ class MpmStage final : public optim::StageModel {
   }
 
   // omega = |Jp|_F |Jp^-1|_F / 3 (>= 1, infinite at both singularity types) and d omega / d th.
-  void singularity_measure(MpmStageData& d, bool diff, double& omega, Vector3& domega) const {
+  // False (without diff) or InputError (with it) where the Delta cannot be assembled.
+  bool singularity_measure(MpmStageData& d, bool diff, double& omega, Vector3& domega) const {
     const Vector3 th = d.q.tail<3>();
-    if (delta_forward_kinematics(model_, d.kin, th) != FkFailure::none)
+    if (delta_forward_kinematics(model_, d.kin, th) != FkFailure::none) {
+      if (!diff) return false;
       throw InputError("singularity measure", "the Delta cannot be assembled");
+    }
     delta_jacobians(model_, d.kin);
     const Matrix3 Jp = d.kin.Jp;
     const Matrix3 Jinv = d.kin.B.cwiseInverse().asDiagonal() * d.kin.A;  // (A^-1 B)^-1 = B^-1 A
     const double n1 = Jp.norm(), n2 = Jinv.norm();
     omega = n1 * n2 / 3.0;
-    if (!diff) return;
+    if (!diff) return true;
     const BasePose base{0, 0, 0};
     const Vector5 qfull = d.q;
     jacobian(model_, d.kin, base, qfull);
@@ -549,14 +557,17 @@ class MpmStage final : public optim::StageModel {
       const double dn2 = (Jinv.cwiseProduct(dJinv)).sum() / n2;
       domega[k] = (dn1 * n2 + n1 * dn2) / 3.0;
     }
+    return true;
   }
 
   // sqrt(det J J^T) does not depend on the base pose (J's world rows are the body rows rotated
   // about z), so without the pose in the state the body frame serves.
-  void manipulability_at(MpmStageData& d, const VecRef& x, bool diff, double& w, Vector5& dw) const {
+  bool manipulability_at(MpmStageData& d, const VecRef& x, bool diff, double& w, Vector5& dw) const {
     const BasePose base = L_.base >= 0 ? BasePose{x[L_.base], x[L_.base + 1], x[L_.base + 2]} : BasePose{0, 0, 0};
-    if (forward_kinematics(model_, d.kin, base, d.q) != FkFailure::none)
+    if (forward_kinematics(model_, d.kin, base, d.q) != FkFailure::none) {
+      if (!diff) return false;
       throw InputError("manipulability", "the Delta cannot be assembled");
+    }
     jacobian(model_, d.kin, base, d.q);
     kinematic_indices(model_, d.kin);
     w = d.kin.manipulability;
@@ -564,6 +575,7 @@ class MpmStage final : public optim::StageModel {
       jacobian_derivatives(model_, d.kin, base, d.q);
       dw = manipulability_gradient(d.kin);
     }
+    return true;
   }
 
   Model model_;
@@ -582,9 +594,11 @@ class MpmStage final : public optim::StageModel {
 /// Terminal knot: the goal (joints or world pose), zero final rates (and the final acceleration
 /// for piecewise-linear), the joint limits and the torque limits at the last knot.
 struct MpmTerminalData : optim::TerminalData {
-  MpmTerminalData(const Model& model, int nx, int nc) : TerminalData(nx, nc), dyn(model), kin(model) {}
+  MpmTerminalData(const Model& model, int nx, int nc)
+      : TerminalData(nx, nc), dyn(model), kin(model), Jtau(Eigen::Matrix<double, 5, Eigen::Dynamic>::Zero(5, nx)) {}
   DynamicsData dyn;
   Data kin;
+  Eigen::Matrix<double, 5, Eigen::Dynamic> Jtau;  // torque Jacobian wrt x (sized once)
 };
 
 class MpmTerminal final : public optim::TerminalModel {
@@ -600,11 +614,7 @@ class MpmTerminal final : public optim::TerminalModel {
     return std::make_unique<MpmTerminalData>(model_, nx(), nc());
   }
   void calc(optim::TerminalData& d, const VecRef& x) const override {
-    try {
-      evaluate(static_cast<MpmTerminalData&>(d), x, false);
-    } catch (const InputError&) {
-      d.cost = std::numeric_limits<double>::quiet_NaN();
-    }
+    if (!evaluate(static_cast<MpmTerminalData&>(d), x, false)) d.cost = std::numeric_limits<double>::quiet_NaN();
   }
   void calc_diff(optim::TerminalData& d, const VecRef& x) const override {
     evaluate(static_cast<MpmTerminalData&>(d), x, true);
@@ -633,7 +643,8 @@ class MpmTerminal final : public optim::TerminalModel {
   bool pl() const { return disc_ == Discretisation::piecewise_linear; }
   int goal_rows() const { return goal_.kind == Goal::Kind::joints ? 5 : 4; }
 
-  void evaluate(MpmTerminalData& d, const VecRef& x, bool diff) const {
+  // As MpmStage::evaluate: without diff, false outside the model's domain; with diff, it throws.
+  bool evaluate(MpmTerminalData& d, const VecRef& x, bool diff) const {
     const Limits& lim = model_.limits;
     const Vector5 q = x.segment<5>(L_.q), qd = x.segment<5>(L_.qd);
     const Vector5 a = pl() ? Vector5(x.segment<5>(L_.qdd)) : Vector5::Zero();
@@ -644,8 +655,10 @@ class MpmTerminal final : public optim::TerminalModel {
     if (goal_.kind == Goal::Kind::joints) {
       d.c.head<5>() = q - goal_.q;
     } else {
-      if (!world_pose_and_jacobian(model_, d.kin, x.segment<3>(L_.base), q.tail<3>(), pose, diff ? &Jpose : nullptr))
+      if (!world_pose_and_jacobian(model_, d.kin, x.segment<3>(L_.base), q.tail<3>(), pose, diff ? &Jpose : nullptr)) {
+        if (!diff) return false;
         throw InputError("goal", "the Delta cannot be assembled at the last knot");
+      }
       d.c.head<4>() = (pose - goal_.pose).cwiseQuotient(kPoseRowScale);
     }
     row = goal_rows();
@@ -661,11 +674,11 @@ class MpmTerminal final : public optim::TerminalModel {
     const Vector5 ts = lim.tau_min.cwiseAbs().cwiseMax(lim.tau_max.cwiseAbs());
     if (diff)
       inverse_dynamics_derivatives(model_, d.dyn, q, qd, a);
-    else
-      inverse_dynamics(model_, d.dyn, q, qd, a);
+    else if (!try_inverse_dynamics(model_, d.dyn, q, qd, a))
+      return false;
     d.c.segment<5>(row + 10) = (d.dyn.tau - lim.tau_max).cwiseQuotient(ts);
     d.c.segment<5>(row + 15) = (lim.tau_min - d.dyn.tau).cwiseQuotient(ts);
-    if (!diff) return;
+    if (!diff) return true;
     d.lx.setZero();
     d.lxx.setZero();
     d.Cx.setZero();
@@ -684,12 +697,14 @@ class MpmTerminal final : public optim::TerminalModel {
     }
     d.Cx.block(ineq, L_.q, 5, 5).setIdentity();
     d.Cx.block(ineq + 5, L_.q, 5, 5) = -Eigen::Matrix<double, 5, 5>::Identity();
-    Eigen::Matrix<double, 5, Eigen::Dynamic> Jt = Eigen::Matrix<double, 5, Eigen::Dynamic>::Zero(5, nx());
+    auto& Jt = d.Jtau;
+    Jt.setZero();
     Jt.middleCols(L_.q + 2, 3) = d.dyn.dtau_ds.rightCols<3>();
     Jt.middleCols(L_.qd, 5) = d.dyn.dtau_dqd;
     if (pl()) Jt.middleCols(L_.qdd, 5) = d.dyn.dtau_dqdd;
     d.Cx.middleRows(ineq + 10, 5) = ts.cwiseInverse().asDiagonal() * Jt;
     d.Cx.middleRows(ineq + 15, 5) = -d.Cx.middleRows(ineq + 10, 5);
+    return true;
   }
 
   Model model_;

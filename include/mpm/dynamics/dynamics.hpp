@@ -38,6 +38,11 @@ struct DynamicsData {
 /// tau = M qdd + c + g + f for the model's dynamics variant. Returns data.tau.
 const Vector5& inverse_dynamics(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd,
                                 const Vector5& qdd);
+/// As inverse_dynamics, but returns false (data.tau unspecified) where it would throw: a
+/// non-finite input or a Delta that cannot be assembled. Throws nothing and allocates nothing, for
+/// the trial points of a solver's line search, which may leave the model's domain.
+bool try_inverse_dynamics(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd,
+                          const Vector5& qdd) noexcept;
 
 /// Fills data.M, data.coriolis, data.gravity and data.friction at (q, qd).
 void dynamics_terms(const Model& model, DynamicsData& data, const Vector5& q, const Vector5& qd);
