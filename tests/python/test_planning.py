@@ -149,9 +149,10 @@ def test_pareto_matches_the_cli(cli, task_file):
     assert len(front.plans) == 3
     for p, plan in zip(front.points, front.plans):
         assert plan.duration == p.duration and plan.status == p.status
-    # along the front, time goes up as energy goes down
-    assert np.all(np.diff(front.points.duration) >= -1e-9)
-    assert np.all(np.diff(front.points.energy) <= 1e-9)
+    # along the front, time goes up as energy goes down, to the solver's tolerance (1e-6): the
+    # first two points here both sit at the minimum duration 0.6 s, 0.6000000229 and 0.5999996216
+    assert np.all(np.diff(front.points.duration) >= -1e-6)
+    assert np.all(np.diff(front.points.energy) <= 1e-6)
 
 
 def test_thesis_cases():
