@@ -54,6 +54,15 @@ Vec3<S> z_cross(const Vec3<S>& a) {
   return Vec3<S>(-a.y(), a.x(), S(0.0));
 }
 
+/// The base twist as rows of qd: v = Vv qd (forward speed), omega = Vw qd (yaw rate).
+struct BaseTwistRows {
+  Eigen::Matrix<double, 1, 5> Vv, Vw;
+  explicit BaseTwistRows(const Geometry& g) {
+    Vv << 0.5 * g.r, 0.5 * g.r, 0, 0, 0;
+    Vw << -g.r / g.d, g.r / g.d, 0, 0, 0;
+  }
+};
+
 /// Builds the mass elements at (th, qd). Returns false if the Delta cannot be assembled.
 template <class S>
 bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& qd, MassElements<S>& E) {
@@ -91,9 +100,8 @@ bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& q
   const Vec3<S> p_bias = Jpdot * thd;
 
   // Base rows: v = Vv qd, omega = Vw qd.
-  Eigen::Matrix<double, 1, 5> Vv, Vw;
-  Vv << 0.5 * g.r, 0.5 * g.r, 0, 0, 0;
-  Vw << -g.r / g.d, g.r / g.d, 0, 0, 0;
+  const BaseTwistRows twist(g);
+  const Eigen::Matrix<double, 1, 5>&Vv = twist.Vv, &Vw = twist.Vw;
   const S v = Vv.cast<S>().dot(qd.transpose());
   const S om = Vw.cast<S>().dot(qd.transpose());
   const Vec3<S> ex(S(1.0), S(0.0), S(0.0)), ez(S(0.0), S(0.0), S(1.0));
@@ -207,9 +215,8 @@ Eigen::Matrix<double, 5, 5> coupled_mass_matrix(const Model& model, const MassEl
 template <class S>
 Eigen::Matrix<double, 3, 5> point_bias_velocity_jacobian(const Model& model, const MassElements<S>& E, int k) {
   const Geometry& g = model.geometry;
-  Eigen::Matrix<double, 1, 5> Vv, Vw;
-  Vv << 0.5 * g.r, 0.5 * g.r, 0, 0, 0;
-  Vw << -g.r / g.d, g.r / g.d, 0, 0, 0;
+  const BaseTwistRows twist(g);
+  const Eigen::Matrix<double, 1, 5>&Vv = twist.Vv, &Vw = twist.Vw;
   const Eigen::Matrix<double, 5, 1>& qd = E.qd_value;
   const double v = Vv.dot(qd.transpose()), om = Vw.dot(qd.transpose());
   const Eigen::Vector3d r = values_of(E.r[k]);
@@ -235,8 +242,7 @@ Eigen::Matrix<double, 5, 5> coupled_velocity_jacobian(const Model& model, const 
     D.noalias() += E.mass[k] * V.transpose() * point_bias_velocity_jacobian(model, E, k);
   }
   const Geometry& g = model.geometry;
-  Eigen::Matrix<double, 1, 5> Vw;
-  Vw << -g.r / g.d, g.r / g.d, 0, 0, 0;
+  const Eigen::Matrix<double, 1, 5> Vw = BaseTwistRows(g).Vw;
   const Eigen::Matrix<double, 5, 1>& qd = E.qd_value;
   const double om = Vw.dot(qd.transpose());
   for (int b = 0; b < MassElements<S>::kBodies; ++b) {

@@ -117,7 +117,7 @@ struct AlSolver::Impl {
   std::vector<VectorXd> ax_of, au_of;
   std::vector<MatrixXd> axx_of, axu_of, auu_of;
   std::vector<char> stage_dirty;
-  VectorXd Vx, Qx, Qu, tmp_u;
+  VectorXd Vx, Qx, Qu;
   MatrixXd Vxx, Qxx, Quu, Qux, VF, VFu, CD, Hzz;
   Eigen::LLT<MatrixXd> llt;
   // L-BFGS-B buffers.
@@ -891,7 +891,6 @@ void AlSolver::setup(const Problem& problem, const AlSettings& settings) {
   int max_nu = 0;
   for (const auto& s : problem.stages) max_nu = std::max(max_nu, s->nu());
   I.Qu = VectorXd::Zero(max_nu);
-  I.tmp_u = VectorXd::Zero(max_nu);
   I.Quu = MatrixXd::Zero(max_nu, max_nu);
   I.Qux = MatrixXd::Zero(max_nu, I.nx);
   I.VFu = MatrixXd::Zero(I.nx, max_nu);
