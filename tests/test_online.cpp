@@ -174,6 +174,11 @@ TEST(OnlineRealise, ReachesTheGoalExactlyAndHoldsEveryLimitDensely) {
       EXPECT_LE((s.qd - r.plan.knots[k + 1].qd).cwiseAbs().maxCoeff(), 1e-9) << "knot " << k;
     }
     EXPECT_EQ(r.plan.knots.front().q, a);
+    // The reported torques are the inverse dynamics of the reported knots.
+    DynamicsData dyn;
+    for (const Knot& kn : r.plan.knots)
+      EXPECT_LE((kn.tau - inverse_dynamics(robot(), dyn, kn.q, kn.qd, kn.qdd)).cwiseAbs().maxCoeff(), 1e-10)
+          << "trial " << trial << " t " << kn.t;
     EXPECT_LE(recheck_violation(r.plan), 1e-9) << "trial " << trial;
     EXPECT_NEAR(r.plan.duration, r.time_scale * sh.duration, 1e-12 * r.plan.duration);
     scaled += r.scaled;
@@ -496,14 +501,28 @@ TEST(OnlineModelFile, BadFilesAndOtherRobotsAreRefused) {
   const std::string text = j.dump();
   { std::ofstream(path) << text.substr(0, text.size() / 2); }
   EXPECT_THROW(load_online_model(path), InputError);
-  // A robot with another link length.
-  Model other = robot();
-  other.geometry.a *= 1.01;
+  // A robot with another link length, another platform mass, another torque limit: refused,
+  // also by a workspace that has just answered for the right robot (it remembers which robot it
+  // checked, not that it checked one).
   OnlineWorkspace ws(om);
   Vector5 a, b;
   a << 0, 0, 1.0, 1.1, 1.2;
   b << 1, 0.5, 1.2, 1.0, 1.1;
-  EXPECT_THROW(online_plan(other, om, ws, a, b), InputError);
+  std::vector<Model> others(3, robot());
+  others[0].geometry.a *= 1.01;
+  others[1].inertia.m_p *= 1.01;
+  others[2].limits.tau_max[3] *= 1.01;
+  for (const Model& other : others) {
+    EXPECT_NE(model_fingerprint(other), model_fingerprint(robot()));
+    EXPECT_EQ(online_plan(robot(), om, ws, a, b).plan.status, "converged");
+    EXPECT_THROW(online_plan(other, om, ws, a, b), InputError);
+  }
+  EXPECT_EQ(model_fingerprint(Model(robot())), model_fingerprint(robot()));
+  // The same workspace and robot with an online model made for another robot.
+  OnlineModel foreign = om;
+  foreign.robot_digest = "0123456789abcdef";
+  EXPECT_THROW(online_plan(robot(), foreign, ws, a, b), InputError);
+  EXPECT_EQ(online_plan(robot(), om, ws, a, b).plan.status, "converged");
 }
 
 // --------------------------------------------------------------------------- CLI

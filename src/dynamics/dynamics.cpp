@@ -57,7 +57,10 @@ void time_scaling_terms(const Model& model, const Vector5& q, const Vector5& qd,
   if (!qdd.allFinite()) throw InputError("dynamics", "non-finite joint acceleration");
   // tau is affine in gravity: the same mass elements give both parts.
   rate = detail::model_tau<double>(model, E, q.tail<3>(), qdd, 0.0);
-  gravity = detail::model_tau<double>(model, E, q.tail<3>(), qdd, model.gravity) - rate;
+  if (model.dynamics == DynamicsVariant::coupled)
+    gravity = detail::coupled_gravity_tau(E, model.gravity);
+  else
+    gravity = detail::model_tau<double>(model, E, q.tail<3>(), qdd, model.gravity) - rate;
 }
 
 namespace {

@@ -172,12 +172,20 @@ bool build_mass_elements(const Model& model, const Vec3<S>& th, const Vec5<S>& q
 }
 
 /// Generalised inertia + gravity forces of the coupled model (no friction).
+/// The gravity part of coupled_tau: sum_k m_k grav V_k^T e_z (the point masses' weights through
+/// their partial velocities; the bodies' rotations do no work against gravity).
+template <class S>
+Vec5<S> coupled_gravity_tau(const MassElements<S>& E, double grav) {
+  Vec5<S> tau = Vec5<S>::Zero();
+  for (int k = 0; k < MassElements<S>::kPoints; ++k) tau += E.V[k].row(2).transpose() * S(E.mass[k] * grav);
+  return tau;
+}
+
 template <class S>
 Vec5<S> coupled_tau(const Model& model, const MassElements<S>& E, const Vec5<double>& qdd, double grav) {
-  Vec5<S> tau = Vec5<S>::Zero();
+  Vec5<S> tau = coupled_gravity_tau(E, grav);
   for (int k = 0; k < MassElements<S>::kPoints; ++k) {
-    Vec3<S> f = E.V[k] * qdd + E.beta[k];  // acceleration (V * double vector: cheap)
-    f.z() += grav;
+    const Vec3<S> f = E.V[k] * qdd + E.beta[k];  // acceleration (V * double vector: cheap)
     tau.noalias() += E.V[k].transpose() * (f * E.mass[k]);
   }
   for (int b = 0; b < MassElements<S>::kBodies; ++b) {

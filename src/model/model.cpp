@@ -1,6 +1,7 @@
 #include "mpm/model/model.hpp"
 
 #include <cmath>
+#include <type_traits>
 
 #include "mpm/io/robot_yaml.hpp"
 #include "mpm/model/data.hpp"
@@ -21,6 +22,40 @@ const Model& default_model() {
 std::string default_model_yaml() { return std::string(detail::kEmbeddedThesisRobotYaml); }
 
 const char* const kJointNames[5] = {"thL", "thR", "th1", "th2", "th3"};
+
+namespace {
+template <class T>
+void hash_bytes(std::uint64_t& h, const T& value) {
+  static_assert(std::is_trivially_copyable_v<T>, "hashed by its bytes");
+  const auto* p = reinterpret_cast<const unsigned char*>(&value);
+  for (std::size_t i = 0; i < sizeof(T); ++i) {  // FNV-1a
+    h ^= p[i];
+    h *= 1099511628211ULL;
+  }
+}
+}  // namespace
+
+std::uint64_t model_fingerprint(const Model& model) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (char c : model.name) hash_bytes(h, c);
+  hash_bytes(h, model.name.size());
+  hash_bytes(h, model.geometry);
+  hash_bytes(h, model.inertia);
+  const Limits& L = model.limits;
+  for (const Vector5* v : {&L.q_min, &L.q_max, &L.qd_max, &L.qdd_max, &L.qddd_max, &L.tau_min, &L.tau_max})
+    for (int j = 0; j < 5; ++j) hash_bytes(h, (*v)[j]);
+  hash_bytes(h, L.h_min);
+  hash_bytes(h, L.h_max);
+  for (int j = 0; j < 5; ++j) {
+    hash_bytes(h, model.friction.viscous[j]);
+    hash_bytes(h, model.friction.coulomb[j]);
+  }
+  hash_bytes(h, model.friction.coulomb_velocity);
+  hash_bytes(h, model.dynamics);
+  hash_bytes(h, model.gravity);
+  hash_bytes(h, model.singularity_tolerance);
+  return h;
+}
 
 void check_joint_limits(const Model& model, const Vector5& q, const std::string& name) {
   for (int i = 0; i < 5; ++i) {

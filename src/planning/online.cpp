@@ -174,13 +174,15 @@ void build_projection(int N, OnlineWorkspace::Projection& p) {
     C(rE + 2, i) = a;
   }
   p.row_norm = C.rowwise().norm();
-  p.C = p.row_norm.cwiseInverse().asDiagonal() * C;
+  p.row_scale = p.row_norm.cwiseInverse();
+  p.C = p.row_scale.asDiagonal() * C;
   const Eigen::MatrixXd P = C.middleRows(4 * N - 2, N - 1);
   p.H = P.transpose() * P;
   p.H.diagonal().array() += 1e-8 * p.H.trace() / N;
   const double rho = 0.1 * p.H.trace() / N;
   p.rho = Eigen::VectorXd::Constant(rows, rho);
   p.rho.tail(3).setConstant(1e3 * rho);
+  p.rho_inverse = p.rho.cwiseInverse();
   const double sigma = 1e-6 * rho;
   Eigen::MatrixXd K = p.H + p.C.transpose() * p.rho.asDiagonal() * p.C;
   K.diagonal().array() += sigma;
@@ -215,7 +217,7 @@ void projection_rows(const OnlineWorkspace::Projection& p, int N, const Eigen::V
   z[rE] = q;
   z[rE + 1] = d;
   z[rE + 2] = a;
-  z.head(5 * N).array() /= p.row_norm.array();
+  z.head(5 * N).array() *= p.row_scale.array();
 }
 
 // g = C^T w by the adjoint of the same integration, O(N).
@@ -223,7 +225,7 @@ void projection_rows_transpose(const OnlineWorkspace::Projection& p, int N, cons
                                Eigen::VectorXd& g) {
   const double ds = 1.0 / N, inv_s3 = static_cast<double>(N) * N * N;
   const int rA = N, rD = 2 * N - 1, rDm = 3 * N - 2, rQ = 4 * N - 2, rE = 5 * N - 3;
-  auto wn = [&](int r) { return w[r] / p.row_norm[r]; };
+  auto wn = [&](int r) { return w[r] * p.row_scale[r]; };
   // adjoints of the state (q, d, a) after interval k
   double Lq = wn(rE), Ld = wn(rE + 1), La = wn(rE + 2);
   for (int k = N - 1; k >= 0; --k) {
@@ -294,8 +296,8 @@ bool project_joint(OnlineWorkspace::Projection& p, Eigen::Ref<Eigen::RowVectorXd
   const int rA = N, rD = 2 * N - 1, rDm = 3 * N - 2, rQ = 4 * N - 2, rE = 5 * N - 3;
   auto bound = [&](int r0, int count, double lower, double upper) {
     for (int r = r0; r < r0 + count; ++r) {
-      p.l[r] = lower / p.row_norm[r];
-      p.u[r] = upper / p.row_norm[r];
+      p.l[r] = lower * p.row_scale[r];
+      p.u[r] = upper * p.row_scale[r];
     }
   };
   bound(0, N, -j_max * T * T * T, j_max * T * T * T);
@@ -317,18 +319,24 @@ bool project_joint(OnlineWorkspace::Projection& p, Eigen::Ref<Eigen::RowVectorXd
   const double alpha = 1.6, sigma = 1e-6 * p.rho[0];
   p.hx0.noalias() = p.H * p.x0;  // the fit's linear term: the same in every iteration
   bool converged = false;
+  const Eigen::Index rows = p.z.size();
+  p.zn = p.rho.cwiseProduct(p.z) - p.y;
   for (int it = 0; it < iterations && !converged; ++it) {
-    p.zn = p.rho.cwiseProduct(p.z) - p.y;
     p.rhs = sigma * p.x + p.hx0;
     projection_rows_transpose(p, N, p.zn, p.xt);
     p.rhs += p.xt;
     p.xt.noalias() = p.K_inverse * p.rhs;
     projection_rows(p, N, p.xt, p.zt);
     p.x = alpha * p.xt + (1 - alpha) * p.x;
-    p.zt = alpha * p.zt + (1 - alpha) * p.z;
-    p.zn = (p.zt + p.y.cwiseQuotient(p.rho)).cwiseMax(p.l).cwiseMin(p.u);
-    p.y += p.rho.cwiseProduct(p.zt - p.zn);
-    p.z = p.zn;
+    // Relaxed z, its projection onto [l, u], the dual step, and the next iteration's rho z - y,
+    // in one pass over the rows.
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      const double zr = alpha * p.zt[r] + (1 - alpha) * p.z[r];
+      const double zp = std::min(std::max(zr + p.y[r] * p.rho_inverse[r], p.l[r]), p.u[r]);  // u wins if l > u
+      p.y[r] += p.rho[r] * (zr - zp);
+      p.z[r] = zp;
+      p.zn[r] = p.rho[r] * zp - p.y[r];
+    }
     if (it % 10 == 9) {
       projection_rows(p, N, p.x, p.zt);
       const double primal = (p.zt - p.z).cwiseAbs().maxCoeff();
@@ -535,6 +543,8 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   // jerks, torques), with more intervals when the stretch needs them. Fills ws and r.status.
   double beta = 1, lambda = 1;
   int N = N0;
+  // Whether the last pass's time-scaling terms cover the whole grid (the path assembles there).
+  bool assembles = true;
   std::string set_by;
   auto attempt = [&](double beta_cap) {
     N = N0;
@@ -663,7 +673,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       // The path is fixed while lambda varies, so the torques at every stretch come from one
       // evaluation per grid point: tau(lambda) = rate / (lambda T)^2 + gravity + f(qd)
       // (time_scaling_terms; the grid's rates and accelerations are per unit of normalised time).
-      bool assembles = true;
+      assembles = true;
       for (int g = 0; g < G && assembles; ++g) {
         Vector5 rate = Vector5::Zero(), gravity = Vector5::Zero();
         try {
@@ -757,6 +767,14 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   const int G = N * (dense + 1) + 1;
   const double Tl = lambda * T, h = Tl / N;
   r.knots.resize(N + 1);
+  // The torques on the grid at the chosen stretch, from the last pass's time-scaling terms (the
+  // same expression the stretch was chosen with; tests/test_online.cpp checks it against inverse
+  // dynamics to 1e-14). Without them (the path left the workspace), inverse dynamics names why.
+  auto grid_torque = [&](int g, const Vector5& qd) -> Vector5 {
+    if (!assembles)
+      return inverse_dynamics(model, ws.dynamics, q0 + ws.dense_q.col(g), qd, ws.dense_a.col(g) / (Tl * Tl));
+    return ws.tau_rate.col(g) / (Tl * Tl) + ws.tau_gravity.col(g) + friction_torque(model, qd);
+  };
   BasePose pose = base;
   for (int k = 0; k <= N; ++k) {
     Knot& kn = r.knots[k];
@@ -771,7 +789,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       kn.qd.setZero();
       kn.qdd.setZero();
     }
-    kn.tau = inverse_dynamics(model, ws.dynamics, kn.q, kn.qd, kn.qdd);
+    kn.tau = k == N ? inverse_dynamics(model, ws.dynamics, kn.q, kn.qd, kn.qdd) : grid_torque(g, kn.qd);
     kn.base = pose;
     if (forward_kinematics(model, ws.kinematics, kn.base, kn.q) == FkFailure::none)
       kn.pose = ws.kinematics.pose;
@@ -791,36 +809,41 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   r.objective.total = r.objective.time + r.objective.energy + r.objective.kinetic;
   r.duration_at_max = h >= L.h_max * (1 - 1e-9);
 
-  // Violations on the grid (physical units), as the planner reports them.
-  auto note = [&](double v, const std::string& what, bool at_knot) {
+  // Violations on the grid (physical units), as the planner reports them; the worst one is named
+  // once at the end (no strings per point).
+  const char* worst_limit = nullptr;
+  int worst_joint = -1;
+  auto note = [&](double v, const char* limit, int j, bool at_knot) {
     if (v > r.max_violation) {
       r.max_violation = v;
-      r.worst_violation = what;
+      worst_limit = limit;
+      worst_joint = j;
     }
     if (at_knot) r.max_violation_knots = std::max(r.max_violation_knots, v);
   };
   for (int g = 0; g < G; ++g) {
     const bool at_knot = g % (dense + 1) == 0;
     const Vector5 q = q0 + ws.dense_q.col(g), qd = ws.dense_d.col(g) / Tl, qdd = ws.dense_a.col(g) / (Tl * Tl);
-    const Vector5& tau = inverse_dynamics(model, ws.dynamics, q, qd, qdd);
+    const Vector5 tau = grid_torque(g, qd);
     for (int j = 0; j < 5; ++j) {
-      note(q[j] - L.q_max[j], limit_name("q_max", j), at_knot);
-      note(L.q_min[j] - q[j], limit_name("q_min", j), at_knot);
-      note(std::abs(qd[j]) - L.qd_max[j], limit_name("qd_max", j), at_knot);
-      note(std::abs(qdd[j]) - L.qdd_max[j], limit_name("qdd_max", j), at_knot);
-      note(tau[j] - L.tau_max[j], limit_name("tau_max", j), at_knot);
-      note(L.tau_min[j] - tau[j], limit_name("tau_min", j), at_knot);
+      note(q[j] - L.q_max[j], "q_max", j, at_knot);
+      note(L.q_min[j] - q[j], "q_min", j, at_knot);
+      note(std::abs(qd[j]) - L.qd_max[j], "qd_max", j, at_knot);
+      note(std::abs(qdd[j]) - L.qdd_max[j], "qdd_max", j, at_knot);
+      note(tau[j] - L.tau_max[j], "tau_max", j, at_knot);
+      note(L.tau_min[j] - tau[j], "tau_min", j, at_knot);
     }
   }
   for (int k = 0; k < N; ++k)
-    for (int j = 0; j < 5; ++j)
-      note(std::abs(ws.jerk(j, k)) / (Tl * Tl * Tl) - L.qddd_max[j], limit_name("qddd_max", j), true);
-  note(L.h_min - h, "h_min", true);
-  note(h - L.h_max, "h_max", true);
+    for (int j = 0; j < 5; ++j) note(std::abs(ws.jerk(j, k)) / (Tl * Tl * Tl) - L.qddd_max[j], "qddd_max", j, true);
+  note(L.h_min - h, "h_min", -1, true);
+  note(h - L.h_max, "h_max", -1, true);
   const int gN = N * (dense + 1);
   const Vector5 q_end = q0 + ws.dense_q.col(gN);
-  note((q_end - shape.q_goal).cwiseAbs().maxCoeff(), "goal.q", true);
-  note(ws.dense_d.col(gN).cwiseAbs().maxCoeff() / Tl, "goal qd", true);
+  note((q_end - shape.q_goal).cwiseAbs().maxCoeff(), "goal.q", -1, true);
+  note(ws.dense_d.col(gN).cwiseAbs().maxCoeff() / Tl, "goal qd", -1, true);
+  if (worst_limit)
+    r.worst_violation = worst_joint < 0 ? std::string(worst_limit) : limit_name(worst_limit, worst_joint);
   if (r.status.empty()) {
     // Relative slack as the planner's tolerance (docs/online.md): round-off, not a violation.
     if (r.max_violation <= 1e-9) {
@@ -879,9 +902,14 @@ OnlineResult realise_shape(const Model& model, const OnlineModel& om, OnlineWork
 OnlineResult online_plan(const Model& model, const OnlineModel& om, OnlineWorkspace& ws, const Vector5& q_start,
                          const Vector5& q_goal, const BasePose& base, const OnlineOptions& options) {
   const auto t0 = Clock::now();
-  if (om.robot_digest != model_digest(model))
-    throw InputError("online model", "trained for the robot with digest " + om.robot_digest + ", not this one (" +
-                                         model_digest(model) + "): train one for this robot (mpm train)");
+  const std::uint64_t robot = model_fingerprint(model);
+  if (ws.verified_robot != robot || ws.verified_digest != om.robot_digest) {
+    if (om.robot_digest != model_digest(model))
+      throw InputError("online model", "trained for the robot with digest " + om.robot_digest + ", not this one (" +
+                                           model_digest(model) + "): train one for this robot (mpm train)");
+    ws.verified_robot = robot;
+    ws.verified_digest = om.robot_digest;
+  }
   check_joint_limits(model, q_start, "start");
   check_joint_limits(model, q_goal, "goal");
   if (!std::isfinite(base.x) || !std::isfinite(base.y) || !std::isfinite(base.phi))

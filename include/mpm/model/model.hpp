@@ -4,6 +4,7 @@
 ///
 /// Joint order everywhere: q = [thL, thR, th1, th2, th3] (left wheel, right wheel, Delta angles).
 #include <Eigen/Dense>
+#include <cstdint>
 #include <string>
 
 namespace mpm {
@@ -94,6 +95,11 @@ const char* to_string(DynamicsVariant v);
 
 /// Names of the joints in joint order: "thL", "thR", "th1", "th2", "th3".
 extern const char* const kJointNames[5];
+
+/// A cheap 64-bit hash of every parameter of the model (its bytes): equal for equal models, so a
+/// workspace can remember which robot it has already validated without re-serialising it. Not
+/// stable across platforms: never store it (files record mpm::model_digest).
+std::uint64_t model_fingerprint(const Model& model);
 
 /// Throws mpm::InputError naming `name` and the joint when q is not finite or outside
 /// [q_min, q_max].

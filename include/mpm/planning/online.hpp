@@ -62,6 +62,10 @@ struct OnlineModel {
 struct OnlineWorkspace {
   explicit OnlineWorkspace(const OnlineModel& model);
   int N = 0, M = 0, dense = -1;
+  /// The robot (model_fingerprint) and the online model's robot digest last found to match, so
+  /// that a query does not re-serialise the same robot to check it again.
+  std::uint64_t verified_robot = 0;
+  std::string verified_digest;
   learning::AnfisWorkspace anfis;
   DynamicsData dynamics;
   Data kinematics;
@@ -82,8 +86,10 @@ struct OnlineWorkspace {
   struct Projection {
     Eigen::MatrixXd C;                                        ///< 5N x N, unit rows
     Eigen::VectorXd row_norm;                                 ///< the norms the rows were divided by
+    Eigen::VectorXd row_scale;                                ///< 1 / row_norm (products, not divisions)
     Eigen::MatrixXd H;                                        ///< position-fit Hessian (interior knots)
     Eigen::VectorXd rho;                                      ///< ADMM penalty per row (equalities larger)
+    Eigen::VectorXd rho_inverse;                              ///< 1 / rho
     Eigen::MatrixXd K_inverse;                                ///< (H + sigma I + C^T diag(rho) C)^-1
     Eigen::MatrixXd goal_correction;                          ///< N x 3: E^T (E E^T)^-1 for the three goal rows
     Eigen::MatrixXd goal_rows;                                ///< 3 x N
