@@ -130,4 +130,44 @@ TEST(AugmentedLagrangian, NewtonSolveAllocatesNothingAfterSetup) {
   EXPECT_EQ(mpm_test::g_mallocs.load(), 0);
 }
 
+// A primal-dual warm start (AlSolver::solve with a previous result's multipliers and penalty)
+// from the problem's own solution converges at once to the same point, allocates nothing, and
+// duals of the wrong shape are ignored: the solve is then the cold one, bit for bit.
+TEST(AugmentedLagrangian, PrimalDualWarmStartFromTheSolutionConvergesAtOnce) {
+  MinTimeOptions o;
+  o.v_max = 0.8;
+  const Problem p = min_time_problem(o);
+  AlSolver solver;
+  solver.setup(p, settings(InnerSolver::newton));
+  const std::vector<VectorXd> us0 = min_time_warm_start(o, 1.5 * min_time_analytic(o));
+  const SolverResults cold = solver.solve(us0);
+  ASSERT_EQ(cold.status, Status::converged);
+  ASSERT_GT(cold.inner_iterations, 20);
+  EXPECT_TRUE(solver.duals_fit(cold));
+  EXPECT_GT(cold.penalty, 0.0);
+  mpm_test::g_mallocs = 0;
+  mpm_test::g_counting = true;
+  const SolverResults& warm = solver.solve(cold.us, &cold);
+  mpm_test::g_counting = false;
+  EXPECT_EQ(mpm_test::g_mallocs.load(), 0);
+  ASSERT_EQ(warm.status, Status::converged);
+  EXPECT_LE(warm.inner_iterations, 3);
+  EXPECT_NEAR(warm.objective, cold.objective, 1e-7 * cold.objective);
+  for (size_t k = 0; k < cold.us.size(); ++k) EXPECT_LE((warm.us[k] - cold.us[k]).cwiseAbs().maxCoeff(), 1e-5);
+  // The same controls without the duals: the outer loop starts over (penalty and multipliers).
+  const int warm_iterations = warm.inner_iterations;  // `warm` is the solver's own results()
+  const SolverResults primal_only = solver.solve(cold.us);
+  EXPECT_GT(primal_only.inner_iterations, warm_iterations);
+
+  SolverResults wrong = cold;
+  wrong.multipliers.pop_back();
+  EXPECT_FALSE(solver.duals_fit(wrong));
+  wrong = cold;
+  wrong.penalty = 0;
+  EXPECT_FALSE(solver.duals_fit(wrong));
+  const SolverResults again = solver.solve(us0, &wrong);
+  EXPECT_EQ(again.inner_iterations, cold.inner_iterations);
+  for (size_t k = 0; k < cold.us.size(); ++k) EXPECT_EQ(again.us[k], cold.us[k]);
+}
+
 }  // namespace

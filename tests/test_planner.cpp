@@ -153,6 +153,34 @@ TEST(Planner, NewtonSolveAllocatesNothingAfterSetup) {
     }
 }
 
+// PlanOptions::warm_start_duals: re-solving case 3 from its own optimum with the multipliers and
+// penalty converges in a handful of iterations to the same objective (from the controls alone the
+// outer loop starts over); a warm start from a slightly moved start still converges, within the
+// limits re-checked at the knots.
+TEST(Planner, PrimalDualWarmStartReSolvesTheSameTaskAtOnce) {
+  const Task task = thesis(ThesisCase::time_energy, 20);
+  const PlanResult cold = plan(robot(), task);
+  ASSERT_EQ(cold.status, "converged") << cold.message;
+  ASSERT_FALSE(cold.duals.rows.empty());
+  PlanOptions o;
+  o.warm_start = &cold;
+  o.warm_start_duals = true;
+  const PlanResult warm = plan(robot(), task, o);
+  ASSERT_EQ(warm.status, "converged") << warm.message;
+  EXPECT_LE(warm.inner_iterations, 30);
+  EXPECT_LT(10 * warm.inner_iterations, cold.inner_iterations);
+  EXPECT_NEAR(warm.objective.total, cold.objective.total, 1e-4 * cold.objective.total);
+  o.warm_start_duals = false;
+  EXPECT_GT(plan(robot(), task, o).inner_iterations, warm.inner_iterations);
+  Task moved = task;
+  moved.start_q[2] += 0.02;
+  o.warm_start_duals = true;
+  const PlanResult near = plan(robot(), moved, o);
+  ASSERT_EQ(near.status, "converged") << near.message;
+  EXPECT_LE(near.max_violation_knots, 1e-5);
+  EXPECT_EQ(near.knots.front().q, moved.start_q);
+}
+
 // The DDP term: sum_i lambda_i d^2 f_i / dz^2 against central differences of lambda^T df/dz, for a
 // co-state with zero base entries (the base pose's second derivatives are deliberately left out).
 TEST(Transcription, TransitionHessianMatchesFiniteDifferencesOfTheJacobian) {

@@ -241,6 +241,8 @@ struct AlSolver::Impl {
     res.multipliers.resize(N + 1);
     for (int k = 0; k < N; ++k) res.multipliers[k] = lam[k];
     res.multipliers[N] = lamN;
+    res.bound_multipliers_lower = lam_lo;
+    res.bound_multipliers_upper = lam_hi;
     res.history.clear();
     res.history.reserve(st.max_outer_iterations + 2);
     res.worst_constraint.reserve(128);
@@ -777,22 +779,45 @@ struct AlSolver::Impl {
     lamN = wN;
   }
 
-  const SolverResults& solve(const std::vector<VectorXd>& us_init) {
+  bool duals_fit(const SolverResults& d) const {
+    const auto n = static_cast<size_t>(N);
+    if (d.multipliers.size() != n + 1 || d.bound_multipliers_lower.size() != n ||
+        d.bound_multipliers_upper.size() != n || !(d.penalty > 0))
+      return false;
+    for (int k = 0; k < N; ++k)
+      if (d.multipliers[k].size() != lam[k].size() || d.bound_multipliers_lower[k].size() != lam_lo[k].size() ||
+          d.bound_multipliers_upper[k].size() != lam_hi[k].size())
+        return false;
+    return d.multipliers[N].size() == lamN.size();
+  }
+
+  const SolverResults& solve(const std::vector<VectorXd>& us_init, const SolverResults* duals = nullptr) {
     t_start = Clock::now();
+    const bool warm_duals = duals && duals_fit(*duals);
     for (int k = 0; k < N; ++k) {
       us[k] = us_init[k];
-      lam[k].setZero();
-      lam_lo[k].setZero();
-      lam_hi[k].setZero();
+      if (warm_duals) {  // same sizes: plain copies, no allocation
+        lam[k] = duals->multipliers[k];
+        lam_lo[k] = duals->bound_multipliers_lower[k];
+        lam_hi[k] = duals->bound_multipliers_upper[k];
+      } else {
+        lam[k].setZero();
+        lam_lo[k].setZero();
+        lam_hi[k].setZero();
+      }
     }
-    lamN.setZero();
+    if (warm_duals)
+      lamN = duals->multipliers[N];
+    else
+      lamN.setZero();
     res.history.clear();
     res.worst_constraint.clear();
     res.message.clear();
     inner_total = 0;
     passes_total = 0;
     newton_mu = st.newton_regularization;
-    rho = st.penalty_initial;
+    // A warm start keeps the penalty it ended with (the multipliers are estimates for that rho).
+    rho = warm_duals ? std::min(duals->penalty, st.penalty_max) : st.penalty_initial;
     double omega = 1 / rho, eta = 1 / std::pow(rho, st.eta_initial_exponent);
     Status status = Status::max_iterations;
     double gnorm = kInf, feas = kInf;
@@ -856,9 +881,12 @@ struct AlSolver::Impl {
       res.us[k] = us[k];
       res.xs[k] = xs[k];
       res.multipliers[k] = lam[k];
+      res.bound_multipliers_lower[k] = lam_lo[k];
+      res.bound_multipliers_upper[k] = lam_hi[k];
     }
     res.xs[N] = xs[N];
     res.multipliers[N] = lamN;
+    res.penalty = rho;
     res.objective = objective(dat, *tdat);
     res.feasibility = feas;
     res.stationarity = gnorm;
@@ -898,11 +926,13 @@ void AlSolver::setup(const Problem& problem, const AlSettings& settings) {
   I.Hzz = MatrixXd::Zero(I.nx + max_nu, I.nx + max_nu);
 }
 
-const SolverResults& AlSolver::solve(const std::vector<VectorXd>& us_init) {
+const SolverResults& AlSolver::solve(const std::vector<VectorXd>& us_init, const SolverResults* duals) {
   if (static_cast<int>(us_init.size()) != impl_->N)
     throw std::invalid_argument("AlSolver::solve: us_init has the wrong length");
-  return impl_->solve(us_init);
+  return impl_->solve(us_init, duals);
 }
+
+bool AlSolver::duals_fit(const SolverResults& duals) const { return impl_->duals_fit(duals); }
 
 const SolverResults& AlSolver::results() const { return impl_->res; }
 
@@ -929,10 +959,10 @@ double AlSolver::al_value_and_gradient(const std::vector<VectorXd>& us, std::vec
 }
 
 SolverResults solve_augmented_lagrangian(const Problem& problem, const std::vector<VectorXd>& us_init,
-                                         const AlSettings& settings) {
+                                         const AlSettings& settings, const SolverResults* duals) {
   AlSolver solver;
   solver.setup(problem, settings);
-  return solver.solve(us_init);
+  return solver.solve(us_init, duals);
 }
 
 }  // namespace mpm::optim

@@ -235,7 +235,16 @@ PlanResult plan(const Model& model, const Task& task, const PlanOptions& options
     optim::AlSettings s;
     static_cast<optim::SolverSettings&>(s) = base;
     s.inner = name == "lbfgs" ? optim::InnerSolver::lbfgs : optim::InnerSolver::newton;
-    res = optim::solve_augmented_lagrangian(tr.problem, us0, s);
+    optim::SolverResults duals;  // a previous plan's multipliers and penalty, if any
+    const bool warm_duals = options.warm_start && options.warm_start_duals && !options.warm_start->duals.rows.empty();
+    if (warm_duals) {
+      duals.multipliers = options.warm_start->duals.rows;
+      duals.bound_multipliers_lower = options.warm_start->duals.lower;
+      duals.bound_multipliers_upper = options.warm_start->duals.upper;
+      duals.penalty = options.warm_start->duals.penalty;
+    }
+    res = optim::solve_augmented_lagrangian(tr.problem, us0, s, warm_duals ? &duals : nullptr);
+    r.duals = {res.multipliers, res.bound_multipliers_lower, res.bound_multipliers_upper, res.penalty};
     r.solver = std::string("al-") + optim::to_string(s.inner);
   } else if (name == "ipopt" || name == "ipopt-sparse" || name == "ipopt-dense") {
     const auto form = name == "ipopt-dense" ? optim::IpoptForm::dense : optim::IpoptForm::sparse;

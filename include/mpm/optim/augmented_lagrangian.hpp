@@ -49,8 +49,14 @@ class AlSolver {
   AlSolver& operator=(AlSolver&&) noexcept;
 
   void setup(const Problem& problem, const AlSettings& settings);
-  /// Solves from the initial controls us_init (N entries); writes into results().
-  const SolverResults& solve(const std::vector<VectorXd>& us_init);
+  /// Solves from the initial controls us_init (N entries); writes into results(). With `duals`
+  /// (a previous AL result of a problem with the same rows, e.g. the neighbouring point of a
+  /// sweep), the outer loop also starts from its multipliers and penalty instead of zero and
+  /// penalty_initial: a primal-dual warm start (docs/planning.md). Duals whose sizes do not
+  /// match the problem's are ignored (a cold start of the dual side).
+  const SolverResults& solve(const std::vector<VectorXd>& us_init, const SolverResults* duals = nullptr);
+  /// Whether `duals` fits this problem's rows (what solve() checks before using them).
+  bool duals_fit(const SolverResults& duals) const;
   const SolverResults& results() const;
   /// Allocation-free re-solve from the current results (for the no-allocation test).
   const SolverResults& resolve_in_place();
@@ -68,6 +74,6 @@ class AlSolver {
 
 /// One-shot convenience: setup + solve.
 SolverResults solve_augmented_lagrangian(const Problem& problem, const std::vector<VectorXd>& us_init,
-                                         const AlSettings& settings);
+                                         const AlSettings& settings, const SolverResults* duals = nullptr);
 
 }  // namespace mpm::optim

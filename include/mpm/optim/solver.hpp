@@ -46,7 +46,12 @@ struct SolverResults {
   std::vector<VectorXd> us;           ///< controls, N entries
   std::vector<VectorXd> xs;           ///< states, N+1 entries (rolled out from x0)
   std::vector<VectorXd> multipliers;  ///< per stage constraint multipliers (+ terminal last)
-  double objective = 0;               ///< sum of stage costs + terminal cost
+  /// Multipliers of the control bounds per stage (lower, upper; the AL's, where the bounds are
+  /// rows of the AL; empty for the peers), and the final penalty rho (AL; 0 for the peers):
+  /// with `multipliers` what a primal-dual warm start of the AL needs (AlSolver::solve).
+  std::vector<VectorXd> bound_multipliers_lower, bound_multipliers_upper;
+  double penalty = 0;
+  double objective = 0;  ///< sum of stage costs + terminal cost
   double feasibility = 0;
   double stationarity = 0;
   double complementarity = 0;

@@ -37,6 +37,15 @@ struct BindingLimit {
   int knots = 0;     ///< number of knots/intervals where it is active
 };
 
+/// What a primal-dual warm start of our solver needs from a previous plan: the augmented
+/// Lagrangian's multipliers (constraint rows per stage + terminal, control bounds per stage) and
+/// its final penalty. Filled by the `newton` and `lbfgs` solvers, empty for the peers; not part
+/// of the JSON result contract.
+struct PlanDuals {
+  std::vector<Eigen::VectorXd> rows, lower, upper;
+  double penalty = 0;
+};
+
 struct PlanResult {
   std::string status;   ///< converged | max_iterations | infeasible | time_limit | numerical_error
   std::string message;  ///< why, for anything but converged (names the violated constraint)
@@ -56,12 +65,17 @@ struct PlanResult {
   std::vector<BindingLimit> binding;
   std::vector<Knot> knots;
   std::vector<optim::IterationLog> history;
+  PlanDuals duals;  ///< for PlanOptions::warm_start (same task structure)
 };
 
 struct PlanOptions {
   /// Warm start: empty = the cycloidal minimum-time trajectory; otherwise a previous result
   /// (same N and discretisation) whose controls are reused (used by the Pareto sweep).
   const PlanResult* warm_start = nullptr;
+  /// With warm_start and our solver: start from its multipliers and penalty as well, where its
+  /// rows match the task's (a primal-dual warm start). It pays for re-solving the same or a
+  /// slightly changed task (docs/planning.md, "Warm starts"), not for distant ones.
+  bool warm_start_duals = false;
   /// Dense check: samples per interval for max_violation (besides the knots); at least one
   /// per millisecond of the interval is taken in any case.
   int dense_samples = 10;
