@@ -300,6 +300,34 @@ TEST(OnlineRealise, RetryAtAPreStretchedDurationNeverCostsMoreAndStaysValid) {
   EXPECT_GE(learned_cheaper, 2);
 }
 
+// A prediction far too fast for the kinematic limits, with max_time_scale below the stretch it
+// needs: `infeasible`, naming the limit, and the knots it reports still carry their own inverse
+// dynamics (the pass stopped before its torque terms, so the final check computes them itself).
+TEST(OnlineRealise, StretchBeyondMaxTimeScaleIsInfeasibleWithConsistentTorques) {
+  std::mt19937_64 rng(5);
+  OnlineModel om = bare_model();
+  OnlineWorkspace ws(om);
+  auto [a, b] = random_pair(rng);
+  OnlineShape sh;
+  sh.q_start = a;
+  sh.q_goal = b;
+  sh.duration = 0.2 * cycloid_min_time(robot(), a, b).duration;
+  sh.coefficients.setZero(5, 8);
+  OnlineOptions o;
+  o.max_time_scale = 2;
+  const OnlineResult r = realise_shape(robot(), om, ws, sh, {}, o);
+  ASSERT_EQ(r.plan.status, "infeasible");
+  EXPECT_NE(r.plan.message.find("beyond max_time_scale"), std::string::npos) << r.plan.message;
+  DynamicsData dyn;
+  ASSERT_FALSE(r.plan.knots.empty());
+  for (const Knot& kn : r.plan.knots)
+    EXPECT_LE((kn.tau - inverse_dynamics(robot(), dyn, kn.q, kn.qd, kn.qdd)).cwiseAbs().maxCoeff(), 1e-10);
+  // The same shape with room to stretch is answered, stretched by more than 2.
+  const OnlineResult ok = realise_shape(robot(), om, ws, sh);
+  EXPECT_EQ(ok.plan.status, "converged") << ok.plan.message;
+  EXPECT_GT(ok.time_scale, 2);
+}
+
 // An answer that would need more than 1000 intervals of at most h_max is refused (its
 // projection grows with N^2: seconds, not microseconds), and says why.
 TEST(OnlineRealise, AnswerNeedingTooManyIntervalsIsInfeasibleNotSlow) {

@@ -543,14 +543,17 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   // jerks, torques), with more intervals when the stretch needs them. Fills ws and r.status.
   double beta = 1, lambda = 1;
   int N = N0;
-  // Whether the last pass's time-scaling terms cover the whole grid (the path assembles there).
-  bool assembles = true;
+  // Whether the last pass computed the time-scaling terms on its whole grid (a pass that stops
+  // at the kinematic stretch does not get to them; one whose path leaves the workspace stops
+  // part-way). Without them the final check evaluates inverse dynamics itself.
+  bool assembles = false;
   std::string set_by;
   auto attempt = [&](double beta_cap) {
     N = N0;
     r.status.clear();
     r.message.clear();
     for (int pass = 0; pass < 5; ++pass) {
+      assembles = false;  // until this pass's torque terms exist
       ws.resize(N, static_cast<int>(shape.coefficients.cols()), dense);
       const int G = N * (dense + 1) + 1;
       // Jerks (s units) of the cycloid part and of the residual part, per joint.
@@ -768,8 +771,9 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   const double Tl = lambda * T, h = Tl / N;
   r.knots.resize(N + 1);
   // The torques on the grid at the chosen stretch, from the last pass's time-scaling terms (the
-  // same expression the stretch was chosen with; tests/test_online.cpp checks it against inverse
-  // dynamics to 1e-14). Without them (the path left the workspace), inverse dynamics names why.
+  // same expression the stretch was chosen with; tests/test_dynamics.cpp checks it against inverse
+  // dynamics to 1e-14). Without them (see `assembles`), inverse dynamics, which names why a path
+  // outside the workspace fails.
   auto grid_torque = [&](int g, const Vector5& qd) -> Vector5 {
     if (!assembles)
       return inverse_dynamics(model, ws.dynamics, q0 + ws.dense_q.col(g), qd, ws.dense_a.col(g) / (Tl * Tl));
