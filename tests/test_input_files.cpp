@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <fcntl.h>
 #include <filesystem>
@@ -85,6 +86,32 @@ struct FifoWriter {
   }
   ~FifoWriter() { thread.join(); }
 };
+
+// A FIFO that nobody writes to: an error naming the path after the wait, not a hang; a writer
+// that opens it late (within the wait) is read.
+TEST(ReadInputFile, FifoWithoutAWriterIsAnErrorNotAHang) {
+  const std::string path = fresh_path("lonely.fifo").string();
+  ASSERT_EQ(mkfifo(path.c_str(), 0600), 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    mpm::read_input_file(path, "the test file", mpm::kMaxInputFileBytes, 0.3);
+    ADD_FAILURE() << "read a FIFO without a writer";
+  } catch (const mpm::InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(path), std::string::npos) << m;
+    EXPECT_NE(m.find("no process writes"), std::string::npos) << m;
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(20));
+  std::thread late([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    const int fd = open(path.c_str(), O_WRONLY);
+    if (fd < 0) return;
+    if (write(fd, "abc", 3) != 3) ADD_FAILURE() << "write";
+    close(fd);
+  });
+  EXPECT_EQ(mpm::read_input_file(path, "the test file", mpm::kMaxInputFileBytes, 10), "abc");
+  late.join();
+}
 
 TEST(ReadInputFile, ReadsAPipeToItsEndAndStopsAPipeThatNeverEnds) {
   {

@@ -208,6 +208,35 @@ class UnreadableInput(Exception):
     """An input that is not read at all: a device or socket (/dev/zero would never end), or too large."""
 
 
+FIFO_WAIT_S = 30.0  # a FIFO that no process opens for writing within this is an error, not a hang
+
+
+def _read_fifo(path):
+    """The bytes of a FIFO, read to its end. A plain open() blocks until a writer comes, forever
+    if none does: opened non-blocking, it is polled for data or a writer that came and went, and
+    FIFO_WAIT_S without either raises UnreadableInput."""
+    import select
+
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    try:
+        poller = select.poll()
+        poller.register(fd, select.POLLIN | select.POLLHUP)
+        if not poller.poll(int(FIFO_WAIT_S * 1000)):
+            raise UnreadableInput(f"a FIFO that no process writes to (waited {FIFO_WAIT_S:g} s)")
+        os.set_blocking(fd, True)  # a writer has been there: read() now waits for data or the end
+        chunks, size = [], 0
+        while True:
+            chunk = os.read(fd, 1 << 16)
+            if not chunk:
+                return b"".join(chunks)
+            size += len(chunk)
+            if size > MAX_INPUT_BYTES:
+                raise UnreadableInput(f"larger than {MAX_INPUT_BYTES >> 20} MiB")
+            chunks.append(chunk)
+    finally:
+        os.close(fd)
+
+
 def read_input_text(path):
     """The UTF-8 text of an input file. UnreadableInput for a device, a socket or a file beyond
     MAX_INPUT_BYTES; OSError and UnicodeDecodeError as open() and read() raise them."""
@@ -219,6 +248,8 @@ def read_input_text(path):
         kind = ("a character device" if stat.S_ISCHR(mode) else "a block device" if stat.S_ISBLK(mode)
                 else "a socket" if stat.S_ISSOCK(mode) else "not a file")
         raise UnreadableInput(f"{kind}, not a regular file")
+    if mode is not None and stat.S_ISFIFO(mode):
+        return _read_fifo(path).decode("utf-8")
     with open(path, encoding="utf-8") as f:
         text = f.read(MAX_INPUT_BYTES + 1)
     if len(text) > MAX_INPUT_BYTES:

@@ -1,6 +1,11 @@
 #include "mpm/io/json.hpp"
 
+#include <fcntl.h>
+#include <poll.h>
+#include <unistd.h>
+
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <cstdint>
@@ -178,7 +183,53 @@ nlohmann::json simulation_to_json(const SimulationOptions& si, const SimulationR
   return j;
 }
 
-std::string read_input_file(const std::string& path, const std::string& what, std::size_t max_bytes) {
+namespace {
+// A FIFO opened for reading blocks until a writer opens it, forever if none does. Opened
+// non-blocking, it is polled instead: data or a writer that came and went end the wait, and
+// `wait_s` without either is an error (a process substitution's writer is there in
+// milliseconds).
+std::string read_fifo(const std::string& path, const std::string& what, std::size_t max_bytes, double wait_s) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw InputError(path, "cannot open " + what + ": " + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  std::string text;
+  char buffer[1 << 16];
+  bool writer_seen = false;  // read() = 0 means the end only once a writer has been there
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
+  for (;;) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n > 0) {
+      writer_seen = true;
+      if (text.size() + static_cast<std::size_t>(n) > max_bytes)
+        throw InputError(path, what + " is larger than " + std::to_string(max_bytes >> 20) + " MiB");
+      text.append(buffer, static_cast<std::size_t>(n));
+      continue;
+    }
+    if (n == 0 && writer_seen) return text;
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && errno != EAGAIN) throw InputError(path, "cannot read " + what + ": " + std::strerror(errno));
+    if (n < 0) writer_seen = true;  // EAGAIN: a writer is there, without data yet
+    // Wait for data or for a writer to come and go. A writer seen, the wait has no bound (a
+    // slow producer); none yet, it ends at the deadline.
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (!writer_seen && left.count() <= 0)
+      throw InputError(path, "cannot read " + what + ": a FIFO that no process writes to (waited " +
+                                 std::to_string(static_cast<int>(wait_s)) + " s)");
+    pollfd p{fd, POLLIN, 0};
+    const int timeout = writer_seen ? -1 : static_cast<int>(std::min<long long>(left.count(), 1 << 30));
+    const int r = ::poll(&p, 1, timeout);
+    if (r < 0 && errno != EINTR) throw InputError(path, "cannot read " + what + ": " + std::strerror(errno));
+    if (r > 0 && (p.revents & (POLLIN | POLLHUP))) writer_seen = true;
+  }
+}
+}  // namespace
+
+std::string read_input_file(const std::string& path, const std::string& what, std::size_t max_bytes,
+                            double fifo_wait_s) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
@@ -191,6 +242,7 @@ std::string read_input_file(const std::string& path, const std::string& what, st
                                                  : "not a file";
     throw InputError(path, "cannot open " + what + ": " + kind + ", not a regular file");
   }
+  if (fs::is_fifo(st)) return read_fifo(path, what, max_bytes, fifo_wait_s);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "cannot open " + what + ": " + std::strerror(errno));
   // Read in chunks so that a pipe that never ends stops at the bound instead of exhausting memory.

@@ -886,3 +886,35 @@ def test_table_is_sound():
               "OnlinePlanner", "online", "plot", "report"}
     assert public <= {i.split("-")[0] for i in ids}, public - {i.split("-")[0] for i in ids}
     assert called
+
+
+def test_fifo_without_a_writer_is_an_error_not_a_hang(tmp_path, monkeypatch):
+    """A FIFO that no process writes to: InputError naming it after the wait (a plain open()
+    would block forever); one that a process writes to late, within the wait, is read."""
+    import threading
+    import time
+
+    import mpmplan._records as records
+
+    fifo = str(tmp_path / "lonely.fifo")
+    os.mkfifo(fifo)
+    monkeypatch.setattr(records, "FIFO_WAIT_S", 0.3)
+    t0 = time.monotonic()
+    with pytest.raises(mpmplan.InputError) as e:
+        mpmplan.load_result(fifo)
+    assert "lonely.fifo" in str(e.value) and "no process writes" in str(e.value)
+    assert time.monotonic() - t0 < 20
+
+    monkeypatch.setattr(records, "FIFO_WAIT_S", 10.0)
+
+    def late_writer():
+        time.sleep(0.1)
+        with open(fifo, "w") as f:
+            f.write("[1, 2, 3]")
+
+    writer = threading.Thread(target=late_writer)
+    writer.start()
+    with pytest.raises(mpmplan.InputError) as e:  # read through the FIFO: the content is refused
+        mpmplan.load_result(fifo)
+    writer.join()
+    assert "expected a JSON object" in str(e.value)

@@ -51,9 +51,11 @@ inline constexpr std::size_t kMaxInputFileBytes = std::size_t{256} << 20;  // 25
 /// The whole content of the input file `path` (`what` names it in messages: "task file"). Throws
 /// InputError naming the path when it cannot be opened or read (with the system's reason), when
 /// it is a folder, or a device or socket rather than a regular file or a pipe (/dev/zero or
-/// /dev/urandom would never end), or when it holds more than `max_bytes`.
+/// /dev/urandom would never end), or when it holds more than `max_bytes`. A FIFO (e.g. a shell's
+/// `<(...)`) is read to its end; one that no process opens for writing within `fifo_wait_s`
+/// seconds is an error rather than a wait without end.
 std::string read_input_file(const std::string& path, const std::string& what,
-                            std::size_t max_bytes = kMaxInputFileBytes);
+                            std::size_t max_bytes = kMaxInputFileBytes, double fifo_wait_s = 30);
 
 /// Writes `text` to `path` atomically (a temporary file in the same folder, then rename), so a
 /// failed run never leaves a half-written file. Throws InputError on failure.
