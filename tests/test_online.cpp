@@ -133,6 +133,16 @@ TEST(OnlineShape, DerivativesMatchFiniteDifferencesAndVanishAtTheEnds) {
 
 // --------------------------------------------------------------------------- realise_shape
 
+// The cycloid path from a to b (no residual, M = 8) lasting `factor` times its minimum time.
+OnlineShape cycloid_shape(const Vector5& a, const Vector5& b, double factor) {
+  OnlineShape sh;
+  sh.q_start = a;
+  sh.q_goal = b;
+  sh.duration = factor * cycloid_min_time(robot(), a, b).duration;
+  sh.coefficients.setZero(5, 8);
+  return sh;
+}
+
 // A shape from a to b lasting the cycloid's minimum time times exp(U(log_lo, log_hi)), with
 // random basis coefficients in [-amplitude, amplitude].
 OnlineShape random_shape(std::mt19937_64& rng, const Vector5& a, const Vector5& b, double log_lo, double log_hi,
@@ -196,11 +206,7 @@ TEST(OnlineRealise, StretchIsMinimal) {
   OnlineWorkspace ws(om);
   for (int trial = 0; trial < 10; ++trial) {
     auto [a, b] = random_pair(rng);
-    OnlineShape sh;
-    sh.q_start = a;
-    sh.q_goal = b;
-    sh.duration = 0.5 * cycloid_min_time(robot(), a, b).duration;
-    sh.coefficients.setZero(5, 8);
+    const OnlineShape sh = cycloid_shape(a, b, 0.5);
     const OnlineResult r = realise_shape(robot(), om, ws, sh);
     ASSERT_TRUE(r.scaled);
     EXPECT_FALSE(r.scaled_by.empty());
@@ -308,11 +314,7 @@ TEST(OnlineRealise, StretchBeyondMaxTimeScaleIsInfeasibleWithConsistentTorques) 
   OnlineModel om = bare_model();
   OnlineWorkspace ws(om);
   auto [a, b] = random_pair(rng);
-  OnlineShape sh;
-  sh.q_start = a;
-  sh.q_goal = b;
-  sh.duration = 0.2 * cycloid_min_time(robot(), a, b).duration;
-  sh.coefficients.setZero(5, 8);
+  const OnlineShape sh = cycloid_shape(a, b, 0.2);
   OnlineOptions o;
   o.max_time_scale = 2;
   const OnlineResult r = realise_shape(robot(), om, ws, sh, {}, o);
@@ -336,11 +338,7 @@ TEST(OnlineRealise, AnswerNeedingTooManyIntervalsIsInfeasibleNotSlow) {
   OnlineWorkspace ws(om);
   auto [a, b] = random_pair(rng);
   Model fine = robot();
-  OnlineShape sh;
-  sh.q_start = a;
-  sh.q_goal = b;
-  sh.duration = cycloid_min_time(fine, a, b).duration;
-  sh.coefficients.setZero(5, 8);
+  const OnlineShape sh = cycloid_shape(a, b, 1.0);
   fine.limits.h_min = 1e-5;
   fine.limits.h_max = sh.duration / 1500;  // 1500 intervals at the least
   const OnlineResult r = realise_shape(fine, om, ws, sh);
@@ -380,11 +378,7 @@ TEST(OnlineRealise, JointRmseAndCostHelpers) {
   OnlineModel om = bare_model();
   OnlineWorkspace ws(om);
   auto [a, b] = random_pair(rng);
-  OnlineShape sh;
-  sh.q_start = a;
-  sh.q_goal = b;
-  sh.duration = 2 * cycloid_min_time(robot(), a, b).duration;
-  sh.coefficients.setZero(5, 8);
+  const OnlineShape sh = cycloid_shape(a, b, 2);
   const OnlineResult r = realise_shape(robot(), om, ws, sh);
   EXPECT_EQ(normalised_joint_rmse(r.plan, r.plan), 0.0);
   // A copy moved by 0.01 rad in one joint: RMSE = 0.01 / sqrt(5).

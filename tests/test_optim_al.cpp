@@ -114,13 +114,23 @@ TEST(AugmentedLagrangian, AdjointGradientMatchesFiniteDifferences) {
   EXPECT_LT(worst, 1e-6);
 }
 
-TEST(AugmentedLagrangian, NewtonSolveAllocatesNothingAfterSetup) {
-  MinTimeOptions o;
-  o.v_max = 0.8;
-  const Problem p = min_time_problem(o);
+// The rate-limited minimum-time problem with a Newton solver set up on it, and its warm start.
+struct NewtonOnMinTime {
+  MinTimeOptions o = [] {
+    MinTimeOptions m;
+    m.v_max = 0.8;
+    return m;
+  }();
+  Problem p = min_time_problem(o);
   AlSolver solver;
-  solver.setup(p, settings(InnerSolver::newton));
-  const std::vector<VectorXd> us0 = min_time_warm_start(o, 1.5 * min_time_analytic(o));
+  std::vector<VectorXd> us0 = min_time_warm_start(o, 1.5 * min_time_analytic(o));
+  NewtonOnMinTime() { solver.setup(p, settings(InnerSolver::newton)); }
+};
+
+TEST(AugmentedLagrangian, NewtonSolveAllocatesNothingAfterSetup) {
+  NewtonOnMinTime t;
+  AlSolver& solver = t.solver;
+  const std::vector<VectorXd>& us0 = t.us0;
   ASSERT_EQ(solver.solve(us0).status, Status::converged);
   mpm_test::g_mallocs = 0;
   mpm_test::g_counting = true;
@@ -134,12 +144,9 @@ TEST(AugmentedLagrangian, NewtonSolveAllocatesNothingAfterSetup) {
 // from the problem's own solution converges at once to the same point, allocates nothing, and
 // duals of the wrong shape are ignored: the solve is then the cold one, bit for bit.
 TEST(AugmentedLagrangian, PrimalDualWarmStartFromTheSolutionConvergesAtOnce) {
-  MinTimeOptions o;
-  o.v_max = 0.8;
-  const Problem p = min_time_problem(o);
-  AlSolver solver;
-  solver.setup(p, settings(InnerSolver::newton));
-  const std::vector<VectorXd> us0 = min_time_warm_start(o, 1.5 * min_time_analytic(o));
+  NewtonOnMinTime t;
+  AlSolver& solver = t.solver;
+  const std::vector<VectorXd>& us0 = t.us0;
   const SolverResults cold = solver.solve(us0);
   ASSERT_EQ(cold.status, Status::converged);
   ASSERT_GT(cold.inner_iterations, 20);
