@@ -6,7 +6,8 @@
 //
 // For every case, N and solver: one untimed warm-up plan(), then R timed runs (steady_clock
 // around plan()). A solver whose warm-up takes longer than 10 s gets a single timed run
-// (`runs_done` says how many were made). Each solve is capped by task.solver.time_limit.
+// (`runs_done` says how many were made). Each solve is capped by task.solver.time_limit. The
+// planner's dense refinement is off for every solver, so that all solve the same transcription.
 // The table gives each median as a ratio to the reference solver's (the planner's default,
 // `newton`: "default" and "newton" both select the augmented Lagrangian with the Newton inner
 // solver) on the same case and N.
@@ -113,6 +114,9 @@ Row bench_one(const mpm::Model& model, planning::Task task, int case_id, const s
   task.solver.solver = solver;
   task.solver.time_limit = time_limit;
   task.solver.verbose = false;
+  // The race is one solve of the same transcription by every solver: the planner's dense
+  // refinement (re-solves with rows added between the knots, docs/planning.md) is off.
+  task.solver.dense_refinements = 0;
   planning::PlanResult r;
   try {
     auto t0 = std::chrono::steady_clock::now();

@@ -58,8 +58,23 @@ TEST(Transcription, StageDerivativesMatchFiniteDifferences) {
   for (auto disc :
        {Discretisation::piecewise_linear, Discretisation::piecewise_constant, Discretisation::adams_bashforth})
     for (bool world : {false, true}) {
-      const Transcription tr = transcribe(robot(), fd_task(disc, world));
+      // Every stage also carries dense-refinement rows (q, qd and two torque points, tightened
+      // or not) when there is no world goal.
+      std::vector<std::vector<RefinementRow>> rows;
+      if (!world)
+        rows.assign(8, {{LimitedQuantity::q, 2, true, 0.3, 0.01},
+                        {LimitedQuantity::qd, 0, false, 0.7, 0.0},
+                        {LimitedQuantity::tau, 3, true, 0.3, 0.05},
+                        {LimitedQuantity::tau, 4, false, 0.8, 0.0},
+                        {LimitedQuantity::tau, 2, true, 0.8, 0.0}});
+      const Transcription tr = transcribe(robot(), fd_task(disc, world), rows);
       const optim::Problem& pb = tr.problem;
+      if (!world) {
+        ASSERT_EQ(pb.stages[0]->n_in(), transcribe(robot(), fd_task(disc, world)).problem.stages[0]->n_in() + 5);
+        const std::string name = pb.stages[3]->constraint_name(pb.stages[3]->nc() - 3);
+        EXPECT_NE(name.find("tau th2 <= tau_max at 0.300"), std::string::npos) << name;
+        EXPECT_NE(name.find("dense refinement"), std::string::npos) << name;
+      }
       std::mt19937 rng(11);
       std::uniform_real_distribution<double> U(-1, 1);
       std::vector<VectorXd> us = tr.warm_start;
@@ -437,6 +452,56 @@ TEST(Planner, TimeEnergyCaseRespectsEveryLimitAndTheWeightsMatchTheSingleObjecti
   EXPECT_GE(r3.duration, r1.duration - 1e-6);
   EXPECT_LE(r3.duration, r2.duration + 1e-6);
   EXPECT_GE(r3.objective.energy / c3.weights.U[0], r2.objective.energy - 1e-6);
+}
+
+// Every limit of q, qd and tau re-checked at `points` points inside every interval, from the
+// knots alone (the piecewise-linear acceleration integrated here, torques by inverse dynamics).
+double dense_violation(const Model& m, const PlanResult& r, int points) {
+  const Limits& L = m.limits;
+  DynamicsData dyn(m);
+  double v = 0;
+  for (size_t k = 0; k + 1 < r.knots.size(); ++k) {
+    const Knot& a = r.knots[k];
+    const Vector5 jerk = (r.knots[k + 1].qdd - a.qdd) / a.h;
+    for (int i = 1; i <= points; ++i) {
+      const double t = a.h * i / (points + 1);
+      const Vector5 q = a.q + t * a.qd + t * t / 2 * a.qdd + t * t * t / 6 * jerk;
+      const Vector5 qd = a.qd + t * a.qdd + t * t / 2 * jerk;
+      const Vector5 qdd = a.qdd + t * jerk;
+      const Vector5 tau = inverse_dynamics(m, dyn, q, qd, qdd);
+      v = std::max({v, (q - L.q_max).maxCoeff(), (L.q_min - q).maxCoeff(), (qd.cwiseAbs() - L.qd_max).maxCoeff(),
+                    (tau - L.tau_max).maxCoeff(), (L.tau_min - tau).maxCoeff()});
+    }
+  }
+  return v;
+}
+
+// Without the dense refinement these plans break a limit between the knots (a rate or a torque
+// peaks between a knot and the midpoint); with it (the default) they hold every limit on a grid
+// four times finer than the planner's own, at almost the same cost.
+TEST(Planner, DenseRefinementHoldsTheLimitsBetweenTheKnots) {
+  const Model& m = robot();
+  Task sideways = thesis(ThesisCase::time_energy, 30);
+  sideways.goal.kind = Goal::Kind::pose;
+  sideways.goal.pose << 0.3, 0.2, 0.53, 0.785;  // ahead, to the left, an eighth of a turn
+  sideways.weights.U.setConstant(0.1);
+  sideways.weights.w_t = 1;
+  for (Task t : {thesis(ThesisCase::min_energy, 25), sideways}) {
+    Task unrefined = t;
+    unrefined.solver.dense_refinements = 0;
+    const PlanResult r0 = plan(m, unrefined);
+    ASSERT_EQ(r0.status, "converged") << r0.message;
+    EXPECT_EQ(r0.dense_refinements, 0);
+    EXPECT_GT(dense_violation(m, r0, 40), 1e-4) << "the case no longer needs the refinement; pick another";
+    const PlanResult r = plan(m, t);
+    ASSERT_EQ(r.status, "converged") << r.message;
+    EXPECT_GE(r.dense_refinements, 1);
+    EXPECT_LE(dense_violation(m, r, 40), 2e-5) << r.worst_violation;
+    EXPECT_LE(r.max_violation, 2e-5) << r.worst_violation;
+    EXPECT_LE(knot_violation(m, r, Discretisation::piecewise_linear), 1e-5);
+    EXPECT_NEAR(r.objective.total, r0.objective.total, 5e-3 * r0.objective.total);
+    EXPECT_GE(r.inner_iterations, r0.inner_iterations);  // the first solve's count is included
+  }
 }
 
 TEST(Planner, OtherDiscretisationsConvergeWithinTheirLimits) {

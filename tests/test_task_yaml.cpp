@@ -429,6 +429,7 @@ void expect_same(const Task& a, const Task& b) {
   EXPECT_EQ(a.solver.tolerance, b.solver.tolerance);
   EXPECT_EQ(a.solver.max_iterations, b.solver.max_iterations);
   EXPECT_EQ(a.solver.time_limit, b.solver.time_limit);
+  EXPECT_EQ(a.solver.dense_refinements, b.solver.dense_refinements);
   EXPECT_EQ(a.solver.verbose, b.solver.verbose);
 }
 
@@ -469,6 +470,7 @@ TEST(task_yaml, RoundTripOfEveryField) {
   t.solver.max_iterations = 123456;
   t.solver.time_limit = 0.1;
   t.solver.verbose = true;
+  t.solver.dense_refinements = 7;
   const std::string text = mpm::task_to_yaml(t);
   SCOPED_TRACE(text);
   const Task back = parse(text);
@@ -640,6 +642,10 @@ std::vector<Bad> malformed_cases() {
       {"negative tolerance", M + "solver: {tolerance: -1e-6}\n", "solver.tolerance", "must be positive"},
       {"zero time_limit", M + "solver: {time_limit: 0}\n", "solver.time_limit", "must be positive"},
       {"zero max_iterations", M + "solver: {max_iterations: 0}\n", "solver.max_iterations", "must be at least 1"},
+      {"negative dense_refinements", M + "solver: {dense_refinements: -1}\n", "solver.dense_refinements", "-1"},
+      {"dense_refinements not an integer", M + "solver: {dense_refinements: 2.5}\n", "solver.dense_refinements",
+       "expected an integer"},
+      {"dense_refinements not a number", M + "solver: {dense_refinements: many}\n", "solver.dense_refinements", ""},
       {"unknown discretisation", M + "discretisation: runge_kutta\n", "discretisation",
        "expected 'piecewise_linear', 'piecewise_constant' or 'adams_bashforth', got 'runge_kutta'"},
       {"discretisation not a string", M + "discretisation: [a]\n", "discretisation", "expected a string"},
@@ -1074,6 +1080,9 @@ TEST(task_validate, NWeightsAndOptions) {
   t = base_task();
   t.solver.time_limit = -1;
   expect_invalid(t, "solver.time_limit", "positive");
+  t = base_task();
+  t.solver.dense_refinements = -1;
+  expect_invalid(t, "solver.dense_refinements", "[0, 100]");
   t = base_task();
   t.manipulability_min = -1;
   expect_invalid(t, "manipulability_min", ">= 0");

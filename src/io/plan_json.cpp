@@ -176,6 +176,7 @@ json plan_result_to_json(const PlanResult& r) {
   j["max_violation_knots"] = json_number(r.max_violation_knots);
   j["iterations"] = {{"outer", r.outer_iterations}, {"inner", r.inner_iterations}};
   j["solve_time_ms"] = json_number(r.solve_time_ms);
+  j["dense_refinements"] = r.dense_refinements;
   json binding = json::array();
   for (const auto& b : r.binding) binding.push_back({{"name", b.name}, {"knots", b.knots}});
   j["binding"] = std::move(binding);
@@ -223,6 +224,7 @@ PlanResult plan_result_from_json(const json& j, const std::string& source) {
   r.outer_iterations = rd.integer(it, "iterations", "outer");
   r.inner_iterations = rd.integer(it, "iterations", "inner");
   r.solve_time_ms = rd.number(j, "", "solve_time_ms");
+  if (j.contains("dense_refinements")) r.dense_refinements = rd.integer(j, "", "dense_refinements");
 
   if (j.contains("binding")) {
     const json& b = rd.array(j, "", "binding");

@@ -139,7 +139,7 @@ void read_limits(const Reader& rd, const YAML::Node& n, Task& t) {
 }
 
 void read_solver(const Reader& rd, const YAML::Node& n, Task& t) {
-  rd.check_keys(n, "solver", {"name", "tolerance", "max_iterations", "time_limit", "verbose"});
+  rd.check_keys(n, "solver", {"name", "tolerance", "max_iterations", "time_limit", "verbose", "dense_refinements"});
   planning::SolverOptions& s = t.solver;
   if (n["name"]) {
     s.solver = rd.string(n["name"], "solver.name");
@@ -160,6 +160,8 @@ void read_solver(const Reader& rd, const YAML::Node& n, Task& t) {
     if (!(s.time_limit > 0)) rd.fail("solver.time_limit", "must be positive, got '" + n["time_limit"].Scalar() + "'");
   }
   if (n["verbose"]) s.verbose = rd.boolean(n["verbose"], "solver.verbose");
+  if (n["dense_refinements"])
+    s.dense_refinements = rd.integer(n["dense_refinements"], "solver.dense_refinements", 0, 100);
 }
 
 }  // namespace
@@ -302,6 +304,7 @@ std::string task_to_yaml(const planning::Task& t) {
   key("max_iterations") << t.solver.max_iterations;
   key("time_limit") << t.solver.time_limit;
   key("verbose") << t.solver.verbose;
+  key("dense_refinements") << t.solver.dense_refinements;
   out << YAML::EndMap;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";

@@ -1,9 +1,11 @@
 #include "mpm/planning/planner.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 
 #include "mpm/dynamics/dynamics.hpp"
@@ -50,6 +52,10 @@ void check_state(Violation& viol, const Model& m, const Vector5& q, const Vector
   }
 }
 
+/// Points inside an interval of length h where the limits are checked: at least `dense`, and at
+/// least one per millisecond (long intervals).
+int dense_points(double h, int dense) { return std::max(dense, static_cast<int>(std::ceil(h * 1000.0))); }
+
 void measure(const Transcription& tr, PlanResult& r, int dense) {
   const Model& m = tr.model;
   const Task& task = tr.task;
@@ -74,8 +80,7 @@ void measure(const Transcription& tr, PlanResult& r, int dense) {
   }
   all_v = knots_v;
   for (int k = 0; k < N; ++k) {
-    // At least `dense` points per interval and at least one per millisecond (long intervals).
-    const int n = std::max(dense, static_cast<int>(std::ceil(r.knots[k].h * 1000.0)));
+    const int n = dense_points(r.knots[k].h, dense);
     for (int i = 1; i <= n; ++i) {
       const double s = double(i) / (n + 1);
       const IntervalState st = interval_state(disc, r.knots[k], r.knots[k + 1], s);
@@ -149,6 +154,28 @@ void find_binding(const Transcription& tr, PlanResult& r) {
       if (near(a.q[j], L.q_min[j])) ++count["q_min " + jn];
     }
   }
+  // The dense refinement's rows that are active count as well: a limit that binds between the
+  // knots is binding (e.g. a torque peak the refinement holds at the limit).
+  DynamicsData dyn(tr.model);
+  for (int k = 0; k < N && !tr.refinement_rows.empty(); ++k)
+    for (const RefinementRow& row : tr.refinement_rows[k]) {
+      const IntervalState st = interval_state(tr.task.discretisation, r.knots[k], r.knots[k + 1], row.at);
+      const Vector5* y = &st.q;
+      if (row.which == LimitedQuantity::qd) y = &st.qd;
+      if (row.which == LimitedQuantity::tau) {
+        if (!try_inverse_dynamics(tr.model, dyn, st.q, st.qd, st.qdd)) continue;
+        y = &dyn.tau;
+      }
+      const int j = row.joint;
+      const double limit = row.which == LimitedQuantity::q    ? (row.upper ? L.q_max[j] : L.q_min[j])
+                           : row.which == LimitedQuantity::qd ? (row.upper ? L.qd_max[j] : -L.qd_max[j])
+                           : row.upper                        ? L.tau_max[j]
+                                                              : L.tau_min[j];
+      const double bound = row.upper ? limit - row.margin : limit + row.margin;
+      if (!near((*y)[j], bound)) continue;
+      const char* names[3][2] = {{"q_min ", "q_max "}, {"qd_max ", "qd_max "}, {"tau_min ", "tau_max "}};
+      ++count[names[static_cast<int>(row.which)][row.upper ? 1 : 0] + std::string(kJointNames[j])];
+    }
   r.duration_at_max = all_at_max;
   r.binding.clear();
   for (const auto& [name, n] : count) r.binding.push_back({name, n});
@@ -194,10 +221,144 @@ std::string fixed_state_torque_violation(const Model& m, const Task& task) {
   return "";
 }
 
+/// Dense refinement, one round (docs/planning.md, "Between the knots"). Wherever a limit of q, qd
+/// or tau fails on the dense grid inside an interval by more than the solver's tolerance (in the
+/// row's units), a row for that joint and side is added at the worst grid point; where the
+/// interval has such a row within one grid step of it already, that row's bound is tightened by
+/// the excess instead. Returns whether a row was added or tightened.
+bool refine_rows(const Transcription& tr, const PlanResult& r, int dense,
+                 std::vector<std::vector<RefinementRow>>& rows) {
+  const Model& m = tr.model;
+  const Limits& L = m.limits;
+  const Discretisation disc = tr.task.discretisation;
+  const int N = tr.task.N;
+  if (rows.empty()) rows.assign(N, {});
+  DynamicsData dyn(m);
+  constexpr LimitedQuantity kQuantities[] = {LimitedQuantity::q, LimitedQuantity::qd, LimitedQuantity::tau};
+  const Vector5 lo[] = {L.q_min, -L.qd_max, L.tau_min}, hi[] = {L.q_max, L.qd_max, L.tau_max};
+  Vector5 tol[3];
+  for (int c = 0; c < 3; ++c) tol[c] = tr.task.solver.tolerance * limit_row_scale(m, kQuantities[c]);
+  bool changed = false;
+  for (int k = 0; k < N; ++k) {
+    const Knot& a = r.knots[k];
+    const Knot& b = r.knots[k + 1];
+    const int n = dense_points(a.h, dense);
+    // Per quantity, side and joint: the largest excess over the limit on the grid, and where.
+    struct Worst {
+      double excess = 0, at = 0;
+    };
+    std::array<std::array<Worst, 10>, 3> worst{};
+    for (int i = 1; i <= n; ++i) {
+      const double s = double(i) / (n + 1);
+      const IntervalState st = interval_state(disc, a, b, s);
+      if (!try_inverse_dynamics(m, dyn, st.q, st.qd, st.qdd)) return false;
+      const Vector5* y[] = {&st.q, &st.qd, &dyn.tau};
+      for (int c = 0; c < 3; ++c)
+        for (int j = 0; j < 5; ++j) {
+          const double up = (*y[c])[j] - hi[c][j] - tol[c][j], down = lo[c][j] - (*y[c])[j] - tol[c][j];
+          if (up > worst[c][j].excess) worst[c][j] = {up, s};
+          if (down > worst[c][5 + j].excess) worst[c][5 + j] = {down, s};
+        }
+    }
+    for (int c = 0; c < 3; ++c)
+      for (int i = 0; i < 10; ++i) {
+        if (!(worst[c][i].excess > 0)) continue;
+        const int j = i % 5;
+        const bool upper = i < 5;
+        RefinementRow* near = nullptr;
+        for (RefinementRow& row : rows[k])
+          if (row.which == kQuantities[c] && row.joint == j && row.upper == upper &&
+              std::abs(row.at - worst[c][i].at) <= 1.0 / (n + 1))
+            near = &row;
+        // A margin is a correction, never more than a quarter of the range.
+        const double cap = 0.25 * (hi[c][j] - lo[c][j]);
+        if (!near) {
+          rows[k].push_back({kQuantities[c], j, upper, worst[c][i].at, 0.0});
+          changed = true;
+        } else if (near->margin < cap) {
+          near->margin = std::min(cap, near->margin + 1.5 * (worst[c][i].excess + tol[c][j]));
+          changed = true;
+        }
+      }
+  }
+  return changed;
+}
+
+/// The previous solve's multipliers for a re-solve whose stages have more rows (appended after
+/// the old ones): the new rows start at zero.
+PlanResult with_padded_duals(const PlanResult& r, const Transcription& next) {
+  PlanResult warm = r;
+  const int N = next.task.N;
+  if (static_cast<int>(warm.duals.rows.size()) != N + 1) return warm;
+  for (int k = 0; k < N; ++k) {
+    Eigen::VectorXd& lam = warm.duals.rows[k];
+    const int nc = next.problem.stages[k]->nc();
+    if (lam.size() > nc) return r;  // not the same task structure: leave them to be ignored
+    const Eigen::Index old = lam.size();
+    lam.conservativeResize(nc);
+    lam.tail(nc - old).setZero();
+  }
+  return warm;
+}
+
+PlanResult solve_transcription(const Transcription& tr, const PlanOptions& options);
+
 }  // namespace
 
 PlanResult plan(const Model& model, const Task& task, const PlanOptions& options) {
-  const Transcription tr = transcribe(model, task);
+  Transcription tr = transcribe(model, task);
+  PlanResult r = solve_transcription(tr, options);
+  // Dense refinement (docs/planning.md, "Between the knots"): the rows hold the limits at the
+  // knots and midpoints; where they fail between them, tighten and re-solve from the solution.
+  const int dense = std::max(1, options.dense_samples);
+  std::vector<std::vector<RefinementRow>> rows;
+  for (int round = 0; round < task.solver.dense_refinements && r.status == "converged"; ++round) {
+    if (!refine_rows(tr, r, dense, rows)) break;
+    Task next = task;
+    next.solver.time_limit = task.solver.time_limit - 1e-3 * r.solve_time_ms;
+    if (!(next.solver.time_limit > 0)) break;
+    Transcription tr_next = transcribe(model, next, rows);
+    const PlanResult warm = with_padded_duals(r, tr_next);
+    PlanOptions o = options;
+    o.warm_start = &warm;
+    o.warm_start_duals = true;
+    PlanResult again = solve_transcription(tr_next, o);
+    if (task.solver.verbose)
+      std::fprintf(stderr, "dense refinement %d: %s, max violation %.3g (%s), %d inner iterations, objective %.9g\n",
+                   round + 1, again.status.c_str(), again.max_violation, again.worst_violation.c_str(),
+                   again.inner_iterations, again.objective.total);
+    again.outer_iterations += r.outer_iterations;
+    again.inner_iterations += r.inner_iterations;
+    again.solve_time_ms += r.solve_time_ms;
+    again.dense_refinements = round + 1;
+    again.history.insert(again.history.begin(), r.history.begin(), r.history.end());
+    if (again.status != "converged") {
+      // Keep the converged plan; say what the refinement met.
+      r.outer_iterations = again.outer_iterations;
+      r.inner_iterations = again.inner_iterations;
+      r.solve_time_ms = again.solve_time_ms;
+      r.dense_refinements = again.dense_refinements;
+      r.message += std::string(r.message.empty() ? "" : "; ") + "a dense refinement ended " + again.status +
+                   " (limits fail between the knots: " + r.worst_violation + ")";
+      break;
+    }
+    r = std::move(again);
+    tr = std::move(tr_next);
+    if (r.dense_refinements == task.solver.dense_refinements) {
+      std::vector<std::vector<RefinementRow>> probe = rows;
+      if (refine_rows(tr, r, dense, probe))
+        r.message +=
+            std::string(r.message.empty() ? "" : "; ") + "after " + std::to_string(r.dense_refinements) +
+            " dense refinements (solver.dense_refinements) a limit still fails between the knots: " + r.worst_violation;
+    }
+  }
+  return r;
+}
+
+namespace {
+
+PlanResult solve_transcription(const Transcription& tr, const PlanOptions& options) {
+  const Task& task = tr.task;
   std::vector<Eigen::VectorXd> us0 =
       options.warm_start ? controls_from_knots(tr, options.warm_start->knots) : tr.warm_start;
   const std::string& name = task.solver.solver;
@@ -312,6 +473,8 @@ PlanResult plan(const Model& model, const Task& task, const PlanOptions& options
     r.message += "; worst constraint: " + res.worst_constraint;
   return r;
 }
+
+}  // namespace
 
 std::vector<Knot> sample_plan(const Model& model, const PlanResult& result, double rate) {
   if (!(rate > 0) || !std::isfinite(rate)) throw InputError("rate", "must be a positive number of samples per second");

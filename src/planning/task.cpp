@@ -311,6 +311,8 @@ void validate_task(const Model& model, const Task& task) {
     fail("solver.max_iterations", "must be at least 1, got " + std::to_string(so.max_iterations));
   if (!std::isfinite(so.time_limit) || !(so.time_limit > 0))
     fail("solver.time_limit", "must be positive, got " + num(so.time_limit));
+  if (so.dense_refinements < 0 || so.dense_refinements > 100)
+    fail("solver.dense_refinements", "must be in [0, 100], got " + std::to_string(so.dense_refinements));
 
   // ---- start ---------------------------------------------------------------------------------
   const BasePose& b = task.start_base;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <optional>
 #include <stdexcept>
@@ -46,14 +47,32 @@ BlockLimits limits_of(const Model& m, Block b) {
   const Limits& L = m.limits;
   switch (b) {
     case Block::q_knot:
-    case Block::q_mid: return {L.q_min, L.q_max, Vector5::Ones()};
+    case Block::q_mid: return {L.q_min, L.q_max, limit_row_scale(m, LimitedQuantity::q)};
     case Block::qd_knot:
-    case Block::qd_mid: return {-L.qd_max, L.qd_max, L.qd_max};
+    case Block::qd_mid: return {-L.qd_max, L.qd_max, limit_row_scale(m, LimitedQuantity::qd)};
     case Block::qdd_knot: return {-L.qdd_max, L.qdd_max, L.qdd_max};
     case Block::tau_knot:
-    case Block::tau_mid: return {L.tau_min, L.tau_max, L.tau_min.cwiseAbs().cwiseMax(L.tau_max.cwiseAbs())};
+    case Block::tau_mid: return {L.tau_min, L.tau_max, limit_row_scale(m, LimitedQuantity::tau)};
   }
   throw std::logic_error("limits_of");
+}
+
+BlockLimits limits_of(const Model& m, LimitedQuantity which) {
+  switch (which) {
+    case LimitedQuantity::q: return limits_of(m, Block::q_knot);
+    case LimitedQuantity::qd: return limits_of(m, Block::qd_knot);
+    case LimitedQuantity::tau: return limits_of(m, Block::tau_knot);
+  }
+  throw std::logic_error("limits_of");
+}
+
+const char* quantity_name(LimitedQuantity which) {
+  switch (which) {
+    case LimitedQuantity::q: return "q";
+    case LimitedQuantity::qd: return "qd";
+    case LimitedQuantity::tau: return "tau";
+  }
+  return "?";
 }
 
 /// World-pose rows (goal, via-points) are divided by these scales: 1 cm for x, y, z, 1 rad for phi.
@@ -104,7 +123,7 @@ IntervalInputs interval_inputs(Discretisation disc, int k, const Vector5& knot_q
 // ---------------------------------------------------------------------------------------------
 
 struct MpmStageData : optim::StageData {
-  MpmStageData(const Model& model, int nx, int nu, int nc)
+  MpmStageData(const Model& model, int nx, int nu, int nc, size_t refinement_tau_points)
       : StageData(nx, nu, nc),
         dyn_k(model),
         dyn_m(model),
@@ -119,7 +138,12 @@ struct MpmStageData : optim::StageData {
         Dj(5, nx + nu),
         Jr(11, nx + nu),
         r(11),
-        Fz(nx, nx + nu) {}
+        Fz(nx, nx + nu),
+        dyn_x(refinement_tau_points, DynamicsData(model)),
+        Jtau_x(refinement_tau_points, MatrixXd(5, nx + nu)),
+        Jq_x(5, nx + nu),
+        Jqd_x(5, nx + nu),
+        Ja_x(5, nx + nu) {}
   DynamicsData dyn_k, dyn_m;  // at the knot and at the interval midpoint
   Data kin;
   // physical values at the knot and the interval midpoint
@@ -132,12 +156,18 @@ struct MpmStageData : optim::StageData {
   MatrixXd Jr;        // cost residual Jacobian
   VectorXd r;         // cost residual: l = |r|^2 + w_t h
   MatrixXd Fz;        // [Fx Fu]
+  // The dense refinement's rows: dynamics and torque Jacobians at their distinct torque points,
+  // and scratch for the state's Jacobians at a point.
+  std::vector<DynamicsData> dyn_x;
+  std::vector<MatrixXd> Jtau_x;
+  MatrixXd Jq_x, Jqd_x, Ja_x;
 };
 
 class MpmStage final : public optim::StageModel {
  public:
-  MpmStage(const Transcription& tr, int k, int n_eq, int n_in, std::vector<Block> blocks, const ViaPoint* via)
-      : StageModel(tr.layout.nx, 6, n_eq, n_in),
+  MpmStage(const Transcription& tr, int k, int n_eq, int n_in, std::vector<Block> blocks, const ViaPoint* via,
+           std::vector<RefinementRow> refinement)
+      : StageModel(tr.layout.nx, 6, n_eq, n_in + static_cast<int>(refinement.size())),
         model_(tr.model),
         weights_(tr.task.weights),
         disc_(tr.task.discretisation),
@@ -147,7 +177,17 @@ class MpmStage final : public optim::StageModel {
         k_(k),
         blocks_(std::move(blocks)),
         via_(via ? std::optional<ViaPoint>(*via) : std::nullopt),
-        manip_min_(tr.task.manipulability_min) {
+        manip_min_(tr.task.manipulability_min),
+        refinement_(std::move(refinement)) {
+    for (const RefinementRow& r : refinement_) {
+      int point = -1;
+      if (r.which == LimitedQuantity::tau) {
+        const auto it = std::find(tau_points_.begin(), tau_points_.end(), r.at);
+        point = static_cast<int>(it - tau_points_.begin());
+        if (it == tau_points_.end()) tau_points_.push_back(r.at);
+      }
+      tau_point_of_.push_back(point);
+    }
     u_lower[0] = model_.limits.h_min / hs_;
     u_upper[0] = model_.limits.h_max / hs_;
     u_lower.tail<5>().setConstant(-1);
@@ -157,7 +197,7 @@ class MpmStage final : public optim::StageModel {
   }
 
   std::unique_ptr<optim::StageData> create_data() const override {
-    return std::make_unique<MpmStageData>(model_, nx(), nu(), nc());
+    return std::make_unique<MpmStageData>(model_, nx(), nu(), nc(), tau_points_.size());
   }
 
   void calc(optim::StageData& base_data, const VecRef& x, const VecRef& u) const override {
@@ -225,6 +265,16 @@ class MpmStage final : public optim::StageModel {
     }
     const int i = row - n_eq();
     const int extra = static_cast<int>(blocks_.size()) * 10;
+    const int n_manip = manip_min_ > 0 ? 1 : 0;
+    if (i >= extra + n_manip) {
+      const RefinementRow& r = refinement_[i - extra - n_manip];
+      char frac[32];
+      std::snprintf(frac, sizeof frac, "%.3f", r.at);
+      return std::string(quantity_name(r.which)) + " " + kJointNames[r.joint] + (r.upper ? " <= " : " >= ") +
+             (r.which == LimitedQuantity::qd ? (r.upper ? "qd_max" : "-qd_max")
+                                             : std::string(quantity_name(r.which)) + (r.upper ? "_max" : "_min")) +
+             " at " + frac + " of the interval after knot " + std::to_string(k_) + " (dense refinement)";
+    }
     if (i >= extra) return "manipulability >= manipulability_min" + at;
     const Block b = blocks_[i / 10];
     const int j = (i % 10) % 5;
@@ -309,10 +359,7 @@ class MpmStage final : public optim::StageModel {
     }
 
     // --- midpoint state (the constant-jerk / constant-acceleration model of the interval) ---
-    const double hm = 0.5 * h;
-    d.q_m = d.q + hm * d.qd + 0.5 * hm * hm * acc0 + hm * hm * hm / 6.0 * j;
-    d.qd_m = d.qd + hm * acc0 + 0.5 * hm * hm * j;
-    d.a_m = acc0 + hm * j;
+    interval_point(d, 0.5, &d.q_m, &d.qd_m, &d.a_m);
 
     // --- torques at the knot and the midpoint ------------------------------------------
     if (diff) {
@@ -369,6 +416,31 @@ class MpmStage final : public optim::StageModel {
     if (manip_min_ > 0) {
       if (!manipulability_at(d, x, diff, manip, dmanip)) return false;
       d.c[row++] = (manip_min_ - manip) / manip_min_;
+    }
+    if (!refinement_.empty()) {
+      for (size_t p = 0; p < tau_points_.size(); ++p) {
+        Vector5 qs, qds, as;
+        interval_point(d, tau_points_[p], &qs, &qds, &as);
+        if (diff) {
+          inverse_dynamics_derivatives(model_, d.dyn_x[p], qs, qds, as);
+        } else if (!try_inverse_dynamics(model_, d.dyn_x[p], qs, qds, as)) {
+          return false;
+        }
+      }
+      for (size_t i = 0; i < refinement_.size(); ++i) {
+        const RefinementRow& r = refinement_[i];
+        double y = 0;
+        if (r.which == LimitedQuantity::tau) {
+          y = d.dyn_x[tau_point_of_[i]].tau[r.joint];
+        } else {
+          Vector5 qs, qds;
+          interval_point(d, r.at, &qs, &qds, nullptr);
+          y = (r.which == LimitedQuantity::q ? qs : qds)[r.joint];
+        }
+        const BlockLimits lim = limits_of(model_, r.which);
+        const double bound = r.upper ? lim.hi[r.joint] - r.margin : lim.lo[r.joint] + r.margin;
+        d.c[row++] = (r.upper ? y - bound : bound - y) / lim.scale[r.joint];
+      }
     }
     if (!diff) return true;
 
@@ -436,23 +508,10 @@ class MpmStage final : public optim::StageModel {
         d.Jtau_k.middleCols(L_.qdd, 5) = d.dyn_k.dtau_dqdd;
       else
         d.Jtau_k.middleCols(iu + 1, 5) = d.dyn_k.dtau_dqdd * vs_.asDiagonal();
-      // midpoint: q_m = q + hm qd + hm^2/2 acc0 + hm^3/6 j, qd_m = qd + hm acc0 + hm^2/2 j,
-      // a_m = acc0 + hm j, with d hm / d u0 = hs / 2.
-      MatrixXd& Jq = d.Jq_m;
-      MatrixXd& Jqd = d.Jqd_m;
-      MatrixXd& Ja = d.Ja_m;
-      Jq = 0.5 * hm * hm * Dacc + hm * hm * hm / 6.0 * Dj;
-      Jq.block(0, iq, 5, 5).diagonal().array() += 1.0;
-      Jq.block(0, iqd, 5, 5).diagonal().array() += hm;
-      Jq.col(iu) = 0.5 * hs_ * (d.qd + hm * acc0 + 0.5 * hm * hm * j);
-      Jqd = hm * Dacc + 0.5 * hm * hm * Dj;
-      Jqd.block(0, iqd, 5, 5).diagonal().array() += 1.0;
-      Jqd.col(iu) = 0.5 * hs_ * (acc0 + hm * j);
-      Ja = Dacc + hm * Dj;
-      Ja.col(iu) = 0.5 * hs_ * j;
-      d.Jtau_m.noalias() = d.dyn_m.dtau_ds.rightCols<3>() * Jq.middleRows(2, 3);
-      d.Jtau_m.noalias() += d.dyn_m.dtau_dqd * Jqd;
-      d.Jtau_m.noalias() += d.dyn_m.dtau_dqdd * Ja;
+      interval_point_jacobians(d, 0.5, &d.Jq_m, &d.Jqd_m, &d.Ja_m);
+      d.Jtau_m.noalias() = d.dyn_m.dtau_ds.rightCols<3>() * d.Jq_m.middleRows(2, 3);
+      d.Jtau_m.noalias() += d.dyn_m.dtau_dqd * d.Jqd_m;
+      d.Jtau_m.noalias() += d.dyn_m.dtau_dqdd * d.Ja_m;
     }
 
     // Cost residual Jacobian; l = |r|^2 + w_t h, Gauss–Newton Hessian 2 Jr^T Jr.
@@ -503,7 +562,64 @@ class MpmStage final : public optim::StageModel {
       for (int i = 0; i < 5; ++i) d.Cx(row, iq + i) = -dmanip[i] / manip_min_;
       ++row;
     }
+    if (!refinement_.empty()) {
+      for (size_t p = 0; p < tau_points_.size(); ++p) {
+        interval_point_jacobians(d, tau_points_[p], &d.Jq_x, &d.Jqd_x, &d.Ja_x);
+        const DynamicsData& dp = d.dyn_x[p];
+        d.Jtau_x[p].noalias() = dp.dtau_ds.rightCols<3>() * d.Jq_x.middleRows(2, 3);
+        d.Jtau_x[p].noalias() += dp.dtau_dqd * d.Jqd_x;
+        d.Jtau_x[p].noalias() += dp.dtau_dqdd * d.Ja_x;
+      }
+      for (size_t i = 0; i < refinement_.size(); ++i, ++row) {
+        const RefinementRow& r = refinement_[i];
+        const MatrixXd* J = nullptr;
+        if (r.which == LimitedQuantity::tau) {
+          J = &d.Jtau_x[tau_point_of_[i]];
+        } else if (r.which == LimitedQuantity::q) {
+          interval_point_jacobians(d, r.at, &d.Jq_x, nullptr, nullptr);
+          J = &d.Jq_x;
+        } else {
+          interval_point_jacobians(d, r.at, nullptr, &d.Jqd_x, nullptr);
+          J = &d.Jqd_x;
+        }
+        const double sign = (r.upper ? 1.0 : -1.0) / limits_of(model_, r.which).scale[r.joint];
+        d.Cx.row(row) = sign * J->row(r.joint).leftCols(nx);
+        d.Cu.row(row) = sign * J->row(r.joint).rightCols(6);
+      }
+    }
     return true;
+  }
+
+  // The interval's state at fraction s of it (the constant-jerk / constant-acceleration model):
+  // q_s = q + hs qd + hs^2/2 acc0 + hs^3/6 j, qd_s = qd + hs acc0 + hs^2/2 j, a_s = acc0 + hs j.
+  void interval_point(const MpmStageData& d, double s, Vector5* q, Vector5* qd, Vector5* a) const {
+    const double hs = s * d.h;
+    if (q) *q = d.q + hs * d.qd + 0.5 * hs * hs * d.acc0 + hs * hs * hs / 6.0 * d.jerk;
+    if (qd) *qd = d.qd + hs * d.acc0 + 0.5 * hs * hs * d.jerk;
+    if (a) *a = d.acc0 + hs * d.jerk;
+  }
+
+  // Their Jacobians wrt z (once Dacc and Dj are set), with d hs / d u0 = s hs_.
+  void interval_point_jacobians(MpmStageData& d, double s, MatrixXd* Jq, MatrixXd* Jqd, MatrixXd* Ja) const {
+    const int iq = L_.q, iqd = L_.qd, iu = nx();
+    const double hs = s * d.h, dhs = s * hs_;
+    const Vector5& acc0 = d.acc0;
+    const Vector5& j = d.jerk;
+    if (Jq) {
+      *Jq = 0.5 * hs * hs * d.Dacc + hs * hs * hs / 6.0 * d.Dj;
+      Jq->block(0, iq, 5, 5).diagonal().array() += 1.0;
+      Jq->block(0, iqd, 5, 5).diagonal().array() += hs;
+      Jq->col(iu) = dhs * (d.qd + hs * acc0 + 0.5 * hs * hs * j);
+    }
+    if (Jqd) {
+      *Jqd = hs * d.Dacc + 0.5 * hs * hs * d.Dj;
+      Jqd->block(0, iqd, 5, 5).diagonal().array() += 1.0;
+      Jqd->col(iu) = dhs * (acc0 + hs * j);
+    }
+    if (Ja) {
+      *Ja = d.Dacc + hs * d.Dj;
+      Ja->col(iu) = dhs * j;
+    }
   }
 
   const Vector5& block_value(const MpmStageData& d, Block b) const {
@@ -588,6 +704,9 @@ class MpmStage final : public optim::StageModel {
   std::vector<Block> blocks_;
   std::optional<ViaPoint> via_;
   double manip_min_;
+  std::vector<RefinementRow> refinement_;
+  std::vector<double> tau_points_;  // distinct fractions of the refinement's torque rows
+  std::vector<int> tau_point_of_;   // per refinement row: its index in tau_points_ (-1: not tau)
   Vector5 U_sqrt_, Q_sqrt_;
 };
 
@@ -788,12 +907,30 @@ Vector5 warm_start_goal(const Model& model, const Task& task) {
 
 }  // namespace
 
-Transcription transcribe(const Model& model_in, const Task& task) {
+Vector5 limit_row_scale(const Model& model, LimitedQuantity which) {
+  const Limits& L = model.limits;
+  switch (which) {
+    case LimitedQuantity::q: return Vector5::Ones();
+    case LimitedQuantity::qd: return L.qd_max;
+    case LimitedQuantity::tau: return L.tau_min.cwiseAbs().cwiseMax(L.tau_max.cwiseAbs());
+  }
+  throw std::logic_error("limit_row_scale");
+}
+
+Transcription transcribe(const Model& model_in, const Task& task,
+                         const std::vector<std::vector<RefinementRow>>& refinement_rows) {
   Transcription tr;
   tr.model = apply_limit_overrides(model_in, task);
   validate_task(tr.model, task);
   tr.task = task;
   const int N = task.N;
+  if (!refinement_rows.empty() && static_cast<int>(refinement_rows.size()) != N)
+    throw std::invalid_argument("transcribe: refinement_rows must be empty or one list per interval");
+  for (const auto& rows : refinement_rows)
+    for (const RefinementRow& r : rows)
+      if (!(r.at > 0 && r.at < 1) || r.joint < 0 || r.joint > 4 || !(r.margin >= 0))
+        throw std::invalid_argument("transcribe: a refinement row must lie inside its interval, with a margin >= 0");
+  tr.refinement_rows = refinement_rows;
   const Discretisation disc = task.discretisation;
   const bool pl = disc == Discretisation::piecewise_linear;
   tr.layout = layout_for(task);
@@ -846,7 +983,8 @@ Transcription transcribe(const Model& model_in, const Task& task) {
               : vp->kind == ViaPoint::Kind::pose ? 4
                                                  : 3) +
              (vp->timed() ? 1 : 0);
-    tr.problem.stages.push_back(std::make_shared<MpmStage>(tr, k, n_eq, n_in, blocks, vp));
+    tr.problem.stages.push_back(std::make_shared<MpmStage>(
+        tr, k, n_eq, n_in, blocks, vp, refinement_rows.empty() ? std::vector<RefinementRow>{} : refinement_rows[k]));
   }
   const int n_eq_terminal = (task.goal.kind == Goal::Kind::joints ? 5 : 4) + 5 + (pl ? 5 : 0);
   tr.problem.terminal = std::make_shared<MpmTerminal>(tr, n_eq_terminal);

@@ -61,6 +61,9 @@ struct PlanResult {
   int outer_iterations = 0;
   int inner_iterations = 0;
   double solve_time_ms = 0;
+  /// Re-solves with tightened midpoint rows after limits failed between the knots (their
+  /// iterations and time are included above).
+  int dense_refinements = 0;
   bool duration_at_max = false;  ///< every h_k at h_max: the duration is capped by N h_max
   std::vector<BindingLimit> binding;
   std::vector<Knot> knots;

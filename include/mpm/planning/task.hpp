@@ -72,8 +72,11 @@ struct SolverOptions {
                                    ///< ipopt-sparse | nlopt-auglag | nlopt-slsqp
   double tolerance = 1e-6;         ///< feasibility and stationarity tolerance (scaled rows)
   int max_iterations = 20000;      ///< inner iterations (AL) or NLP iterations (peers)
-  double time_limit = 60;          ///< seconds
+  double time_limit = 60;          ///< seconds, for the whole plan (dense refinements included)
   bool verbose = false;
+  /// Re-solves allowed for limits that fail between the knots: each tightens the offending
+  /// intervals' midpoint rows and re-solves from the previous solution (0 = off).
+  int dense_refinements = 8;
 };
 
 struct Task {

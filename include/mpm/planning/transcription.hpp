@@ -25,6 +25,25 @@ struct StateLayout {
   int v_prev = -1;   ///< previous interval's acceleration (adams_bashforth)
 };
 
+/// The quantities a dense refinement row can limit.
+enum class LimitedQuantity { q, qd, tau };
+
+/// An extra limit row inside an interval, added by the planner's dense refinement where a limit
+/// fails between the knots (docs/planning.md, "Between the knots"): quantity `which` of joint
+/// `joint` at fraction `at` (0 < at < 1) of the interval, bounded above (`upper`) or below, the
+/// bound tightened by `margin` (physical units, >= 0).
+struct RefinementRow {
+  LimitedQuantity which = LimitedQuantity::q;
+  int joint = 0;
+  bool upper = true;
+  double at = 0.5;
+  double margin = 0;
+};
+
+/// The scale that divides a limit row of the quantity (1 rad, qd_max, the larger |tau| limit):
+/// a row residual of the solver's tolerance is this many physical units.
+Vector5 limit_row_scale(const Model& model, LimitedQuantity which);
+
 struct Transcription {
   Model model;  ///< with the task's limit overrides applied
   Task task;
@@ -35,10 +54,14 @@ struct Transcription {
   std::vector<Eigen::VectorXd> warm_start;  ///< controls of the cycloidal warm start
   double warm_start_duration = 0;
   std::vector<int> via_knots;  ///< knot index of each via-point
+  /// Per interval (empty: none): the dense refinement's rows, after each stage's other rows.
+  std::vector<std::vector<RefinementRow>> refinement_rows;
 };
 
 /// Builds the problem (validate_task first; throws InputError for an invalid task).
-Transcription transcribe(const Model& model, const Task& task);
+/// `refinement_rows`: empty, or one list per interval.
+Transcription transcribe(const Model& model, const Task& task,
+                         const std::vector<std::vector<RefinementRow>>& refinement_rows = {});
 
 /// Controls reproducing a previous plan's knots (same N and discretisation).
 std::vector<Eigen::VectorXd> controls_from_knots(const Transcription& tr, const std::vector<Knot>& knots);
