@@ -486,7 +486,7 @@ TEST(Planner, DenseRefinementHoldsTheLimitsBetweenTheKnots) {
   sideways.goal.pose << 0.3, 0.2, 0.53, 0.785;  // ahead, to the left, an eighth of a turn
   sideways.weights.U.setConstant(0.1);
   sideways.weights.w_t = 1;
-  for (Task t : {thesis(ThesisCase::min_energy, 25), sideways}) {
+  for (const Task& t : {thesis(ThesisCase::min_energy, 25), sideways}) {
     Task unrefined = t;
     unrefined.solver.dense_refinements = 0;
     const PlanResult r0 = plan(m, unrefined);

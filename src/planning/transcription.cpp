@@ -215,6 +215,8 @@ class MpmStage final : public optim::StageModel {
   // The joint transition is polynomial in h and linear in everything else, so its second
   // derivatives are the h-rows: d^2 f / dh dz and d^2 f / dh^2. The base pose's second
   // derivatives are left out (Gauss–Newton there; its co-state is zero without world goals).
+  // Stop 19 added them exactly (checked against finite differences): world goals then failed
+  // more often (docs/planning.md, known gaps), so they stay out.
   void add_transition_hessian(optim::StageData& base_data, const VecRef&, const VecRef&, const VecRef& lambda,
                               MatrixXd& H) const override {
     auto& d = static_cast<MpmStageData&>(base_data);
