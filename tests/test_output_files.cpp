@@ -1,5 +1,6 @@
 // mpm::write_files_atomic, which writes every multi-file output (mpm plan --out, pareto --out):
-// a write that fails part-way leaves each target as it was, an earlier run's files included.
+// a write or a rename that fails part-way leaves each target as it was, an earlier run's files
+// included.
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -60,6 +61,55 @@ TEST(WriteFilesAtomic, AFailedWriteLeavesAnEarlierRunsFilesAsTheyWere) {
   EXPECT_EQ(slurp(a), "new a");
   EXPECT_EQ(slurp(b), "new b");
   EXPECT_EQ(entries(dir), 2);
+}
+
+// The folder changes under the write between two renames (here: the second target becomes a
+// folder with a file in it, so its rename fails). The first file, already renamed, is put back as
+// the earlier run left it; the third, which did not exist, is not created; nothing temporary is
+// left behind, and the error names the file that failed.
+TEST(WriteFilesAtomic, AFailedRenamePutsBackTheFilesAlreadyRenamed) {
+  const fs::path dir = fresh_path("out_rename");
+  fs::create_directories(dir);
+  const std::string a = (dir / "trajectory.json").string(), b = (dir / "knots.csv").string(),
+                    c = (dir / "samples.csv").string();
+  std::ofstream(a) << "old a";
+  std::ofstream(b) << "old b";
+  try {
+    mpm::write_files_atomic({{a, "new a"}, {b, "new b"}, {c, "new c"}}, [&](size_t i) {
+      if (i != 1) return;
+      EXPECT_EQ(slurp(a), "new a");  // the first rename happened
+      fs::remove(b);
+      fs::create_directories(fs::path(b) / "inside");
+    });
+    ADD_FAILURE() << "no error";
+  } catch (const mpm::InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(b), std::string::npos) << m;
+    EXPECT_NE(m.find("cannot rename"), std::string::npos) << m;
+  }
+  EXPECT_EQ(slurp(a), "old a");
+  EXPECT_TRUE(fs::is_directory(b));  // what changed the folder is left alone
+  EXPECT_FALSE(fs::exists(c));
+  EXPECT_EQ(entries(dir), 2) << "trajectory.json and the folder only: no temporary, no kept copy";
+  // A new file that the failed write had created is removed again.
+  fs::remove_all(b);
+  fs::remove(a);
+  try {
+    mpm::write_files_atomic({{a, "new a"}, {b, "new b"}}, [&](size_t i) {
+      if (i == 1) fs::create_directories(fs::path(b) / "inside");
+    });
+    ADD_FAILURE() << "no error";
+  } catch (const mpm::InputError&) {}
+  EXPECT_FALSE(fs::exists(a));
+  EXPECT_EQ(entries(dir), 1);
+  // And when nothing changes, all three are replaced and nothing else stays.
+  fs::remove_all(b);
+  std::ofstream(a) << "old a";
+  mpm::write_files_atomic({{a, "new a"}, {b, "new b"}, {c, "new c"}});
+  EXPECT_EQ(slurp(a), "new a");
+  EXPECT_EQ(slurp(b), "new b");
+  EXPECT_EQ(slurp(c), "new c");
+  EXPECT_EQ(entries(dir), 3);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <random>
 
@@ -336,7 +337,8 @@ std::string pareto_csv(const std::vector<planning::ParetoPoint>& points) {
   return s;
 }
 
-void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& files) {
+void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& files,
+                        const std::function<void(size_t)>& before_rename) {
   namespace fs = std::filesystem;
   // Targets that write_file_atomic refuses (a folder, a device) fail before any file is replaced.
   for (const auto& f : files) {
@@ -346,44 +348,69 @@ void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& 
       throw InputError(f.first,
                        fs::is_directory(st) ? "is a folder, expected a file name" : "exists and is not a regular file");
   }
-  // Two phases: every file is written to a temporary next to its target first (where a full disk
-  // or a size limit fails), and only then renamed into place, so that a failure while writing
-  // leaves every target as it was, an earlier run's files included.
-  std::vector<fs::path> temps;
-  auto remove_temps = [&] {
-    for (const fs::path& t : temps) {
+  // Three phases: every file is written to a temporary next to its target first (where a full
+  // disk or a size limit fails); every existing target gets a second name (a hard link, else a
+  // copy), so that it can be put back; then the temporaries are renamed into place. A failure in
+  // any phase leaves every target as it was, an earlier run's files included.
+  std::random_device rd;
+  std::vector<fs::path> temps, backups(files.size());
+  auto remove_all = [](const std::vector<fs::path>& paths) {
+    for (const fs::path& p : paths) {
       std::error_code ec;
-      fs::remove(t, ec);
+      if (!p.empty()) fs::remove(p, ec);
     }
   };
-  std::random_device rd;
   for (const auto& [path, text] : files) {
     const fs::path target(path);
     temps.push_back(target.parent_path() / (target.filename().string() + ".tmp" + std::to_string(rd())));
     std::ofstream out(temps.back(), std::ios::binary);
     if (!out) {
-      remove_temps();
+      remove_all(temps);
       throw InputError(path, "cannot create file");
     }
     out << text;
     out.flush();
     if (!out) {
       out.close();
-      remove_temps();
+      remove_all(temps);
       throw InputError(path, "write failed");
     }
   }
   for (size_t i = 0; i < files.size(); ++i) {
+    const fs::path target(files[i].first);
     std::error_code ec;
-    fs::rename(temps[i], files[i].first, ec);
+    if (!fs::exists(target, ec)) continue;
+    backups[i] = target.parent_path() / (target.filename().string() + ".old" + std::to_string(rd()));
+    fs::create_hard_link(target, backups[i], ec);
+    if (ec) fs::copy_file(target, backups[i], ec);
     if (ec) {
-      // A rename within one folder fails only if the folder changed under us: the files renamed
-      // so far stay (each complete), the rest are not written.
       const std::string reason = ec.message();
-      for (size_t j = i; j < temps.size(); ++j) fs::remove(temps[j], ec);
-      throw InputError(files[i].first, "cannot rename temporary file: " + reason);
+      remove_all(temps);
+      remove_all(backups);
+      throw InputError(files[i].first, "cannot keep the previous file while replacing it: " + reason);
     }
   }
+  for (size_t i = 0; i < files.size(); ++i) {
+    if (before_rename) before_rename(i);
+    std::error_code ec;
+    fs::rename(temps[i], files[i].first, ec);
+    if (!ec) continue;
+    // A rename within one folder fails only if the folder changed under us: put back what the
+    // earlier renames replaced (or remove what they created), then report.
+    std::string reason = ec.message();
+    for (size_t j = 0; j < i; ++j) {
+      std::error_code restore;
+      if (!backups[j].empty())
+        fs::rename(backups[j], files[j].first, restore);
+      else
+        fs::remove(files[j].first, restore);
+      if (restore) reason += "; and " + files[j].first + " could not be restored: " + restore.message();
+    }
+    remove_all(std::vector<fs::path>(temps.begin() + static_cast<std::ptrdiff_t>(i), temps.end()));
+    remove_all(std::vector<fs::path>(backups.begin() + static_cast<std::ptrdiff_t>(i), backups.end()));
+    throw InputError(files[i].first, "cannot rename temporary file: " + reason);
+  }
+  remove_all(backups);
 }
 
 }  // namespace mpm

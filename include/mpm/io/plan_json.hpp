@@ -5,6 +5,7 @@
 /// DIR/trajectory.json plus knots_csv and samples_csv. Tools that read result files back use
 /// plan_result_from_json, which validates the object and names the offending field.
 #include <nlohmann/json.hpp>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -56,8 +57,12 @@ std::string pareto_csv(const std::vector<planning::ParetoPoint>& points);
 
 /// Writes several files so that a failure leaves every target as it was: all are written to
 /// temporaries next to their targets first and renamed into place only when every one is
-/// complete (never half-written; an earlier run's files survive a failed write). `files` =
-/// (path, contents).
-void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& files);
+/// complete (never half-written; an earlier run's files survive a failed write). If a rename
+/// fails (the folder changed under us), the files already renamed are put back as they were
+/// (each existing target is kept under a second name until all renames succeed). `files` =
+/// (path, contents). `before_rename(i)`, if given, runs just before file i is renamed (tests use
+/// it to change the folder at that moment).
+void write_files_atomic(const std::vector<std::pair<std::string, std::string>>& files,
+                        const std::function<void(size_t)>& before_rename = {});
 
 }  // namespace mpm
