@@ -772,6 +772,7 @@ def save_figures(figs, out_dir, name, formats=("png", "svg")):
                 pass
         raise ResultError(f"--out {out_dir}", f"cannot create the folder: {e.strerror or e}") from None
     written = []
+    kept = {}
     try:
         staged = []
         for fig_name, fig in figs.items():
@@ -781,12 +782,29 @@ def save_figures(figs, out_dir, name, formats=("png", "svg")):
                 with plt.rc_context(STYLE):
                     fig.savefig(path, format=fmt, metadata=_metadata(fmt))
                 staged.append((path, os.path.join(out_dir, base)))
+        # Every figure it replaces gets a second name in the staging folder first (a hard link,
+        # else a copy), so that a rename failing part-way can put the earlier ones back.
+        for i, (_, dst) in enumerate(staged):
+            if os.path.lexists(dst):
+                keep = os.path.join(tmp, f".old-{i}")
+                try:
+                    os.link(dst, keep)
+                except OSError:
+                    shutil.copy2(dst, keep)
+                kept[dst] = keep
         for src, dst in staged:
             os.replace(src, dst)
             written.append(dst)
     except OSError as e:
         for p in written:
-            _remove(p)
+            if p in kept:
+                try:
+                    os.replace(kept[p], p)
+                except OSError:
+                    pass
+            else:
+                _remove(p)
+        written = []
         raise ResultError(f"--out {out_dir}", f"cannot write the figures: {e.strerror or e}") from None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

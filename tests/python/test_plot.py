@@ -226,6 +226,32 @@ def test_a_python_result_object_gives_the_same_figures(plan, limits, tmp_path):
     assert all(is_png(p) for p in written)
 
 
+def test_a_rename_failing_part_way_puts_back_the_earlier_figures(plan, limits, tmp_path, monkeypatch):
+    out = tmp_path / "figs"
+    first = mp.plot(plan, out, limits=limits, formats=("svg",))
+    before = {p: open(p, "rb").read() for p in first}
+    real_replace = os.replace
+    calls = []
+
+    def failing_replace(src, dst):
+        calls.append(dst)
+        if len(calls) == 3:  # the third figure: the first two are in place already
+            raise OSError(28, "No space left on device")
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(mp.os, "replace", failing_replace)
+    fig = mp.figures(plan, limits=limits)
+    fig[next(iter(fig))].suptitle("changed")  # so that a new first figure would differ
+    with pytest.raises(mp.ResultError, match="cannot write the figures"):
+        mp.save_figures(fig, str(out), "plan", formats=("svg",))
+    mp.close(fig)
+    monkeypatch.setattr(mp.os, "replace", real_replace)
+    assert len(calls) >= 3
+    assert sorted(os.listdir(out)) == sorted(os.path.basename(p) for p in first)  # nothing left over
+    for p, data in before.items():
+        assert open(p, "rb").read() == data, p
+
+
 def test_knots_csv_gives_the_same_knot_data(plan_dir, plan):
     kind, d, rows = mp.load_result(str(plan_dir / "knots.csv"))
     assert kind == "plan" and rows is None
