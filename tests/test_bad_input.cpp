@@ -150,7 +150,7 @@ std::vector<Case> robot_cases() {
       robot("robot_h_min_negative", edit(R, "h_min: 0.001", "h_min: -0.001"),
             {"robot.yaml", "limits.h_min", "positive"}),
       robot("robot_h_min_above_h_max", edit(R, "h_max: 0.25", "h_max: 0.0005"),
-            {"robot.yaml", "limits.h_max", "inverted"}),
+            {"robot.yaml", "limits.h_min", "inverted"}),
       robot("robot_q_min_above_q_max", edit(R, "q_min:    [-10, -10, 0.65,", "q_min:    [-10, -10, 1.7,"),
             {"robot.yaml", "limits.q_min[2]", "inverted"}),
       robot("robot_empty_file", "", {"robot.yaml", "empty robot file"}),

@@ -312,9 +312,9 @@ TEST(RobotYaml, InvertedLimitsAreRejected) {
                   "tau_min[1] == tau_max[1]");
   expect_rejected(with_value("limits", "tau_max", "[1, 1, 3, -4, 3]"), {"limits.tau_min[3]", "inverted", "tau_max"},
                   "tau_max[3] < tau_min[3]");
-  // h_max <= h_min.
-  expect_rejected(with_value("limits", "h_max", "0.001"), {"limits.h_max", "inverted"}, "h_max == h_min");
-  expect_rejected(with_value("limits", "h_max", "0.0005"), {"limits.h_max", "inverted"}, "h_max < h_min");
+  // h_max < h_min; equal periods (fixed sampling) are a valid robot, as in a task's overrides.
+  expect_rejected(with_value("limits", "h_max", "0.0005"), {"limits.h_min", "inverted", "h_max"}, "h_max < h_min");
+  EXPECT_EQ(mpm::model_from_yaml(with_value("limits", "h_max", "0.001"), kSource).limits.h_max, 0.001);
 }
 
 TEST(RobotYaml, WrongVectorLengthIsRejected) {
@@ -556,7 +556,7 @@ TEST(RobotYaml, ValidateModelRejectsBrokenModels) {
   {
     mpm::Model m = mpm::default_model();
     m.limits.h_max = m.limits.h_min / 2;
-    expect_invalid(m, {"limits.h_max", "inverted"}, "h_max < h_min");
+    expect_invalid(m, {"limits.h_min", "inverted"}, "h_max < h_min");
   }
   {
     mpm::Model m = mpm::default_model();

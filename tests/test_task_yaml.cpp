@@ -1105,7 +1105,7 @@ TEST(task_validate, ManipulabilityFloorAtStartAndGoal) {
 TEST(task_validate, LimitsAfterTheOverrides) {
   Task t = base_task();
   t.limits.h_min = 0.3;  // the robot's h_max is 0.25
-  expect_invalid(t, "limits.h_min", "h_min 0.3 > h_max 0.25");
+  expect_invalid(t, "limits.h_min", "h_min 0.3 must be <= h_max 0.25");
   t.limits.h_max = 0.4;
   EXPECT_NO_THROW(mpm::planning::validate_task(mpm::default_model(), t));
   t = base_task();
@@ -1121,7 +1121,53 @@ TEST(task_validate, LimitsAfterTheOverrides) {
   t = base_task();
   t.limits.h_min = 0.3;
   const mpm::Model overridden = mpm::planning::apply_limit_overrides(mpm::default_model(), t);
-  expect_invalid(t, "limits.h_min", "h_min 0.3 > h_max 0.25", overridden);
+  expect_invalid(t, "limits.h_min", "h_min 0.3 must be <= h_max 0.25", overridden);
+}
+
+// One rule for a robot's limits and a task's (mpm::limits_problem): the same limits get the same
+// verdict, with the same key, whether they come from a robot or from a task's overrides.
+TEST(task_validate, LimitsFollowTheRobotFilesRule) {
+  struct Case {
+    const char* what;
+    void (*edit)(mpm::Limits&);
+  };
+  const Case cases[] = {
+      {"equal q bounds", [](mpm::Limits& L) { L.q_min[2] = L.q_max[2]; }},
+      {"equal tau bounds", [](mpm::Limits& L) { L.tau_max[1] = L.tau_min[1]; }},
+      {"h_max below h_min", [](mpm::Limits& L) { L.h_max = L.h_min / 2; }},
+      {"equal periods", [](mpm::Limits& L) { L.h_max = L.h_min; }},
+      {"zero jerk bound", [](mpm::Limits& L) { L.qddd_max[0] = 0; }},
+      {"a NaN torque bound", [](mpm::Limits& L) { L.tau_max[3] = std::nan(""); }},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    mpm::Model robot = mpm::default_model();
+    c.edit(robot.limits);
+    std::string robot_key;
+    try {
+      mpm::validate_model(robot, "robot.yaml");
+    } catch (const mpm::InputError& e) {
+      robot_key = e.input();
+      const std::string prefix = "robot.yaml: ";
+      if (robot_key.rfind(prefix, 0) == 0) robot_key = robot_key.substr(prefix.size());
+    }
+    Task t = base_task();
+    t.limits.q_min = robot.limits.q_min;
+    t.limits.q_max = robot.limits.q_max;
+    t.limits.qddd_max = robot.limits.qddd_max;
+    t.limits.tau_min = robot.limits.tau_min;
+    t.limits.tau_max = robot.limits.tau_max;
+    t.limits.h_min = robot.limits.h_min;
+    t.limits.h_max = robot.limits.h_max;
+    std::string task_key;
+    try {
+      mpm::planning::validate_task(mpm::default_model(), t);
+    } catch (const mpm::InputError& e) {
+      task_key = e.input();
+    }
+    EXPECT_EQ(robot_key, task_key);
+    EXPECT_EQ(robot_key.empty(), std::string(c.what) == "equal periods");
+  }
 }
 
 TEST(task_validate, LoadedFileThroughValidation) {

@@ -44,36 +44,14 @@ void validate_model(const Model& m, const std::string& source) {
     check_positive(rd, v, k);
   }
   if (!std::isfinite(m.gravity) || m.gravity < 0) rd.fail("gravity", "must be finite and >= 0");
-  const Limits& L = m.limits;
-  auto finite5 = [&](const Vector5& v, const char* k) {
-    if (!v.allFinite()) rd.fail(std::string("limits.") + k, "values must be finite");
-  };
-  finite5(L.q_min, "q_min");
-  finite5(L.q_max, "q_max");
-  finite5(L.qd_max, "qd_max");
-  finite5(L.qdd_max, "qdd_max");
-  finite5(L.qddd_max, "qddd_max");
-  finite5(L.tau_min, "tau_min");
-  finite5(L.tau_max, "tau_max");
+  if (const auto problem = limits_problem(m.limits)) rd.fail(problem->key, problem->reason);
   for (int i = 0; i < 5; ++i) {
     const std::string idx = "[" + std::to_string(i) + "]";
-    if (!(L.q_min[i] < L.q_max[i]))
-      rd.fail(std::string("limits.q_min").append(idx), "inverted limits: q_min " + std::to_string(L.q_min[i]) +
-                                                           " must be < q_max " + std::to_string(L.q_max[i]));
-    if (!(L.tau_min[i] < L.tau_max[i]))
-      rd.fail(std::string("limits.tau_min").append(idx), "inverted limits: tau_min " + std::to_string(L.tau_min[i]) +
-                                                             " must be < tau_max " + std::to_string(L.tau_max[i]));
-    check_positive(rd, L.qd_max[i], std::string("limits.qd_max").append(idx));
-    check_positive(rd, L.qdd_max[i], std::string("limits.qdd_max").append(idx));
-    check_positive(rd, L.qddd_max[i], std::string("limits.qddd_max").append(idx));
     if (!(m.friction.viscous[i] >= 0) || !std::isfinite(m.friction.viscous[i]))
       rd.fail(std::string("friction.viscous").append(idx), "must be finite and >= 0");
     if (!(m.friction.coulomb[i] >= 0) || !std::isfinite(m.friction.coulomb[i]))
       rd.fail(std::string("friction.coulomb").append(idx), "must be finite and >= 0");
   }
-  if (!std::isfinite(L.h_min) || !(L.h_min > 0)) rd.fail("limits.h_min", "must be positive");
-  if (!std::isfinite(L.h_max) || !(L.h_max > L.h_min))
-    rd.fail("limits.h_max", "inverted limits: h_max must be > h_min");
   if (!std::isfinite(m.friction.coulomb_velocity) || !(m.friction.coulomb_velocity > 0))
     rd.fail("friction.coulomb_velocity", "must be positive");
   if (!std::isfinite(m.singularity_tolerance) || !(m.singularity_tolerance > 0) || m.singularity_tolerance >= 1)

@@ -120,12 +120,13 @@ void read_limits(const Reader& rd, const YAML::Node& n, Task& t) {
   // by validate_task.
   for (int i = 0; i < 5; ++i) {
     const std::string ix = "[" + std::to_string(i) + "]";
-    if (o.q_min && o.q_max && (*o.q_min)[i] > (*o.q_max)[i])
-      rd.fail("limits.q_min" + ix,
-              "inverted limits: q_min " + std::to_string((*o.q_min)[i]) + " > q_max " + std::to_string((*o.q_max)[i]));
-    if (o.tau_min && o.tau_max && (*o.tau_min)[i] > (*o.tau_max)[i])
-      rd.fail("limits.tau_min" + ix, "inverted limits: tau_min " + std::to_string((*o.tau_min)[i]) + " > tau_max " +
-                                         std::to_string((*o.tau_max)[i]));
+    // The same rule as mpm::limits_problem (strict for q and tau), checked here to name this file.
+    if (o.q_min && o.q_max && !((*o.q_min)[i] < (*o.q_max)[i]))
+      rd.fail("limits.q_min" + ix, "inverted limits: q_min " + std::to_string((*o.q_min)[i]) + " must be < q_max " +
+                                       std::to_string((*o.q_max)[i]));
+    if (o.tau_min && o.tau_max && !((*o.tau_min)[i] < (*o.tau_max)[i]))
+      rd.fail("limits.tau_min" + ix, "inverted limits: tau_min " + std::to_string((*o.tau_min)[i]) +
+                                         " must be < tau_max " + std::to_string((*o.tau_max)[i]));
     const std::pair<const std::optional<Vector5>*, const char*> rates[] = {
         {&o.qd_max, "limits.qd_max"}, {&o.qdd_max, "limits.qdd_max"}, {&o.qddd_max, "limits.qddd_max"}};
     for (auto [v, k] : rates)
@@ -135,7 +136,7 @@ void read_limits(const Reader& rd, const YAML::Node& n, Task& t) {
   if (o.h_max && !(*o.h_max > 0)) rd.fail("limits.h_max", "must be positive, got " + std::to_string(*o.h_max));
   if (o.h_min && o.h_max && *o.h_min > *o.h_max)
     rd.fail("limits.h_min",
-            "inverted limits: h_min " + std::to_string(*o.h_min) + " > h_max " + std::to_string(*o.h_max));
+            "inverted limits: h_min " + std::to_string(*o.h_min) + " must be <= h_max " + std::to_string(*o.h_max));
 }
 
 void read_solver(const Reader& rd, const YAML::Node& n, Task& t) {

@@ -1,6 +1,7 @@
 #include "mpm/model/model.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <type_traits>
 
 #include "mpm/io/robot_yaml.hpp"
@@ -22,6 +23,40 @@ const Model& default_model() {
 std::string default_model_yaml() { return std::string(detail::kEmbeddedThesisRobotYaml); }
 
 const char* const kJointNames[5] = {"thL", "thR", "th1", "th2", "th3"};
+
+std::optional<LimitsProblem> limits_problem(const Limits& L) {
+  auto num = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v);
+    return std::string(buf);
+  };
+  auto at = [](const char* key, int i) { return std::string("limits.") + key + "[" + std::to_string(i) + "]"; };
+  const std::pair<const Vector5*, const char*> vectors[] = {
+      {&L.q_min, "q_min"},       {&L.q_max, "q_max"},     {&L.qd_max, "qd_max"},  {&L.qdd_max, "qdd_max"},
+      {&L.qddd_max, "qddd_max"}, {&L.tau_min, "tau_min"}, {&L.tau_max, "tau_max"}};
+  for (const auto& [v, key] : vectors)
+    for (int i = 0; i < 5; ++i)
+      if (!std::isfinite((*v)[i])) return LimitsProblem{at(key, i), "value must be finite"};
+  for (int i = 0; i < 5; ++i) {
+    if (!(L.q_min[i] < L.q_max[i]))
+      return LimitsProblem{at("q_min", i),
+                           "inverted limits: q_min " + num(L.q_min[i]) + " must be < q_max " + num(L.q_max[i])};
+    if (!(L.tau_min[i] < L.tau_max[i]))
+      return LimitsProblem{at("tau_min", i),
+                           "inverted limits: tau_min " + num(L.tau_min[i]) + " must be < tau_max " + num(L.tau_max[i])};
+    for (const auto& [v, key] :
+         {std::pair{L.qd_max[i], "qd_max"}, std::pair{L.qdd_max[i], "qdd_max"}, std::pair{L.qddd_max[i], "qddd_max"}})
+      if (!(v > 0)) return LimitsProblem{at(key, i), "must be positive, got " + num(v)};
+  }
+  if (!std::isfinite(L.h_min) || !(L.h_min > 0))
+    return LimitsProblem{"limits.h_min", "must be positive, got " + num(L.h_min)};
+  if (!std::isfinite(L.h_max) || !(L.h_max > 0))
+    return LimitsProblem{"limits.h_max", "must be positive, got " + num(L.h_max)};
+  if (L.h_min > L.h_max)
+    return LimitsProblem{"limits.h_min",
+                         "inverted limits: h_min " + num(L.h_min) + " must be <= h_max " + num(L.h_max)};
+  return std::nullopt;
+}
 
 namespace {
 template <class T>

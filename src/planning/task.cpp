@@ -131,31 +131,7 @@ void check_rate(const Vector5& v, const Vector5& bound, const std::string& key, 
 // The overridden limits must still be a valid set (an override may invert a pair together with
 // the robot's other value).
 void check_limits(const Limits& L) {
-  auto finite = [](const Vector5& v, const char* k) { check_finite(v, std::string("limits.") + k); };
-  finite(L.q_min, "q_min");
-  finite(L.q_max, "q_max");
-  finite(L.qd_max, "qd_max");
-  finite(L.qdd_max, "qdd_max");
-  finite(L.qddd_max, "qddd_max");
-  finite(L.tau_min, "tau_min");
-  finite(L.tau_max, "tau_max");
-  for (int i = 0; i < 5; ++i) {
-    if (L.q_min[i] > L.q_max[i])
-      fail(idx("limits.q_min", i),
-           "inverted limits: q_min " + num(L.q_min[i]) + " > q_max " + num(L.q_max[i]) + " (after the overrides)");
-    if (L.tau_min[i] > L.tau_max[i])
-      fail(idx("limits.tau_min", i), "inverted limits: tau_min " + num(L.tau_min[i]) + " > tau_max " +
-                                         num(L.tau_max[i]) + " (after the overrides)");
-    const std::pair<double, const char*> rates[] = {
-        {L.qd_max[i], "limits.qd_max"}, {L.qdd_max[i], "limits.qdd_max"}, {L.qddd_max[i], "limits.qddd_max"}};
-    for (auto [v, k] : rates)
-      if (!(v > 0)) fail(idx(k, i), "must be positive, got " + num(v));
-  }
-  if (!std::isfinite(L.h_min) || !(L.h_min > 0)) fail("limits.h_min", "must be positive, got " + num(L.h_min));
-  if (!std::isfinite(L.h_max) || !(L.h_max > 0)) fail("limits.h_max", "must be positive, got " + num(L.h_max));
-  if (L.h_min > L.h_max)
-    fail("limits.h_min",
-         "inverted limits: h_min " + num(L.h_min) + " > h_max " + num(L.h_max) + " (after the overrides)");
+  if (const auto problem = limits_problem(L)) fail(problem->key, problem->reason + " (after the overrides)");
 }
 
 // The Delta must assemble at q (with the base pose: the world pose must be finite too).

@@ -156,7 +156,7 @@ def model_rows():
     robot("duplicate_key", edit(R, "gravity: 9.81", "gravity: 9.81\ngravity: 1"), ["gravity", "duplicate key"])
     robot("h_min_zero", edit(R, "h_min: 0.001", "h_min: 0"), ["limits.h_min", "positive"])
     robot("h_min_negative", edit(R, "h_min: 0.001", "h_min: -0.001"), ["limits.h_min", "positive"])
-    robot("h_max_below_h_min", edit(R, "h_max: 0.25", "h_max: 0.0005"), ["limits.h_max", "inverted"])
+    robot("h_max_below_h_min", edit(R, "h_max: 0.25", "h_max: 0.0005"), ["limits.h_min", "inverted"])
     robot("negative_mass", edit(R, "m_p: 0.8", "m_p: -0.8"), ["inertia.m_p", "positive"])
     robot("empty", "", ["empty robot file"])
     robot("comments_only", "# nothing here\n", ["empty robot file"])

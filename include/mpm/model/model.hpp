@@ -5,6 +5,7 @@
 /// Joint order everywhere: q = [thL, thR, th1, th2, th3] (left wheel, right wheel, Delta angles).
 #include <Eigen/Dense>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 namespace mpm {
@@ -53,6 +54,15 @@ struct Limits {
   double h_min = 0;  ///< smallest sampling period of the planner (s)
   double h_max = 0;  ///< largest sampling period of the planner (s)
 };
+
+/// The first problem of a set of limits, as the key that names it ("limits.q_min[2]",
+/// "limits.h_min") and the reason. One rule for a robot file and for a task's overridden limits:
+/// every value finite; q_min < q_max and tau_min < tau_max per joint (a pair names its _min key);
+/// qd_max, qdd_max, qddd_max and h_min > 0; h_min <= h_max (equal: fixed periods).
+struct LimitsProblem {
+  std::string key, reason;
+};
+std::optional<LimitsProblem> limits_problem(const Limits& limits);
 
 /// Smooth viscous + Coulomb joint friction: f = viscous*qd + coulomb*tanh(qd/coulomb_velocity).
 struct Friction {
