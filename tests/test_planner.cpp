@@ -149,7 +149,14 @@ TEST(Planner, NewtonSolveAllocatesNothingAfterSetup) {
                         : thesis_case(ThesisCase::time_energy, 12);
       task.N = world ? 10 : 12;
       task.discretisation = disc;
-      const Transcription tr = transcribe(robot(), task);
+      // The joint-goal tasks carry dense-refinement rows too (a q, a qd and two torque points).
+      std::vector<std::vector<RefinementRow>> rows;
+      if (!world)
+        rows.assign(task.N, {{LimitedQuantity::q, 2, true, 0.3, 0.01},
+                             {LimitedQuantity::qd, 0, false, 0.7, 0.0},
+                             {LimitedQuantity::tau, 3, true, 0.3, 0.0},
+                             {LimitedQuantity::tau, 4, false, 0.8, 0.0}});
+      const Transcription tr = transcribe(robot(), task, rows);
       optim::AlSettings s;
       s.max_iterations = 1000;
       optim::AlSolver solver;

@@ -303,19 +303,18 @@ PlanResult with_padded_duals(const PlanResult& r, const Transcription& next) {
 
 PlanResult solve_transcription(const Transcription& tr, const PlanOptions& options);
 
-}  // namespace
-
-PlanResult plan(const Model& model, const Task& task, const PlanOptions& options) {
-  Transcription tr = transcribe(model, task);
-  PlanResult r = solve_transcription(tr, options);
-  // Dense refinement (docs/planning.md, "Between the knots"): the rows hold the limits at the
-  // knots and midpoints; where they fail between them, tighten and re-solve from the solution.
+/// Dense refinement (docs/planning.md, "Between the knots"): the rows hold the limits at the
+/// knots and midpoints; where they fail between them, add rows there (refine_rows) and re-solve
+/// from the solution with its multipliers, up to task.solver.dense_refinements times. `tr` and
+/// `r` are the first solve's.
+PlanResult refine_between_knots(const Model& model, const Task& task, const PlanOptions& options, Transcription tr,
+                                PlanResult r) {
   const int dense = std::max(1, options.dense_samples);
   std::vector<std::vector<RefinementRow>> rows;
   for (int round = 0; round < task.solver.dense_refinements && r.status == "converged"; ++round) {
     if (!refine_rows(tr, r, dense, rows)) break;
     Task next = task;
-    next.solver.time_limit = task.solver.time_limit - 1e-3 * r.solve_time_ms;
+    next.solver.time_limit = task.solver.time_limit - 1e-3 * r.solve_time_ms;  // one budget for all
     if (!(next.solver.time_limit > 0)) break;
     Transcription tr_next = transcribe(model, next, rows);
     const PlanResult warm = with_padded_duals(r, tr_next);
@@ -333,26 +332,34 @@ PlanResult plan(const Model& model, const Task& task, const PlanOptions& options
     again.dense_refinements = round + 1;
     again.history.insert(again.history.begin(), r.history.begin(), r.history.end());
     if (again.status != "converged") {
-      // Keep the converged plan; say what the refinement met.
+      // Keep the converged plan, with the work spent; say what the refinement met.
       r.outer_iterations = again.outer_iterations;
       r.inner_iterations = again.inner_iterations;
       r.solve_time_ms = again.solve_time_ms;
       r.dense_refinements = again.dense_refinements;
       r.message += std::string(r.message.empty() ? "" : "; ") + "a dense refinement ended " + again.status +
                    " (limits fail between the knots: " + r.worst_violation + ")";
-      break;
+      return r;
     }
     r = std::move(again);
     tr = std::move(tr_next);
-    if (r.dense_refinements == task.solver.dense_refinements) {
-      std::vector<std::vector<RefinementRow>> probe = rows;
-      if (refine_rows(tr, r, dense, probe))
-        r.message +=
-            std::string(r.message.empty() ? "" : "; ") + "after " + std::to_string(r.dense_refinements) +
-            " dense refinements (solver.dense_refinements) a limit still fails between the knots: " + r.worst_violation;
-    }
+  }
+  if (r.dense_refinements > 0 && r.dense_refinements == task.solver.dense_refinements) {
+    std::vector<std::vector<RefinementRow>> probe = rows;
+    if (refine_rows(tr, r, dense, probe))
+      r.message +=
+          std::string(r.message.empty() ? "" : "; ") + "after " + std::to_string(r.dense_refinements) +
+          " dense refinements (solver.dense_refinements) a limit still fails between the knots: " + r.worst_violation;
   }
   return r;
+}
+
+}  // namespace
+
+PlanResult plan(const Model& model, const Task& task, const PlanOptions& options) {
+  Transcription tr = transcribe(model, task);
+  PlanResult r = solve_transcription(tr, options);
+  return refine_between_knots(model, task, options, std::move(tr), std::move(r));
 }
 
 namespace {
