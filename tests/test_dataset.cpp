@@ -299,6 +299,22 @@ TEST(Dataset, PartialFileKeepsCompleteLinesOfTheSameRun) {
   EXPECT_THROW(read_dataset_partial(p, dataset_header_json(m, other)), InputError);
 }
 
+// The header records how many dense refinements the solves may use (the records depend on it);
+// a header written before the key existed reads as 0 (those files were solved without), and a
+// run with another value does not resume such a file.
+TEST(Dataset, HeaderRecordsTheDenseRefinements) {
+  const Model& m = default_model();
+  DatasetOptions o = small_options();
+  o.solver.dense_refinements = 3;
+  nlohmann::json header = dataset_header_json(m, o);
+  EXPECT_EQ(dataset_options_from_json(header, "h").solver.dense_refinements, 3);
+  header["options"]["solver"].erase("dense_refinements");
+  EXPECT_EQ(dataset_options_from_json(header, "h").solver.dense_refinements, 0);
+  const std::string p = fresh_path("old_header").string();
+  write_text(p, header.dump() + "\n");
+  EXPECT_THROW(read_dataset_partial(p, dataset_header_json(m, small_options())), InputError);
+}
+
 TEST(Dataset, BadOptionsAreInputErrors) {
   DatasetOptions o = small_options();
   o.count = 0;

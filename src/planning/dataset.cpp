@@ -63,7 +63,8 @@ json options_json(const DatasetOptions& o) {
            {{"name", o.solver.solver},
             {"tolerance", json_number(o.solver.tolerance)},
             {"max_iterations", o.solver.max_iterations},
-            {"time_limit", json_number(o.solver.time_limit)}}},
+            {"time_limit", json_number(o.solver.time_limit)},
+            {"dense_refinements", o.solver.dense_refinements}}},
           {"sample_min", json_vector(o.sample_min)},
           {"sample_max", json_vector(o.sample_max)},
           {"shard", {{"index", o.shard_index}, {"count", o.shard_count}}}};
@@ -427,6 +428,9 @@ DatasetOptions dataset_options_from_json(const json& header, const std::string& 
   out.solver.tolerance = number_of(s, where + ": solver", "tolerance");
   out.solver.max_iterations = int_of(s, where + ": solver", "max_iterations");
   out.solver.time_limit = number_of(s, where + ": solver", "time_limit");
+  // Files written before the planner's dense refinement existed (stop 19) were solved without it.
+  out.solver.dense_refinements =
+      s.contains("dense_refinements") ? int_of(s, where + ": solver", "dense_refinements") : 0;
   out.sample_min = vector5_of(o, where, "sample_min");
   out.sample_max = vector5_of(o, where, "sample_max");
   const json& sh = member(o, where, "shard");
