@@ -167,10 +167,8 @@ void find_binding(const Transcription& tr, PlanResult& r) {
         y = &dyn.tau;
       }
       const int j = row.joint;
-      const double limit = row.which == LimitedQuantity::q    ? (row.upper ? L.q_max[j] : L.q_min[j])
-                           : row.which == LimitedQuantity::qd ? (row.upper ? L.qd_max[j] : -L.qd_max[j])
-                           : row.upper                        ? L.tau_max[j]
-                                                              : L.tau_min[j];
+      const QuantityLimits ql = quantity_limits(tr.model, row.which);
+      const double limit = row.upper ? ql.hi[j] : ql.lo[j];
       const double bound = row.upper ? limit - row.margin : limit + row.margin;
       if (!near((*y)[j], bound)) continue;
       const char* names[3][2] = {{"q_min ", "q_max "}, {"qd_max ", "qd_max "}, {"tau_min ", "tau_max "}};
@@ -229,15 +227,18 @@ std::string fixed_state_torque_violation(const Model& m, const Task& task) {
 bool refine_rows(const Transcription& tr, const PlanResult& r, int dense,
                  std::vector<std::vector<RefinementRow>>& rows) {
   const Model& m = tr.model;
-  const Limits& L = m.limits;
   const Discretisation disc = tr.task.discretisation;
   const int N = tr.task.N;
   if (rows.empty()) rows.assign(N, {});
   DynamicsData dyn(m);
   constexpr LimitedQuantity kQuantities[] = {LimitedQuantity::q, LimitedQuantity::qd, LimitedQuantity::tau};
-  const Vector5 lo[] = {L.q_min, -L.qd_max, L.tau_min}, hi[] = {L.q_max, L.qd_max, L.tau_max};
-  Vector5 tol[3];
-  for (int c = 0; c < 3; ++c) tol[c] = tr.task.solver.tolerance * limit_row_scale(m, kQuantities[c]);
+  Vector5 lo[3], hi[3], tol[3];
+  for (int c = 0; c < 3; ++c) {
+    const QuantityLimits ql = quantity_limits(m, kQuantities[c]);
+    lo[c] = ql.lo;
+    hi[c] = ql.hi;
+    tol[c] = tr.task.solver.tolerance * ql.scale;
+  }
   bool changed = false;
   for (int k = 0; k < N; ++k) {
     const Knot& a = r.knots[k];

@@ -39,29 +39,18 @@ const char* block_name(Block b) {
   return "?";
 }
 
-struct BlockLimits {
-  Vector5 lo, hi, scale;
-};
+using BlockLimits = QuantityLimits;
 
 BlockLimits limits_of(const Model& m, Block b) {
   const Limits& L = m.limits;
   switch (b) {
     case Block::q_knot:
-    case Block::q_mid: return {L.q_min, L.q_max, limit_row_scale(m, LimitedQuantity::q)};
+    case Block::q_mid: return quantity_limits(m, LimitedQuantity::q);
     case Block::qd_knot:
-    case Block::qd_mid: return {-L.qd_max, L.qd_max, limit_row_scale(m, LimitedQuantity::qd)};
+    case Block::qd_mid: return quantity_limits(m, LimitedQuantity::qd);
     case Block::qdd_knot: return {-L.qdd_max, L.qdd_max, L.qdd_max};
     case Block::tau_knot:
-    case Block::tau_mid: return {L.tau_min, L.tau_max, limit_row_scale(m, LimitedQuantity::tau)};
-  }
-  throw std::logic_error("limits_of");
-}
-
-BlockLimits limits_of(const Model& m, LimitedQuantity which) {
-  switch (which) {
-    case LimitedQuantity::q: return limits_of(m, Block::q_knot);
-    case LimitedQuantity::qd: return limits_of(m, Block::qd_knot);
-    case LimitedQuantity::tau: return limits_of(m, Block::tau_knot);
+    case Block::tau_mid: return quantity_limits(m, LimitedQuantity::tau);
   }
   throw std::logic_error("limits_of");
 }
@@ -187,6 +176,10 @@ class MpmStage final : public optim::StageModel {
         if (it == tau_points_.end()) tau_points_.push_back(r.at);
       }
       tau_point_of_.push_back(point);
+      // The row's bound and scale, fixed for the stage (not recomputed in every evaluation).
+      const QuantityLimits lim = quantity_limits(model_, r.which);
+      refinement_bound_.push_back(r.upper ? lim.hi[r.joint] - r.margin : lim.lo[r.joint] + r.margin);
+      refinement_scale_.push_back(lim.scale[r.joint]);
     }
     u_lower[0] = model_.limits.h_min / hs_;
     u_upper[0] = model_.limits.h_max / hs_;
@@ -439,9 +432,8 @@ class MpmStage final : public optim::StageModel {
           interval_point(d, r.at, &qs, &qds, nullptr);
           y = (r.which == LimitedQuantity::q ? qs : qds)[r.joint];
         }
-        const BlockLimits lim = limits_of(model_, r.which);
-        const double bound = r.upper ? lim.hi[r.joint] - r.margin : lim.lo[r.joint] + r.margin;
-        d.c[row++] = (r.upper ? y - bound : bound - y) / lim.scale[r.joint];
+        const double bound = refinement_bound_[i];
+        d.c[row++] = (r.upper ? y - bound : bound - y) / refinement_scale_[i];
       }
     }
     if (!diff) return true;
@@ -584,7 +576,7 @@ class MpmStage final : public optim::StageModel {
           interval_point_jacobians(d, r.at, nullptr, &d.Jqd_x, nullptr);
           J = &d.Jqd_x;
         }
-        const double sign = (r.upper ? 1.0 : -1.0) / limits_of(model_, r.which).scale[r.joint];
+        const double sign = (r.upper ? 1.0 : -1.0) / refinement_scale_[i];
         d.Cx.row(row) = sign * J->row(r.joint).leftCols(nx);
         d.Cu.row(row) = sign * J->row(r.joint).rightCols(6);
       }
@@ -709,6 +701,7 @@ class MpmStage final : public optim::StageModel {
   std::vector<RefinementRow> refinement_;
   std::vector<double> tau_points_;  // distinct fractions of the refinement's torque rows
   std::vector<int> tau_point_of_;   // per refinement row: its index in tau_points_ (-1: not tau)
+  std::vector<double> refinement_bound_, refinement_scale_;  // per refinement row
   Vector5 U_sqrt_, Q_sqrt_;
 };
 
@@ -909,14 +902,14 @@ Vector5 warm_start_goal(const Model& model, const Task& task) {
 
 }  // namespace
 
-Vector5 limit_row_scale(const Model& model, LimitedQuantity which) {
+QuantityLimits quantity_limits(const Model& model, LimitedQuantity which) {
   const Limits& L = model.limits;
   switch (which) {
-    case LimitedQuantity::q: return Vector5::Ones();
-    case LimitedQuantity::qd: return L.qd_max;
-    case LimitedQuantity::tau: return L.tau_min.cwiseAbs().cwiseMax(L.tau_max.cwiseAbs());
+    case LimitedQuantity::q: return {L.q_min, L.q_max, Vector5::Ones()};
+    case LimitedQuantity::qd: return {-L.qd_max, L.qd_max, L.qd_max};
+    case LimitedQuantity::tau: return {L.tau_min, L.tau_max, L.tau_min.cwiseAbs().cwiseMax(L.tau_max.cwiseAbs())};
   }
-  throw std::logic_error("limit_row_scale");
+  throw std::logic_error("quantity_limits");
 }
 
 Transcription transcribe(const Model& model_in, const Task& task,

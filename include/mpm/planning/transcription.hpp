@@ -40,9 +40,12 @@ struct RefinementRow {
   double margin = 0;
 };
 
-/// The scale that divides a limit row of the quantity (1 rad, qd_max, the larger |tau| limit):
-/// a row residual of the solver's tolerance is this many physical units.
-Vector5 limit_row_scale(const Model& model, LimitedQuantity which);
+/// The quantity's bounds and the scale that divides its limit rows (1 rad, qd_max, the larger
+/// |tau| limit): a row residual of the solver's tolerance is this many physical units.
+struct QuantityLimits {
+  Vector5 lo, hi, scale;
+};
+QuantityLimits quantity_limits(const Model& model, LimitedQuantity which);
 
 struct Transcription {
   Model model;  ///< with the task's limit overrides applied
