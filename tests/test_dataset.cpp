@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "cli_runner.hpp"
+#include "test_budget.hpp"
 #include "mpm/dynamics/dynamics.hpp"
 #include "mpm/io/error.hpp"
 #include "mpm/io/json.hpp"
@@ -37,6 +38,9 @@ DatasetOptions small_options(int threads = 1) {
   o.N = kN;
   o.seed = kSeed;
   o.threads = threads;
+  // The records are the same whatever the threads only while no solve runs into its time limit:
+  // give the sanitized build (about 16x slower) the same margin as the Release build.
+  o.solver.time_limit = mpm_test::time_limit(o.solver.time_limit);
   return o;
 }
 
@@ -334,8 +338,9 @@ TEST(Dataset, BadOptionsAreInputErrors) {
 // ---- CLI ----------------------------------------------------------------------------------------
 
 std::vector<std::string> cli_args(const std::string& out, int count = kCount) {
-  return {"dataset", "--count", std::to_string(count), "--seed", std::to_string(kSeed), "--N", std::to_string(kN),
-          "--out",   out};
+  return mpm_test::scaled_time_limit({"dataset", "--count", std::to_string(count), "--seed", std::to_string(kSeed),
+                                      "--N", std::to_string(kN), "--out", out},
+                                     default_dataset_options().solver.time_limit);
 }
 
 std::vector<std::string> plus(std::vector<std::string> a, const std::vector<std::string>& b) {
