@@ -40,6 +40,37 @@ TEST(AugmentedLagrangian, MinimumTimeDoubleIntegratorMatchesTheBangBangTime) {
   }
 }
 
+// The per-outer cap on the inner iterations (the guard against saddle tails): each outer
+// iteration stops at the cap, the outer loop goes on (multipliers or penalty), and the solve
+// still reaches the same optimum.
+TEST(AugmentedLagrangian, InnerIterationsPerOuterCapStillConvergesToTheOptimum) {
+  MinTimeOptions o;
+  o.v_max = 0.8;
+  const Problem p = min_time_problem(o);
+  const double T_star = min_time_analytic(o);
+  const auto most_inner_in_one_outer = [](const SolverResults& r) {
+    int most = 0, before = 0;
+    for (const auto& h : r.history) {
+      most = std::max(most, h.inner - before);
+      before = h.inner;
+    }
+    return most;
+  };
+  AlSettings s = settings(InnerSolver::newton);
+  s.max_inner_per_outer = 0;
+  const SolverResults free = solve_augmented_lagrangian(p, min_time_warm_start(o, 1.5 * T_star), s);
+  ASSERT_EQ(free.status, Status::converged) << free.message;
+  constexpr int kCap = 30;
+  ASSERT_GT(most_inner_in_one_outer(free), kCap) << "the cap would not bind: choose a smaller one";
+  s.max_inner_per_outer = kCap;
+  const SolverResults capped = solve_augmented_lagrangian(p, min_time_warm_start(o, 1.5 * T_star), s);
+  ASSERT_EQ(capped.status, Status::converged) << capped.message;
+  EXPECT_LE(most_inner_in_one_outer(capped), kCap);
+  EXPECT_GT(capped.outer_iterations, free.outer_iterations);
+  EXPECT_NEAR(capped.objective, T_star, 1e-6 * T_star);
+  EXPECT_LE((capped.xs.back() - o.target).cwiseAbs().maxCoeff(), 1e-7);
+}
+
 TEST_P(BothInner, BoxLqrReachesTheKktPointWithItsMultipliers) {
   const BoxLqrSolution sol = box_lqr_solution();
   for (bool rows : {false, true}) {

@@ -493,6 +493,7 @@ TEST(Planner, DenseRefinementHoldsTheLimitsBetweenTheKnots) {
   sideways.goal.pose << 0.3, 0.2, 0.53, 0.785;  // ahead, to the left, an eighth of a turn
   sideways.weights.U.setConstant(0.1);
   sideways.weights.w_t = 1;
+  int short_of_rounds_checked = 0;
   for (const Task& t : {thesis(ThesisCase::min_energy, 25), sideways}) {
     Task unrefined = t;
     unrefined.solver.dense_refinements = 0;
@@ -508,19 +509,69 @@ TEST(Planner, DenseRefinementHoldsTheLimitsBetweenTheKnots) {
     EXPECT_LE(knot_violation(m, r, Discretisation::piecewise_linear), 1e-5);
     EXPECT_NEAR(r.objective.total, r0.objective.total, 5e-3 * r0.objective.total);
     EXPECT_GE(r.inner_iterations, r0.inner_iterations);  // the first solve's count is included
+    // Too few rounds allowed for this plan: the limit still fails between the knots, so the
+    // answer is not `converged`, and says why (the rounds' cap, the limit, the violation).
+    if (r.dense_refinements >= 2) {
+      ++short_of_rounds_checked;
+      Task short_of_rounds = t;
+      short_of_rounds.solver.dense_refinements = 1;
+      const PlanResult r1 = plan(m, short_of_rounds);
+      EXPECT_EQ(r1.status, "max_iterations") << r1.message;
+      EXPECT_EQ(r1.dense_refinements, 1);
+      EXPECT_NE(r1.message.find("converged at the knots, but after 1 dense refinements"), std::string::npos)
+          << r1.message;
+      EXPECT_NE(r1.message.find(r1.worst_violation), std::string::npos) << r1.message;
+      EXPECT_GT(dense_violation(m, r1, 40), 1e-6);
+      EXPECT_LE(knot_violation(m, r1, Discretisation::piecewise_linear), 1e-5);
+    }
   }
+  EXPECT_GE(short_of_rounds_checked, 1) << "neither plan needs two rounds any more: pick another";
 }
 
-TEST(Planner, OtherDiscretisationsConvergeWithinTheirLimits) {
-  const Model& m = robot();
-  for (auto d : {Discretisation::piecewise_constant, Discretisation::adams_bashforth}) {
-    Task t = thesis(ThesisCase::time_energy, 30);
-    t.discretisation = d;
-    const PlanResult r = plan(m, t);
-    EXPECT_EQ(r.status, "converged") << to_string(d) << ": " << r.message;
-    EXPECT_LE(knot_violation(m, r, d), 1e-5) << to_string(d);
-    EXPECT_LE((r.knots.back().q - t.goal.q).cwiseAbs().maxCoeff(), 1e-6) << to_string(d);
+// How far the knots are from any motion within the acceleration limits, whatever the interpolation:
+// a rate with |qdd| <= a over [0, h] covers its trapezoid estimate h (qd_0 + qd_h) / 2 to within
+// a h^2 / 4 (the rate rising at +a, then falling at -a). Positive: no such motion joins the knots.
+double knots_beyond_the_acceleration_limits(const Model& m, const PlanResult& r) {
+  double v = -std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k + 1 < r.knots.size(); ++k) {
+    const Knot &a = r.knots[k], &b = r.knots[k + 1];
+    const Vector5 gap = (b.q - a.q - a.h * (a.qd + b.qd) / 2).cwiseAbs();
+    v = std::max(v, (gap - m.limits.qdd_max * (a.h * a.h / 4)).maxCoeff());
   }
+  return v;
+}
+
+TEST(Planner, PiecewiseConstantConvergesWithinItsLimitsBetweenTheKnots) {
+  const Model& m = robot();
+  Task t = thesis(ThesisCase::time_energy, 30);
+  t.discretisation = Discretisation::piecewise_constant;
+  const PlanResult r = plan(m, t);
+  EXPECT_EQ(r.status, "converged") << r.message;
+  EXPECT_LE(knot_violation(m, r, t.discretisation), 1e-5);
+  EXPECT_LE(r.max_violation, 1e-5) << r.worst_violation;
+  EXPECT_LT(knots_beyond_the_acceleration_limits(m, r), 1e-9);
+  EXPECT_LE((r.knots.back().q - t.goal.q).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+// The thesis's Adams–Bashforth scheme (eq. 7.8) with free periods: its knots hold every limit,
+// but no motion within the acceleration limits joins them (the scheme's position step is not
+// the rates' integral), so its plans are not reported converged; the dense check names the
+// limit. With the dense refinement off, `converged` means the knots only (docs/planning.md).
+TEST(Planner, AdamsBashforthKnotsThatNoMotionWithinTheLimitsJoinsAreNotConverged) {
+  const Model& m = robot();
+  Task t = thesis(ThesisCase::time_energy, 30);
+  t.discretisation = Discretisation::adams_bashforth;
+  const PlanResult r = plan(m, t);
+  EXPECT_NE(r.status, "converged") << r.message;
+  EXPECT_NE(r.message.find("between the knots"), std::string::npos) << r.message;
+  EXPECT_LE(knot_violation(m, r, t.discretisation), 1e-5);
+  EXPECT_GT(knots_beyond_the_acceleration_limits(m, r), 1e-3);  // rad; independent of any interpolation
+  EXPECT_GT(r.max_violation, 1.0);
+  EXPECT_NE(r.worst_violation.find("qdd_max"), std::string::npos) << r.worst_violation;
+  t.solver.dense_refinements = 0;
+  const PlanResult knots_only = plan(m, t);
+  EXPECT_EQ(knots_only.status, "converged") << knots_only.message;
+  EXPECT_GT(knots_only.max_violation, 1.0);
 }
 
 TEST(Planner, InfeasibleTasksAreNeverConvergedAndNameTheConstraint) {

@@ -620,11 +620,12 @@ struct AlSolver::Impl {
     std::swap(tdat, tdat_try);
   }
 
-  enum class InnerExit { converged, iterations, time, stalled, numerical };
+  enum class InnerExit { converged, iterations, time, stalled, numerical, capped };
 
   InnerExit inner_newton(double omega, double& gnorm) {
     double mu = std::max(newton_mu, st.newton_regularization);
     double current = merit(us, dat, *tdat);
+    const int start_total = inner_total;
     for (;;) {
       calc_diff_all();
       gnorm = adjoint_gradient();
@@ -632,6 +633,7 @@ struct AlSolver::Impl {
       if (gnorm <= omega) return InnerExit::converged;
       if (inner_total >= st.max_iterations) return InnerExit::iterations;
       if (out_of_time()) return InnerExit::time;
+      if (st.max_inner_per_outer > 0 && inner_total - start_total >= st.max_inner_per_outer) return InnerExit::capped;
       ++inner_total;
       bool accepted = false;
       int finite_trials = 0;

@@ -244,6 +244,7 @@ bool refine_rows(const Transcription& tr, const PlanResult& r, int dense,
     const Knot& a = r.knots[k];
     const Knot& b = r.knots[k + 1];
     const int n = dense_points(a.h, dense);
+    const double step = 1.0 / (n + 1);
     // Per quantity, side and joint: the largest excess over the limit on the grid, and where.
     struct Worst {
       double excess = 0, at = 0;
@@ -263,21 +264,29 @@ bool refine_rows(const Transcription& tr, const PlanResult& r, int dense,
     }
     for (int c = 0; c < 3; ++c)
       for (int i = 0; i < 10; ++i) {
-        if (!(worst[c][i].excess > 0)) continue;
+        const Worst& w = worst[c][i];
+        if (!(w.excess > 0)) continue;
         const int j = i % 5;
         const bool upper = i < 5;
-        RefinementRow* near = nullptr;
-        for (RefinementRow& row : rows[k])
-          if (row.which == kQuantities[c] && row.joint == j && row.upper == upper &&
-              std::abs(row.at - worst[c][i].at) <= 1.0 / (n + 1))
-            near = &row;
-        // A margin is a correction, never more than a quarter of the range.
-        const double cap = 0.25 * (hi[c][j] - lo[c][j]);
-        if (!near) {
-          rows[k].push_back({kQuantities[c], j, upper, worst[c][i].at, 0.0});
+        const auto row_at = [&](double s) -> RefinementRow* {  // this limit's row at grid point s
+          for (RefinementRow& row : rows[k])
+            if (row.which == kQuantities[c] && row.joint == j && row.upper == upper &&
+                std::abs(row.at - s) < 0.5 * step)
+              return &row;
+          return nullptr;
+        };
+        RefinementRow* here = row_at(w.at);
+        if (!here) {
+          // The peak lies between grid points and moves a little with the next solve (h moves
+          // the grid too): rows at the worst point and at its two neighbours bracket it.
+          for (double s : {w.at - step, w.at, w.at + step})
+            if (s > 0.5 * step && s < 1 - 0.5 * step && !row_at(s))
+              rows[k].push_back({kQuantities[c], j, upper, s, 0.0});
           changed = true;
-        } else if (near->margin < cap) {
-          near->margin = std::min(cap, near->margin + 1.5 * (worst[c][i].excess + tol[c][j]));
+        } else if (const double cap = 0.25 * (hi[c][j] - lo[c][j]); here->margin < cap) {
+          // Held at its own point to the tolerance and still over there: tighten (a margin is a
+          // correction, never more than a quarter of the range).
+          here->margin = std::min(cap, here->margin + 1.5 * (w.excess + tol[c][j]));
           changed = true;
         }
       }
@@ -333,24 +342,32 @@ PlanResult refine_between_knots(const Model& model, const Task& task, const Plan
     again.dense_refinements = round + 1;
     again.history.insert(again.history.begin(), r.history.begin(), r.history.end());
     if (again.status != "converged") {
-      // Keep the converged plan, with the work spent; say what the refinement met.
+      // Keep the plan that held the limits at the knots, with the work spent, but not the word
+      // `converged`: a limit fails between its knots. The status is the re-solve's.
+      r.status = again.status;
       r.outer_iterations = again.outer_iterations;
       r.inner_iterations = again.inner_iterations;
       r.solve_time_ms = again.solve_time_ms;
       r.dense_refinements = again.dense_refinements;
-      r.message += std::string(r.message.empty() ? "" : "; ") + "a dense refinement ended " + again.status +
+      r.message += std::string(r.message.empty() ? "" : "; ") +
+                   "converged at the knots, but a dense refinement ended " + again.status +
                    " (limits fail between the knots: " + r.worst_violation + ")";
       return r;
     }
     r = std::move(again);
     tr = std::move(tr_next);
   }
-  if (r.dense_refinements > 0 && r.dense_refinements == task.solver.dense_refinements) {
+  if (task.solver.dense_refinements > 0 && r.status == "converged") {
     std::vector<std::vector<RefinementRow>> probe = rows;
-    if (refine_rows(tr, r, dense, probe))
-      r.message +=
-          std::string(r.message.empty() ? "" : "; ") + "after " + std::to_string(r.dense_refinements) +
-          " dense refinements (solver.dense_refinements) a limit still fails between the knots: " + r.worst_violation;
+    if (refine_rows(tr, r, dense, probe)) {
+      // The rounds, or the time for another one, ran out with a limit failing between the knots.
+      const bool rounds_left = r.dense_refinements < task.solver.dense_refinements;
+      r.status = rounds_left ? "time_limit" : "max_iterations";
+      r.message += std::string(r.message.empty() ? "" : "; ") + "converged at the knots, but after " +
+                   std::to_string(r.dense_refinements) + " dense refinements" +
+                   (rounds_left ? " (the time limit left no time for another)" : " (solver.dense_refinements)") +
+                   " a limit still fails between the knots: " + r.worst_violation;
+    }
   }
   return r;
 }

@@ -27,6 +27,11 @@ struct AlSettings : SolverSettings {
   double eta_exponent_success = 0.9;    ///< eta <- eta / rho^0.9 after a multiplier update
   double omega_exponent_success = 1.0;  ///< omega <- omega / rho after a multiplier update
   int max_outer_iterations = 200;
+  /// newton: inner iterations of one outer iteration at most (0 = no cap). Past it, the outer
+  /// loop goes on as after an inner solve to its target: multipliers updated if the violation
+  /// is within eta, the penalty raised otherwise. A guard against the saddle tails of the AL
+  /// subproblem (docs/planning.md), which can take thousands of iterations at one penalty.
+  int max_inner_per_outer = 2000;
   int lbfgs_memory = 10;
   double newton_regularization = 1e-8;  ///< initial Levenberg–Marquardt term on Q_uu
   /// newton: add the transition's second derivatives weighted by the value gradient (DDP) where
