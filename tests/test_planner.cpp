@@ -509,6 +509,14 @@ TEST(Planner, DenseRefinementHoldsTheLimitsBetweenTheKnots) {
     EXPECT_LE(knot_violation(m, r, Discretisation::piecewise_linear), 1e-5);
     EXPECT_NEAR(r.objective.total, r0.objective.total, 5e-3 * r0.objective.total);
     EXPECT_GE(r.inner_iterations, r0.inner_iterations);  // the first solve's count is included
+    // solver.max_iterations caps the whole plan, re-solves included: 3 iterations left after the
+    // first solve (the same as r0's) are not enough for the re-solve.
+    Task few = t;
+    few.solver.max_iterations = r0.inner_iterations + 3;
+    const PlanResult rf = plan(m, few);
+    EXPECT_EQ(rf.status, "max_iterations") << rf.message;
+    EXPECT_LE(rf.inner_iterations, few.solver.max_iterations);
+    EXPECT_GT(rf.inner_iterations, r0.inner_iterations);
     // Too few rounds allowed for this plan: the limit still fails between the knots, so the
     // answer is not `converged`, and says why (the rounds' cap, the limit, the violation).
     if (r.dense_refinements >= 2) {
@@ -518,7 +526,8 @@ TEST(Planner, DenseRefinementHoldsTheLimitsBetweenTheKnots) {
       const PlanResult r1 = plan(m, short_of_rounds);
       EXPECT_EQ(r1.status, "max_iterations") << r1.message;
       EXPECT_EQ(r1.dense_refinements, 1);
-      EXPECT_NE(r1.message.find("converged at the knots, but after 1 dense refinements"), std::string::npos)
+      EXPECT_NE(r1.message.find("converged at the knots, but after 1 dense refinements (solver.dense_refinements"),
+                std::string::npos)
           << r1.message;
       EXPECT_NE(r1.message.find(r1.worst_violation), std::string::npos) << r1.message;
       EXPECT_GT(dense_violation(m, r1, 40), 1e-6);

@@ -321,11 +321,21 @@ PlanResult refine_between_knots(const Model& model, const Task& task, const Plan
                                 PlanResult r) {
   const int dense = std::max(1, options.dense_samples);
   std::vector<std::vector<RefinementRow>> rows;
+  const char* ran_out = "solver.dense_refinements";  // what ended the rounds, if a limit still fails
   for (int round = 0; round < task.solver.dense_refinements && r.status == "converged"; ++round) {
     if (!refine_rows(tr, r, dense, rows)) break;
+    // One budget of time and of inner iterations for the first solve and all re-solves.
     Task next = task;
-    next.solver.time_limit = task.solver.time_limit - 1e-3 * r.solve_time_ms;  // one budget for all
-    if (!(next.solver.time_limit > 0)) break;
+    next.solver.time_limit = task.solver.time_limit - 1e-3 * r.solve_time_ms;
+    next.solver.max_iterations = task.solver.max_iterations - r.inner_iterations;
+    if (!(next.solver.time_limit > 0)) {
+      ran_out = "solver.time_limit";
+      break;
+    }
+    if (next.solver.max_iterations < 1) {
+      ran_out = "solver.max_iterations";
+      break;
+    }
     Transcription tr_next = transcribe(model, next, rows);
     const PlanResult warm = with_padded_duals(r, tr_next);
     PlanOptions o = options;
@@ -360,13 +370,11 @@ PlanResult refine_between_knots(const Model& model, const Task& task, const Plan
   if (task.solver.dense_refinements > 0 && r.status == "converged") {
     std::vector<std::vector<RefinementRow>> probe = rows;
     if (refine_rows(tr, r, dense, probe)) {
-      // The rounds, or the time for another one, ran out with a limit failing between the knots.
-      const bool rounds_left = r.dense_refinements < task.solver.dense_refinements;
-      r.status = rounds_left ? "time_limit" : "max_iterations";
+      // The rounds, the time or the iterations ran out with a limit failing between the knots.
+      r.status = std::string(ran_out) == "solver.time_limit" ? "time_limit" : "max_iterations";
       r.message += std::string(r.message.empty() ? "" : "; ") + "converged at the knots, but after " +
-                   std::to_string(r.dense_refinements) + " dense refinements" +
-                   (rounds_left ? " (the time limit left no time for another)" : " (solver.dense_refinements)") +
-                   " a limit still fails between the knots: " + r.worst_violation;
+                   std::to_string(r.dense_refinements) + " dense refinements (" + ran_out +
+                   " ran out) a limit still fails between the knots: " + r.worst_violation;
     }
   }
   return r;
