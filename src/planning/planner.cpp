@@ -221,11 +221,15 @@ std::string fixed_state_torque_violation(const Model& m, const Task& task) {
 
 /// Dense refinement, one round (docs/planning.md, "Between the knots"). Wherever a limit of q, qd
 /// or tau fails on the dense grid inside an interval by more than the solver's tolerance (in the
-/// row's units), a row for that joint and side is added at the worst grid point; where the
-/// interval has such a row within one grid step of it already, that row's bound is tightened by
-/// the excess instead. Returns whether a row was added or tightened.
-bool refine_rows(const Transcription& tr, const PlanResult& r, int dense,
-                 std::vector<std::vector<RefinementRow>>& rows) {
+/// row's units), rows for that joint and side are added at the worst grid point and its two
+/// neighbours; where the interval has such a row at that point already, its bound is tightened
+/// by 1.5 x the excess instead.
+struct RefinementRound {
+  bool fails = false;    ///< a limit fails between the knots (or the grid cannot be evaluated)
+  bool changed = false;  ///< rows were added or tightened
+};
+RefinementRound refine_rows(const Transcription& tr, const PlanResult& r, int dense,
+                            std::vector<std::vector<RefinementRow>>& rows) {
   const Model& m = tr.model;
   const Discretisation disc = tr.task.discretisation;
   const int N = tr.task.N;
@@ -239,7 +243,7 @@ bool refine_rows(const Transcription& tr, const PlanResult& r, int dense,
     hi[c] = ql.hi;
     tol[c] = tr.task.solver.tolerance * ql.scale;
   }
-  bool changed = false;
+  RefinementRound round;
   for (int k = 0; k < N; ++k) {
     const Knot& a = r.knots[k];
     const Knot& b = r.knots[k + 1];
@@ -253,7 +257,7 @@ bool refine_rows(const Transcription& tr, const PlanResult& r, int dense,
     for (int i = 1; i <= n; ++i) {
       const double s = double(i) / (n + 1);
       const IntervalState st = interval_state(disc, a, b, s);
-      if (!try_inverse_dynamics(m, dyn, st.q, st.qd, st.qdd)) return false;
+      if (!try_inverse_dynamics(m, dyn, st.q, st.qd, st.qdd)) return {true, false};
       const Vector5* y[] = {&st.q, &st.qd, &dyn.tau};
       for (int c = 0; c < 3; ++c)
         for (int j = 0; j < 5; ++j) {
@@ -266,6 +270,7 @@ bool refine_rows(const Transcription& tr, const PlanResult& r, int dense,
       for (int i = 0; i < 10; ++i) {
         const Worst& w = worst[c][i];
         if (!(w.excess > 0)) continue;
+        round.fails = true;
         const int j = i % 5;
         const bool upper = i < 5;
         const auto row_at = [&](double s) -> RefinementRow* {  // this limit's row at grid point s
@@ -282,16 +287,16 @@ bool refine_rows(const Transcription& tr, const PlanResult& r, int dense,
           for (double s : {w.at - step, w.at, w.at + step})
             if (s > 0.5 * step && s < 1 - 0.5 * step && !row_at(s))
               rows[k].push_back({kQuantities[c], j, upper, s, 0.0});
-          changed = true;
+          round.changed = true;
         } else if (const double cap = 0.25 * (hi[c][j] - lo[c][j]); here->margin < cap) {
           // Held at its own point to the tolerance and still over there: tighten (a margin is a
           // correction, never more than a quarter of the range).
           here->margin = std::min(cap, here->margin + 1.5 * (w.excess + tol[c][j]));
-          changed = true;
+          round.changed = true;
         }
       }
   }
-  return changed;
+  return round;
 }
 
 /// The previous solve's multipliers for a re-solve whose stages have more rows (appended after
@@ -321,19 +326,23 @@ PlanResult refine_between_knots(const Model& model, const Task& task, const Plan
                                 PlanResult r) {
   const int dense = std::max(1, options.dense_samples);
   std::vector<std::vector<RefinementRow>> rows;
-  const char* ran_out = "solver.dense_refinements";  // what ended the rounds, if a limit still fails
+  const char* ran_out = "solver.dense_refinements ran out";  // what ended the rounds, if a limit still fails
   for (int round = 0; round < task.solver.dense_refinements && r.status == "converged"; ++round) {
-    if (!refine_rows(tr, r, dense, rows)) break;
+    const RefinementRound step = refine_rows(tr, r, dense, rows);
+    if (!step.changed) {
+      if (step.fails) ran_out = "no row left to add or tighten";
+      break;
+    }
     // One budget of time and of inner iterations for the first solve and all re-solves.
     Task next = task;
     next.solver.time_limit = task.solver.time_limit - 1e-3 * r.solve_time_ms;
     next.solver.max_iterations = task.solver.max_iterations - r.inner_iterations;
     if (!(next.solver.time_limit > 0)) {
-      ran_out = "solver.time_limit";
+      ran_out = "solver.time_limit ran out";
       break;
     }
     if (next.solver.max_iterations < 1) {
-      ran_out = "solver.max_iterations";
+      ran_out = "solver.max_iterations ran out";
       break;
     }
     Transcription tr_next = transcribe(model, next, rows);
@@ -369,12 +378,12 @@ PlanResult refine_between_knots(const Model& model, const Task& task, const Plan
   }
   if (task.solver.dense_refinements > 0 && r.status == "converged") {
     std::vector<std::vector<RefinementRow>> probe = rows;
-    if (refine_rows(tr, r, dense, probe)) {
+    if (refine_rows(tr, r, dense, probe).fails) {
       // The rounds, the time or the iterations ran out with a limit failing between the knots.
-      r.status = std::string(ran_out) == "solver.time_limit" ? "time_limit" : "max_iterations";
+      r.status = std::string(ran_out) == "solver.time_limit ran out" ? "time_limit" : "max_iterations";
       r.message += std::string(r.message.empty() ? "" : "; ") + "converged at the knots, but after " +
                    std::to_string(r.dense_refinements) + " dense refinements (" + ran_out +
-                   " ran out) a limit still fails between the knots: " + r.worst_violation;
+                   ") a limit still fails between the knots: " + r.worst_violation;
     }
   }
   return r;
