@@ -550,10 +550,16 @@ double knots_beyond_the_acceleration_limits(const Model& m, const PlanResult& r)
   return v;
 }
 
+// Thesis case 3 at N = 30 in another discretisation.
+Task case3_in(Discretisation d) {
+  Task t = thesis(ThesisCase::time_energy, 30);
+  t.discretisation = d;
+  return t;
+}
+
 TEST(Planner, PiecewiseConstantConvergesWithinItsLimitsBetweenTheKnots) {
   const Model& m = robot();
-  Task t = thesis(ThesisCase::time_energy, 30);
-  t.discretisation = Discretisation::piecewise_constant;
+  const Task t = case3_in(Discretisation::piecewise_constant);
   const PlanResult r = plan(m, t);
   EXPECT_EQ(r.status, "converged") << r.message;
   EXPECT_LE(knot_violation(m, r, t.discretisation), 1e-5);
@@ -568,8 +574,7 @@ TEST(Planner, PiecewiseConstantConvergesWithinItsLimitsBetweenTheKnots) {
 // limit. With the dense refinement off, `converged` means the knots only (docs/planning.md).
 TEST(Planner, AdamsBashforthKnotsThatNoMotionWithinTheLimitsJoinsAreNotConverged) {
   const Model& m = robot();
-  Task t = thesis(ThesisCase::time_energy, 30);
-  t.discretisation = Discretisation::adams_bashforth;
+  Task t = case3_in(Discretisation::adams_bashforth);
   const PlanResult r = plan(m, t);
   EXPECT_NE(r.status, "converged") << r.message;
   EXPECT_NE(r.message.find("between the knots"), std::string::npos) << r.message;

@@ -318,6 +318,9 @@ PlanResult with_padded_duals(const PlanResult& r, const Transcription& next) {
 
 PlanResult solve_transcription(const Transcription& tr, const PlanOptions& options);
 
+/// Adds a sentence to the result's message ("; " between sentences).
+void append_message(PlanResult& r, const std::string& text) { r.message += (r.message.empty() ? "" : "; ") + text; }
+
 /// Dense refinement (docs/planning.md, "Between the knots"): the rows hold the limits at the
 /// knots and midpoints; where they fail between them, add rows there (refine_rows) and re-solve
 /// from the solution with its multipliers, up to task.solver.dense_refinements times. `tr` and
@@ -326,11 +329,18 @@ PlanResult refine_between_knots(const Model& model, const Task& task, const Plan
                                 PlanResult r) {
   const int dense = std::max(1, options.dense_samples);
   std::vector<std::vector<RefinementRow>> rows;
+  if (task.solver.dense_refinements == 0 || r.status != "converged") return r;
+  // Each round checks the current plan on the dense grid (refine_rows) and, where a limit fails,
+  // re-solves with the rows it added; the check of the last plan ends the rounds.
   const char* ran_out = "solver.dense_refinements ran out";  // what ended the rounds, if a limit still fails
-  for (int round = 0; round < task.solver.dense_refinements && r.status == "converged"; ++round) {
+  const char* status_if_failing = "max_iterations";
+  bool fails = false;
+  for (int round = 0;; ++round) {
     const RefinementRound step = refine_rows(tr, r, dense, rows);
+    fails = step.fails;
+    if (!fails || round == task.solver.dense_refinements) break;
     if (!step.changed) {
-      if (step.fails) ran_out = "no row left to add or tighten";
+      ran_out = "no row left to add or tighten";
       break;
     }
     // One budget of time and of inner iterations for the first solve and all re-solves.
@@ -339,6 +349,7 @@ PlanResult refine_between_knots(const Model& model, const Task& task, const Plan
     next.solver.max_iterations = task.solver.max_iterations - r.inner_iterations;
     if (!(next.solver.time_limit > 0)) {
       ran_out = "solver.time_limit ran out";
+      status_if_failing = "time_limit";
       break;
     }
     if (next.solver.max_iterations < 1) {
@@ -368,23 +379,18 @@ PlanResult refine_between_knots(const Model& model, const Task& task, const Plan
       r.inner_iterations = again.inner_iterations;
       r.solve_time_ms = again.solve_time_ms;
       r.dense_refinements = again.dense_refinements;
-      r.message += std::string(r.message.empty() ? "" : "; ") +
-                   "converged at the knots, but a dense refinement ended " + again.status +
-                   " (limits fail between the knots: " + r.worst_violation + ")";
+      append_message(r, "converged at the knots, but a dense refinement ended " + again.status +
+                            " (limits fail between the knots: " + r.worst_violation + ")");
       return r;
     }
     r = std::move(again);
     tr = std::move(tr_next);
   }
-  if (task.solver.dense_refinements > 0 && r.status == "converged") {
-    std::vector<std::vector<RefinementRow>> probe = rows;
-    if (refine_rows(tr, r, dense, probe).fails) {
-      // The rounds, the time or the iterations ran out with a limit failing between the knots.
-      r.status = std::string(ran_out) == "solver.time_limit ran out" ? "time_limit" : "max_iterations";
-      r.message += std::string(r.message.empty() ? "" : "; ") + "converged at the knots, but after " +
-                   std::to_string(r.dense_refinements) + " dense refinements (" + ran_out +
-                   ") a limit still fails between the knots: " + r.worst_violation;
-    }
+  if (fails) {
+    r.status = status_if_failing;
+    append_message(r, "converged at the knots, but after " + std::to_string(r.dense_refinements) +
+                          " dense refinements (" + ran_out +
+                          ") a limit still fails between the knots: " + r.worst_violation);
   }
   return r;
 }
