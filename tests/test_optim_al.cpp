@@ -103,6 +103,56 @@ TEST_P(BothInner, UnreachableTargetIsNeverConverged) {
   }
 }
 
+// A target that the horizon cannot reach (N h_max too short) has a violation that no penalty
+// removes. Raising the penalty then only inflates the multipliers: the solve stops as
+// `infeasible` once two increases in a row failed to halve the violation, long before the
+// penalty cap, at (nearly) the same violation as a solve that runs to the cap.
+TEST(AugmentedLagrangian, StagnantViolationStopsAsInfeasibleBeforeThePenaltyCap) {
+  const MinTimeOptions o = unreachable_min_time();
+  const Problem p = min_time_problem(o);
+  AlSettings s = settings(InnerSolver::newton);
+  s.stagnant_penalty_increases = 0;
+  const SolverResults to_cap = solve_augmented_lagrangian(p, min_time_warm_start(o, 1.0), s);
+  ASSERT_EQ(to_cap.status, Status::infeasible) << to_cap.message;
+  EXPECT_GT(to_cap.penalty, s.penalty_max);
+  s.stagnant_penalty_increases = 2;
+  const SolverResults early = solve_augmented_lagrangian(p, min_time_warm_start(o, 1.0), s);
+  ASSERT_EQ(early.status, Status::infeasible) << early.message;
+  EXPECT_LT(early.penalty, 1e-3 * s.penalty_max);
+  EXPECT_LT(early.outer_iterations, to_cap.outer_iterations);
+  EXPECT_NE(early.message.find("did not halve over 2 penalty increases"), std::string::npos) << early.message;
+  EXPECT_FALSE(early.worst_constraint.empty());
+  EXPECT_GT(early.feasibility, 1e-3);
+  EXPECT_LT(early.feasibility, 1.1 * to_cap.feasibility);
+}
+
+// A stage whose transition curvature makes Q_uu indefinite beyond any Levenberg–Marquardt term
+// (-1e14 against a cap of 1e12), with finite values everywhere: the Newton step finds no
+// descent. That is a stall of a finite iterate, which the outer loop handles, not a NaN.
+TEST(AugmentedLagrangian, NewtonStepWithoutDescentIsAStallNotANumericalError) {
+  class HugelyIndefinite final : public StageModel {
+   public:
+    explicit HugelyIndefinite(int k) : StageModel(1, 1, 0, 0), lqr_(1, kInf, false, k) {}
+    void calc(StageData& d, const VecRef& x, const VecRef& u) const override { lqr_.calc(d, x, u); }
+    void calc_diff(StageData& d, const VecRef& x, const VecRef& u) const override { lqr_.calc_diff(d, x, u); }
+    void add_transition_hessian(StageData&, const VecRef&, const VecRef&, const VecRef&, MatrixXd& Hzz) const override {
+      Hzz(1, 1) -= 1e14;
+    }
+
+   private:
+    BoxLqrStage lqr_;
+  };
+  Problem p;
+  p.x0 = VectorXd::Constant(1, 1.0);
+  for (int k = 0; k < 4; ++k) p.stages.push_back(std::make_shared<HugelyIndefinite>(k));
+  p.terminal = std::make_shared<TargetTerminal>(VectorXd::Zero(1));
+  const SolverResults r = solve_augmented_lagrangian(p, box_lqr_warm_start(), settings(InnerSolver::newton));
+  EXPECT_NE(r.status, Status::numerical_error) << r.message;
+  EXPECT_NE(r.status, Status::converged) << r.message;
+  for (const auto& u : r.us) EXPECT_EQ(u[0], 0.0);  // no step was taken: the start stands
+  EXPECT_NEAR(r.feasibility, 1.0, 1e-12);           // x_N = 1, the target 0
+}
+
 TEST_P(BothInner, IterationCapIsReportedAsSuch) {
   MinTimeOptions o;
   const Problem p = min_time_problem(o);

@@ -14,6 +14,7 @@
 #include "mpm/io/error.hpp"
 #include "mpm/io/task_yaml.hpp"
 #include "mpm/kinematics/base.hpp"
+#include "mpm/kinematics/kinematics.hpp"
 #include "mpm/optim/augmented_lagrangian.hpp"
 #include "mpm/planning/planner.hpp"
 #include "mpm/planning/transcription.hpp"
@@ -610,6 +611,34 @@ TEST(Planner, InfeasibleTasksAreNeverConvergedAndNameTheConstraint) {
     EXPECT_FALSE(r.message.empty());
     EXPECT_GT(r.max_violation, 1e-3);
   }
+}
+
+// A world-pose goal an eighth of a turn to the left and 0.3 m ahead (end-effector from
+// (-0.22, 0.01) to (0.1, 0.1), heading 0.39 rad) from the thesis start. The base cannot drive
+// there along the warm start's single arc (whose heading change is 1.08 rad): the first solve,
+// at rho_0 = 10, sticks at a local minimiser of the violation (a final Delta rate of 0.1 rad/s)
+// and stops `infeasible`; the retry with rho_0 = 100 converges (docs/planning.md, "Retries";
+// until stop 21 this goal ended `numerical_error` or `infeasible`). Checked independently: the
+// goal pose by forward kinematics of the last knot, at rest, and every limit at the knots.
+TEST(Planner, WorldGoalThatNeedsTheBaseToTurnConvergesOnARetry) {
+  const Model& m = robot();
+  Task t = thesis(ThesisCase::time_energy, 20);
+  t.goal.kind = Goal::Kind::pose;
+  t.goal.pose << 0.1, 0.1, 0.53, 0.3927;
+  const PlanResult r = plan(m, t);
+  ASSERT_EQ(r.status, "converged") << r.message;
+  EXPECT_NE(r.message.find("converged on a retry with an initial penalty of 100"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("did not halve"), std::string::npos) << r.message;  // why the first solve ended
+  const Knot& last = r.knots.back();
+  Data kin(m);
+  ASSERT_EQ(forward_kinematics(m, kin, last.base, last.q), FkFailure::none);
+  EXPECT_LT((kin.pose.head<3>() - t.goal.pose.head<3>()).cwiseAbs().maxCoeff(), 1e-7);  // 1e-6 cm rows
+  EXPECT_LT(std::abs(kin.pose[3] - t.goal.pose[3]), 1e-6);
+  EXPECT_LT(last.qd.cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT(last.qdd.cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LE(knot_violation(m, r, t.discretisation), 1e-5);
+  EXPECT_LE(r.max_violation, 1e-5);                        // the dense grid (physical units; tolerance x limit)
+  EXPECT_LE(r.inner_iterations, t.solver.max_iterations);  // one budget for the solve and its retries
 }
 
 TEST(Planner, SameTaskGivesBitIdenticalResults) {

@@ -12,7 +12,7 @@ start:
 goal:
   # 27 cm ahead of the start's end-effector and 1.3 cm lower, same heading, reached at rest: the
   # base drives forward about 12 cm and the Delta does the rest. (Goals that need the base to
-  # turn or move sideways do not converge yet: docs/planning.md, known gaps.)
+  # turn may take a retry of the solve, and seconds: docs/planning.md, "Retries".)
   pose: [0.05, 0.0, 0.52, 0.0]
 via_points:
   # 3 cm to the left of the start's end-effector and 0.7 cm above it, with no `time` (a free

@@ -496,6 +496,10 @@ struct AlSolver::Impl {
     }
   }
 
+  // Whether the last Q_uu that was not positive definite was at least finite: if so, a
+  // regularisation that runs away means no descent step was found (a stall), not a NaN.
+  bool quu_finite = true;
+
   // Backward pass with Gauss–Newton AL Hessians; false if Q_uu was not positive definite.
   // top < N: a pass after an active-set change at stages <= top only, with the same mu as the
   // last complete pass: the value functions above top are reused.
@@ -554,7 +558,10 @@ struct AlSolver::Impl {
       }
       Quu.diagonal().array() += mu;
       llt.compute(Quu);
-      if (llt.info() != Eigen::Success) return false;
+      if (llt.info() != Eigen::Success) {
+        quu_finite = Quu.allFinite();
+        return false;
+      }
       kff[k] = -Qu;
       llt.solveInPlace(kff[k]);
       K[k] = -Qux;
@@ -622,6 +629,10 @@ struct AlSolver::Impl {
 
   enum class InnerExit { converged, iterations, time, stalled, numerical, capped };
 
+  // A Levenberg–Marquardt term that ran away on finite Q_uu: the current point stands (its
+  // values and derivatives are finite) and the outer loop decides; on non-finite ones: a NaN.
+  InnerExit regularisation_exit() const { return quu_finite ? InnerExit::stalled : InnerExit::numerical; }
+
   InnerExit inner_newton(double omega, double& gnorm) {
     double mu = std::max(newton_mu, st.newton_regularization);
     double current = merit(us, dat, *tdat);
@@ -642,7 +653,7 @@ struct AlSolver::Impl {
         model_from_current();
         int top = N;  // the first pass of a step is complete, the later ones restart where rows changed
         for (int pass = 0;; ++pass) {
-          if (!regularised_backward(mu, top)) return InnerExit::numerical;
+          if (!regularised_backward(mu, top)) return regularisation_exit();
           ++passes_total;
           linear_rollout();
           slope = directional_derivative();
@@ -653,7 +664,7 @@ struct AlSolver::Impl {
           // The active-set search can end on a piece whose step is not a descent direction:
           // fall back to the plain step, and stop if that has no descent left either.
           model_from_current();
-          if (!regularised_backward(mu, N)) return InnerExit::numerical;
+          if (!regularised_backward(mu, N)) return regularisation_exit();
           linear_rollout();
           slope = directional_derivative();
           if (slope > -1e-14 * (1 + std::abs(current))) return InnerExit::stalled;
@@ -822,8 +833,9 @@ struct AlSolver::Impl {
     rho = warm_duals ? std::min(duals->penalty, st.penalty_max) : st.penalty_initial;
     double omega = 1 / rho, eta = 1 / std::pow(rho, st.eta_initial_exponent);
     Status status = Status::max_iterations;
-    double gnorm = kInf, feas = kInf;
-    int outer = 0;
+    double gnorm = kInf, feas = kInf, feas_at_increase = kInf;
+    int outer = 0, stagnant = 0;
+    bool stalled_infeasible = false;
     if (!rollout(*pb, us, xs, dat, *tdat)) {
       status = Status::numerical_error;
       res.message = "the initial guess gives non-finite values";
@@ -866,6 +878,15 @@ struct AlSolver::Impl {
             break;
           }
         } else {
+          // The violation at successive penalty increases: if raising the penalty no longer
+          // halves it, the iterate sits at a local minimiser of the violation.
+          stagnant = feas > 0.5 * feas_at_increase ? stagnant + 1 : 0;
+          feas_at_increase = feas;
+          if (st.stagnant_penalty_increases > 0 && stagnant >= st.stagnant_penalty_increases) {
+            status = Status::infeasible;
+            stalled_infeasible = true;
+            break;
+          }
           rho *= st.penalty_factor;
           if (rho > st.penalty_max) {
             status = Status::infeasible;
@@ -901,7 +922,12 @@ struct AlSolver::Impl {
       std::string worst;
       res.feasibility = feasibility(&worst);
       res.worst_constraint = worst;
-      if (status == Status::infeasible)
+      if (stalled_infeasible)
+        res.message = "constraint violation " + std::to_string(res.feasibility) + " did not halve over " +
+                      std::to_string(st.stagnant_penalty_increases) +
+                      " penalty increases in a row (a local minimiser of the violation; the task may still be " +
+                      "feasible from another start): " + worst;
+      else if (status == Status::infeasible)
         res.message = "constraint violation " + std::to_string(res.feasibility) + " at the penalty cap: " + worst;
     }
     return res;

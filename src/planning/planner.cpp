@@ -316,7 +316,15 @@ PlanResult with_padded_duals(const PlanResult& r, const Transcription& next) {
   return warm;
 }
 
-PlanResult solve_transcription(const Transcription& tr, const PlanOptions& options);
+/// How a solve of our solver differs from the task's own settings (the retries in plan()).
+struct SolveVariant {
+  double penalty_initial = 0;  ///< 0: AlSettings' default
+  bool gauss_newton = false;   ///< the Gauss–Newton step instead of DDP's
+  int max_iterations = 0;      ///< 0: the task's
+  double time_limit = 0;       ///< 0: the task's
+};
+
+PlanResult solve_transcription(const Transcription& tr, const PlanOptions& options, const SolveVariant& variant = {});
 
 /// Adds a sentence to the result's message ("; " between sentences).
 void append_message(PlanResult& r, const std::string& text) { r.message += (r.message.empty() ? "" : "; ") + text; }
@@ -395,17 +403,66 @@ PlanResult refine_between_knots(const Model& model, const Task& task, const Plan
   return r;
 }
 
+/// Where our solver ends `infeasible` or `numerical_error` from the warm start, it may be at a
+/// local minimiser of the violation of a feasible task (world-pose goals that need the base to
+/// turn: docs/planning.md, "Retries"). Re-solve from the same warm start with a stiffer initial
+/// penalty, which keeps the early iterates nearer the constraints, then with the Gauss–Newton
+/// step; the first that converges is kept. One budget of iterations and time for all.
+/// `note` gets what happened, for the final result's message (a dense refinement that follows
+/// replaces the result, and its message, by its re-solve's).
+PlanResult retry_failed_solve(const Transcription& tr, const PlanOptions& options, PlanResult r, std::string& note) {
+  const Task& task = tr.task;
+  const std::string& name = task.solver.solver;
+  if ((name != "default" && name != "newton") || (r.status != "infeasible" && r.status != "numerical_error") ||
+      r.solver == "none (infeasible task)")
+    return r;
+  struct Retry {
+    SolveVariant variant;
+    const char* what;
+  };
+  const Retry retries[] = {{{100, false, 0, 0}, "an initial penalty of 100"},
+                           {{100, true, 0, 0}, "an initial penalty of 100 and the Gauss-Newton step"}};
+  for (const Retry& retry : retries) {
+    SolveVariant v = retry.variant;
+    v.max_iterations = task.solver.max_iterations - r.inner_iterations;
+    v.time_limit = task.solver.time_limit - 1e-3 * r.solve_time_ms;
+    if (v.max_iterations < 1 || !(v.time_limit > 0)) break;
+    PlanResult again = solve_transcription(tr, options, v);
+    if (task.solver.verbose)
+      std::fprintf(stderr, "retry with %s: %s, %d inner iterations\n", retry.what, again.status.c_str(),
+                   again.inner_iterations);
+    again.outer_iterations += r.outer_iterations;
+    again.inner_iterations += r.inner_iterations;
+    again.solve_time_ms += r.solve_time_ms;
+    again.history.insert(again.history.begin(), r.history.begin(), r.history.end());
+    if (again.status == "converged") {
+      note = std::string("converged on a retry with ") + retry.what + "; the solve before it ended " + r.status +
+             (r.message.empty() ? "" : " (" + r.message + ")");
+      return again;
+    }
+    r.outer_iterations = again.outer_iterations;
+    r.inner_iterations = again.inner_iterations;
+    r.solve_time_ms = again.solve_time_ms;
+    r.history = std::move(again.history);
+    append_message(r, std::string("a retry with ") + retry.what + " ended " + again.status);
+  }
+  return r;
+}
+
 }  // namespace
 
 PlanResult plan(const Model& model, const Task& task, const PlanOptions& options) {
   Transcription tr = transcribe(model, task);
-  PlanResult r = solve_transcription(tr, options);
-  return refine_between_knots(model, task, options, std::move(tr), std::move(r));
+  std::string retry_note;
+  PlanResult r = retry_failed_solve(tr, options, solve_transcription(tr, options), retry_note);
+  r = refine_between_knots(model, task, options, std::move(tr), std::move(r));
+  if (!retry_note.empty()) append_message(r, retry_note);
+  return r;
 }
 
 namespace {
 
-PlanResult solve_transcription(const Transcription& tr, const PlanOptions& options) {
+PlanResult solve_transcription(const Transcription& tr, const PlanOptions& options, const SolveVariant& variant) {
   const Task& task = tr.task;
   std::vector<Eigen::VectorXd> us0 =
       options.warm_start ? controls_from_knots(tr, options.warm_start->knots) : tr.warm_start;
@@ -413,8 +470,8 @@ PlanResult solve_transcription(const Transcription& tr, const PlanOptions& optio
   optim::SolverSettings base;
   base.tol_feasibility = task.solver.tolerance;
   base.tol_stationarity = task.solver.tolerance;
-  base.max_iterations = task.solver.max_iterations;
-  base.time_limit_s = task.solver.time_limit;
+  base.max_iterations = variant.max_iterations > 0 ? variant.max_iterations : task.solver.max_iterations;
+  base.time_limit_s = variant.time_limit > 0 ? variant.time_limit : task.solver.time_limit;
   base.verbose = task.solver.verbose;
   optim::SolverResults res;
   PlanResult r;
@@ -444,6 +501,8 @@ PlanResult solve_transcription(const Transcription& tr, const PlanOptions& optio
     optim::AlSettings s;
     static_cast<optim::SolverSettings&>(s) = base;
     s.inner = name == "lbfgs" ? optim::InnerSolver::lbfgs : optim::InnerSolver::newton;
+    if (variant.penalty_initial > 0) s.penalty_initial = variant.penalty_initial;
+    if (variant.gauss_newton) s.second_order_dynamics = false;
     optim::SolverResults duals;  // a previous plan's multipliers and penalty, if any
     const bool warm_duals = options.warm_start && options.warm_start_duals && !options.warm_start->duals.rows.empty();
     if (warm_duals) {

@@ -32,6 +32,12 @@ struct AlSettings : SolverSettings {
   /// is within eta, the penalty raised otherwise. A guard against the saddle tails of the AL
   /// subproblem (docs/planning.md), which can take thousands of iterations at one penalty.
   int max_inner_per_outer = 2000;
+  /// Stop with `infeasible` after this many penalty increases in a row that each failed to
+  /// halve the violation (0 = off, run to penalty_max): the iterate is then at a local minimiser
+  /// of the violation, where raising the penalty only inflates the multipliers. Such a point
+  /// need not mean the problem has no feasible point (another start may find one); the message
+  /// says so.
+  int stagnant_penalty_increases = 2;
   int lbfgs_memory = 10;
   double newton_regularization = 1e-8;  ///< initial Levenberg–Marquardt term on Q_uu
   /// newton: add the transition's second derivatives weighted by the value gradient (DDP) where
