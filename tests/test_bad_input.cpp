@@ -291,7 +291,7 @@ std::vector<Case> task_cases() {
        1,
        {"\"status\":\"infeasible\"", "start.q", "outside the limits"}},
       plan("infeasible_period_limits", task("limits: {h_max: 0.002}\n"),
-           {"\"status\":\"infeasible\"", "goal q", "penalty cap"}, 1),
+           {"\"status\":\"infeasible\"", "goal q", "did not halve"}, 1),
       // Rate limits 200x too small for the motion within N h_max: a failed solve (the message
       // names no constraint yet: docs/cli-errors.md, known gaps).
       plan("infeasible_rate_limits", task("limits: {qd_max: [0.01, 0.01, 0.01, 0.01, 0.01]}\n"),
