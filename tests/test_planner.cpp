@@ -608,7 +608,8 @@ TEST(Planner, InfeasibleTasksAreNeverConvergedAndNameTheConstraint) {
     t.solver.time_limit = mpm_test::time_limit(300);
     const PlanResult r = plan(m, t);
     EXPECT_EQ(r.status, "infeasible") << r.message;
-    EXPECT_FALSE(r.message.empty());
+    EXPECT_NE(r.message.find("the motion may need longer than N h_max = 0.4 s (a larger N)"), std::string::npos)
+        << r.message;
     EXPECT_GT(r.max_violation, 1e-3);
   }
 }

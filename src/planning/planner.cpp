@@ -403,6 +403,22 @@ PlanResult refine_between_knots(const Model& model, const Task& task, const Plan
   return r;
 }
 
+/// For an infeasible plan whose periods sit at h_max (to 0.1 %) on nine intervals in ten or
+/// more: the motion may need longer than N h_max, which only a larger N allows. Empty otherwise.
+std::string horizon_hint(const PlanResult& r, double h_max) {
+  if (r.knots.size() < 2) return "";
+  const int N = static_cast<int>(r.knots.size()) - 1;
+  int at_max = 0;
+  for (int k = 0; k < N; ++k) at_max += r.knots[k].h >= (1 - 1e-3) * h_max;
+  if (10 * at_max < 9 * N) return "";
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "the periods are at h_max on %d of %d intervals: the motion may need longer than N h_max = %.4g s "
+                "(a larger N)",
+                at_max, N, N * h_max);
+  return text;
+}
+
 /// Where our solver ends `infeasible` or `numerical_error` from the warm start, it may be at a
 /// local minimiser of the violation of a feasible task (world-pose goals that need the base to
 /// turn: docs/planning.md, "Retries"). Re-solve from the same warm start with a stiffer initial
@@ -455,8 +471,13 @@ PlanResult plan(const Model& model, const Task& task, const PlanOptions& options
   Transcription tr = transcribe(model, task);
   std::string retry_note;
   PlanResult r = retry_failed_solve(tr, options, solve_transcription(tr, options), retry_note);
+  const double h_max = tr.model.limits.h_max;
   r = refine_between_knots(model, task, options, std::move(tr), std::move(r));
   if (!retry_note.empty()) append_message(r, retry_note);
+  if (r.status == "infeasible") {
+    const std::string hint = horizon_hint(r, h_max);
+    if (!hint.empty()) append_message(r, hint);
+  }
   return r;
 }
 
