@@ -329,6 +329,25 @@ PlanResult solve_transcription(const Transcription& tr, const PlanOptions& optio
 /// Adds a sentence to the result's message ("; " between sentences).
 void append_message(PlanResult& r, const std::string& text) { r.message += (r.message.empty() ? "" : "; ") + text; }
 
+/// A re-solve's result counts the work of the solves before it (iterations, time, history).
+void add_earlier_work(PlanResult& again, const PlanResult& before) {
+  again.outer_iterations += before.outer_iterations;
+  again.inner_iterations += before.inner_iterations;
+  again.solve_time_ms += before.solve_time_ms;
+  again.history.insert(again.history.begin(), before.history.begin(), before.history.end());
+}
+
+/// What is left of the task's iteration and time budgets after `spent` (both shared by a plan's
+/// first solve, its retries and its dense refinement's re-solves).
+struct Budget {
+  int max_iterations;
+  double time_limit;
+  bool left() const { return max_iterations >= 1 && time_limit > 0; }
+};
+Budget budget_left(const Task& task, const PlanResult& spent) {
+  return {task.solver.max_iterations - spent.inner_iterations, task.solver.time_limit - 1e-3 * spent.solve_time_ms};
+}
+
 /// Dense refinement (docs/planning.md, "Between the knots"): the rows hold the limits at the
 /// knots and midpoints; where they fail between them, add rows there (refine_rows) and re-solve
 /// from the solution with its multipliers, up to task.solver.dense_refinements times. `tr` and
@@ -352,15 +371,16 @@ PlanResult refine_between_knots(const Model& model, const Task& task, const Plan
       break;
     }
     // One budget of time and of inner iterations for the first solve and all re-solves.
+    const Budget left = budget_left(task, r);
     Task next = task;
-    next.solver.time_limit = task.solver.time_limit - 1e-3 * r.solve_time_ms;
-    next.solver.max_iterations = task.solver.max_iterations - r.inner_iterations;
-    if (!(next.solver.time_limit > 0)) {
+    next.solver.time_limit = left.time_limit;
+    next.solver.max_iterations = left.max_iterations;
+    if (!(left.time_limit > 0)) {
       ran_out = "solver.time_limit ran out";
       status_if_failing = "time_limit";
       break;
     }
-    if (next.solver.max_iterations < 1) {
+    if (left.max_iterations < 1) {
       ran_out = "solver.max_iterations ran out";
       break;
     }
@@ -374,11 +394,8 @@ PlanResult refine_between_knots(const Model& model, const Task& task, const Plan
       std::fprintf(stderr, "dense refinement %d: %s, max violation %.3g (%s), %d inner iterations, objective %.9g\n",
                    round + 1, again.status.c_str(), again.max_violation, again.worst_violation.c_str(),
                    again.inner_iterations, again.objective.total);
-    again.outer_iterations += r.outer_iterations;
-    again.inner_iterations += r.inner_iterations;
-    again.solve_time_ms += r.solve_time_ms;
+    add_earlier_work(again, r);
     again.dense_refinements = round + 1;
-    again.history.insert(again.history.begin(), r.history.begin(), r.history.end());
     if (again.status != "converged") {
       // Keep the plan that held the limits at the knots, with the work spent, but not the word
       // `converged`: a limit fails between its knots. The status is the re-solve's.
@@ -439,18 +456,20 @@ PlanResult retry_failed_solve(const Transcription& tr, const PlanOptions& option
   const Retry retries[] = {{{100, false, 0, 0}, "an initial penalty of 100"},
                            {{100, true, 0, 0}, "an initial penalty of 100 and the Gauss-Newton step"}};
   for (const Retry& retry : retries) {
+    const Budget left = budget_left(task, r);
+    if (!left.left()) {
+      append_message(
+          r, std::string("no retry with ") + retry.what + ": solver.max_iterations or solver.time_limit ran out");
+      break;
+    }
     SolveVariant v = retry.variant;
-    v.max_iterations = task.solver.max_iterations - r.inner_iterations;
-    v.time_limit = task.solver.time_limit - 1e-3 * r.solve_time_ms;
-    if (v.max_iterations < 1 || !(v.time_limit > 0)) break;
+    v.max_iterations = left.max_iterations;
+    v.time_limit = left.time_limit;
     PlanResult again = solve_transcription(tr, options, v);
     if (task.solver.verbose)
       std::fprintf(stderr, "retry with %s: %s, %d inner iterations\n", retry.what, again.status.c_str(),
                    again.inner_iterations);
-    again.outer_iterations += r.outer_iterations;
-    again.inner_iterations += r.inner_iterations;
-    again.solve_time_ms += r.solve_time_ms;
-    again.history.insert(again.history.begin(), r.history.begin(), r.history.end());
+    add_earlier_work(again, r);
     if (again.status == "converged") {
       note = std::string("converged on a retry with ") + retry.what + "; the solve before it ended " + r.status +
              (r.message.empty() ? "" : " (" + r.message + ")");
