@@ -120,7 +120,8 @@ TEST(AugmentedLagrangian, StagnantViolationStopsAsInfeasibleBeforeThePenaltyCap)
   ASSERT_EQ(early.status, Status::infeasible) << early.message;
   EXPECT_LT(early.penalty, 1e-3 * s.penalty_max);
   EXPECT_LT(early.outer_iterations, to_cap.outer_iterations);
-  EXPECT_NE(early.message.find("did not halve over 2 penalty increases"), std::string::npos) << early.message;
+  EXPECT_NE(early.message.find("did not halve over 2 penalty increases in a row (a local minimiser"), std::string::npos)
+      << early.message;
   EXPECT_FALSE(early.worst_constraint.empty());
   EXPECT_GT(early.feasibility, 1e-3);
   EXPECT_LT(early.feasibility, 1.1 * to_cap.feasibility);
@@ -151,6 +152,8 @@ TEST(AugmentedLagrangian, NewtonStepWithoutDescentIsAStallNotANumericalError) {
   EXPECT_NE(r.status, Status::converged) << r.message;
   for (const auto& u : r.us) EXPECT_EQ(u[0], 0.0);  // no step was taken: the start stands
   EXPECT_NEAR(r.feasibility, 1.0, 1e-12);           // x_N = 1, the target 0
+  // It ends at the stagnation stop, which says that no step was taken (not "a local minimiser").
+  EXPECT_NE(r.message.find("the inner solver took no step"), std::string::npos) << r.message;
 }
 
 TEST_P(BothInner, IterationCapIsReportedAsSuch) {

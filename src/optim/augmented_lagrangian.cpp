@@ -127,6 +127,7 @@ struct AlSolver::Impl {
   SolverResults res;
   Clock::time_point t_start;
   int inner_total = 0;
+  int steps_taken = 0;  // accepted inner steps in the solve (an iteration may accept none)
   double newton_mu = 1e-8;
 
   bool out_of_time() const { return std::chrono::duration<double>(Clock::now() - t_start).count() > st.time_limit_s; }
@@ -621,6 +622,7 @@ struct AlSolver::Impl {
   }
 
   void accept_trial() {
+    ++steps_taken;
     us.swap(us_try);
     xs.swap(xs_try);
     dat.swap(dat_try);
@@ -753,6 +755,7 @@ struct AlSolver::Impl {
       exit = InnerExit::stalled;  // line search could not progress: take the best point so far
     }
     inner_total += iters;
+    steps_taken += iters;
     // Re-evaluate at the best point seen (the solver's last call may have been a trial).
     if (best_value < kInf) z = z_best;
     unflatten(z, us);
@@ -827,6 +830,7 @@ struct AlSolver::Impl {
     res.worst_constraint.clear();
     res.message.clear();
     inner_total = 0;
+    steps_taken = 0;
     passes_total = 0;
     newton_mu = st.newton_regularization;
     // A warm start keeps the penalty it ended with (the multipliers are estimates for that rho).
@@ -834,7 +838,7 @@ struct AlSolver::Impl {
     double omega = 1 / rho, eta = 1 / std::pow(rho, st.eta_initial_exponent);
     Status status = Status::max_iterations;
     double gnorm = kInf, feas = kInf, feas_at_increase = kInf;
-    int outer = 0, stagnant = 0;
+    int outer = 0, stagnant = 0, steps_at_increase = 0;
     bool stalled_infeasible = false;
     if (!rollout(*pb, us, xs, dat, *tdat)) {
       status = Status::numerical_error;
@@ -882,6 +886,7 @@ struct AlSolver::Impl {
           // halves it, the iterate sits at a local minimiser of the violation.
           stagnant = feas > 0.5 * feas_at_increase ? stagnant + 1 : 0;
           feas_at_increase = feas;
+          if (stagnant == 0) steps_at_increase = steps_taken;
           if (st.stagnant_penalty_increases > 0 && stagnant >= st.stagnant_penalty_increases) {
             status = Status::infeasible;
             stalled_infeasible = true;
@@ -923,10 +928,12 @@ struct AlSolver::Impl {
       res.feasibility = feasibility(&worst);
       res.worst_constraint = worst;
       if (stalled_infeasible)
-        res.message = "constraint violation " + std::to_string(res.feasibility) + " did not halve over " +
-                      std::to_string(st.stagnant_penalty_increases) +
-                      " penalty increases in a row (a local minimiser of the violation; the task may still be " +
-                      "feasible from another start): " + worst;
+        res.message =
+            "constraint violation " + std::to_string(res.feasibility) + " did not halve over " +
+            std::to_string(st.stagnant_penalty_increases) + " penalty increases in a row " +
+            (steps_taken == steps_at_increase ? "(the inner solver took no step in them: it cannot move from this point"
+                                              : "(a local minimiser of the violation") +
+            "; the task may still be feasible from another start): " + worst;
       else if (status == Status::infeasible)
         res.message = "constraint violation " + std::to_string(res.feasibility) + " at the penalty cap: " + worst;
     }
