@@ -42,7 +42,6 @@ constexpr double kSampleMargin = 0.05;  // rad inside each joint limit (as tests
 // Candidate pairs per record before it is stored as "rejected"; a box where most pairs are
 // unassemblable or cannot be held at rest is a bad box, not something to loop on forever.
 constexpr int kMaxRedraws = 1000;
-constexpr const char* kInfeasibleTaskSolver = "none (infeasible task)";  // plan(): fixed-state torque
 
 // A uniform in [0, 1) from the top 53 bits: the same on every platform, unlike
 // std::uniform_real_distribution whose algorithm the standard leaves to the library.

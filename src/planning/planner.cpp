@@ -337,6 +337,15 @@ void add_earlier_work(PlanResult& again, const PlanResult& before) {
   again.history.insert(again.history.begin(), before.history.begin(), before.history.end());
 }
 
+/// A failed re-solve's work (iterations, time, history, which include the solves before it)
+/// goes to the result that is kept instead of it.
+void keep_work_of(PlanResult& kept, PlanResult&& failed) {
+  kept.outer_iterations = failed.outer_iterations;
+  kept.inner_iterations = failed.inner_iterations;
+  kept.solve_time_ms = failed.solve_time_ms;
+  kept.history = std::move(failed.history);
+}
+
 /// What is left of the task's iteration and time budgets after `spent` (both shared by a plan's
 /// first solve, its retries and its dense refinement's re-solves).
 struct Budget {
@@ -400,12 +409,10 @@ PlanResult refine_between_knots(const Model& model, const Task& task, const Plan
       // Keep the plan that held the limits at the knots, with the work spent, but not the word
       // `converged`: a limit fails between its knots. The status is the re-solve's.
       r.status = again.status;
-      r.outer_iterations = again.outer_iterations;
-      r.inner_iterations = again.inner_iterations;
-      r.solve_time_ms = again.solve_time_ms;
       r.dense_refinements = again.dense_refinements;
       append_message(r, "converged at the knots, but a dense refinement ended " + again.status +
                             " (limits fail between the knots: " + r.worst_violation + ")");
+      keep_work_of(r, std::move(again));
       return r;
     }
     r = std::move(again);
@@ -447,7 +454,7 @@ PlanResult retry_failed_solve(const Transcription& tr, const PlanOptions& option
   const Task& task = tr.task;
   const std::string& name = task.solver.solver;
   if ((name != "default" && name != "newton") || (r.status != "infeasible" && r.status != "numerical_error") ||
-      r.solver == "none (infeasible task)")
+      r.solver == kInfeasibleTaskSolver)
     return r;
   struct Retry {
     SolveVariant variant;
@@ -475,11 +482,8 @@ PlanResult retry_failed_solve(const Transcription& tr, const PlanOptions& option
              (r.message.empty() ? "" : " (" + r.message + ")");
       return again;
     }
-    r.outer_iterations = again.outer_iterations;
-    r.inner_iterations = again.inner_iterations;
-    r.solve_time_ms = again.solve_time_ms;
-    r.history = std::move(again.history);
     append_message(r, std::string("a retry with ") + retry.what + " ended " + again.status);
+    keep_work_of(r, std::move(again));
   }
   return r;
 }
@@ -528,7 +532,7 @@ PlanResult solve_transcription(const Transcription& tr, const PlanOptions& optio
       // The warm start itself leaves the workspace or goes non-finite: no trajectory to report.
       r.status = "infeasible";
       r.message = "infeasible before solving: " + fixed_violation;
-      r.solver = "none (infeasible task)";
+      r.solver = kInfeasibleTaskSolver;
       r.discretisation = to_string(task.discretisation);
       return r;
     }
@@ -536,7 +540,7 @@ PlanResult solve_transcription(const Transcription& tr, const PlanOptions& optio
     res.message = "infeasible before solving: " + fixed_violation;
     res.worst_constraint = fixed_violation;
     for (const auto& d : datas) res.objective += d->cost;
-    r.solver = "none (infeasible task)";
+    r.solver = kInfeasibleTaskSolver;
   } else if (name == "default" || name == "newton" || name == "lbfgs") {
     optim::AlSettings s;
     static_cast<optim::SolverSettings&>(s) = base;

@@ -46,6 +46,10 @@ struct PlanDuals {
   double penalty = 0;
 };
 
+/// PlanResult::solver of a task that is infeasible before any solve (a state it fixes needs a
+/// torque beyond a limit): no solver ran.
+inline constexpr const char* kInfeasibleTaskSolver = "none (infeasible task)";
+
 struct PlanResult {
   std::string status;   ///< converged | max_iterations | infeasible | time_limit | numerical_error
   std::string message;  ///< why, for anything but converged (names the violated constraint)
