@@ -1,7 +1,7 @@
 // Learning timings (Google Benchmark). Run: build/bin/bench_learning
 // NeFIK (learned Delta IK, pure ANFIS and with its Newton refinement) against the closed-form
 // delta_ik on the same 256 reachable positions; and one ANFIS evaluate() at the online
-// planner's size (8 inputs, 41 outputs, about 40 rules), built by training on random data.
+// planner's size (19 inputs, 41 outputs, about 30 rules), built by training on random data.
 // Models are trained at start-up (a few seconds), not loaded, so that the benchmark needs no file.
 #include <benchmark/benchmark.h>
 
@@ -63,13 +63,13 @@ void BM_NefikIk(benchmark::State& state) {
 }
 BENCHMARK(BM_NefikIk)->Arg(0)->Arg(2);
 
-// An ANFIS of the online planner's size (8 inputs, 41 outputs; see planning/online.hpp),
-// trained briefly on a smooth random map; clustering capped at 40 rules.
+// An ANFIS of the online planner's size (19 inputs, the pair_timing features, and 41 outputs;
+// see planning/online.hpp), trained briefly on a smooth random map; clustering capped at 30 rules.
 const Anfis& planner_sized_anfis() {
   static const Anfis a = [] {
     std::mt19937_64 rng(3);
     std::uniform_real_distribution<double> u(-1, 1);
-    const int n = 1500, inputs = 8, outputs = 41;
+    const int n = 1500, inputs = 19, outputs = 41;
     Eigen::MatrixXd W(inputs, outputs);
     for (int i = 0; i < inputs; ++i)
       for (int o = 0; o < outputs; ++o) W(i, o) = u(rng);
@@ -80,7 +80,7 @@ const Anfis& planner_sized_anfis() {
     TrainOptions o;
     o.cluster_outputs = false;
     o.clustering.radius = 0.5;
-    o.clustering.max_clusters = 40;
+    o.clustering.max_clusters = 30;
     o.max_epochs = 2;
     return train_anfis(X, Y, o);
   }();

@@ -461,6 +461,40 @@ TEST(Anfis, TrainsPlannerSizedProblems) {
   }
 }
 
+TEST(Anfis, WidthFactorScalesTheInitialMembershipsAndNothingElse) {
+  // With one premise epoch of a negligible step the memberships are the initial ones: the width
+  // factor multiplies every width, the centres (the clustering's) stay, and the consequents are
+  // re-fitted.
+  const Eigen::MatrixXd X = uniform_samples(300, 3, -1, 1, 5);
+  const Eigen::MatrixXd Y = smooth_targets(X);
+  for (MembershipShape shape : {MembershipShape::gaussian, MembershipShape::generalized_bell}) {
+    TrainOptions opt;
+    opt.shape = shape;
+    opt.max_epochs = 1;
+    opt.step_size = 1e-12;
+    opt.clustering.radius = 0.5;
+    const Anfis narrow = mpm::learning::train_anfis(X, Y, opt);
+    opt.width_factor = 3;
+    const Anfis wide = mpm::learning::train_anfis(X, Y, opt);
+    ASSERT_EQ(narrow.rules(), wide.rules());
+    ASSERT_GT(narrow.rules(), 1);
+    EXPECT_LT((wide.centers - narrow.centers).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LT((wide.widths - 3 * narrow.widths).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_NE(wide.consequents, narrow.consequents);
+    // Wider memberships overlap more: the strongest firing at a point between rules is higher.
+    AnfisWorkspace wn(narrow), ww(wide);
+    const Eigen::Vector3d mid = Eigen::Vector3d::Constant(0.37);
+    mpm::learning::evaluate(narrow, wn, mid);
+    mpm::learning::evaluate(wide, ww, mid);
+    EXPECT_GT(ww.max_firing, wn.max_firing);
+  }
+  TrainOptions bad;
+  bad.width_factor = 0;
+  EXPECT_THROW(mpm::learning::train_anfis(X, Y, bad), std::invalid_argument);
+  bad.width_factor = std::nan("");
+  EXPECT_THROW(mpm::learning::train_anfis(X, Y, bad), std::invalid_argument);
+}
+
 TEST(Anfis, BadTrainingInputIsRejected) {
   const Eigen::MatrixXd X = uniform_samples(50, 2, -1, 1, 1);
   Eigen::MatrixXd Y = smooth_targets(X);

@@ -712,6 +712,12 @@ std::vector<Case> learning_cases() {
                  {"--epochs", "0 to 100000"}));
   v.push_back(tr("train_test_fraction_nan", {}, cat(good, {"--out", "{D}/model.json", "--test-fraction", "nan"}),
                  {"--test-fraction"}));
+  v.push_back(tr("train_features_unknown", {}, cat(good, {"--out", "{D}/model.json", "--features", "timing"}),
+                 {"--features", "pair or pair_timing", "timing"}));
+  v.push_back(
+      tr("train_width_zero", {}, cat(good, {"--out", "{D}/model.json", "--width", "0"}), {"--width", "(0, 100]"}));
+  v.push_back(
+      tr("train_ridge_negative", {}, cat(good, {"--out", "{D}/model.json", "--ridge", "-1"}), {"--ridge", "[0, 1e6]"}));
   // mpm dataset
   auto ds = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv,
                 std::vector<std::string> expect) {

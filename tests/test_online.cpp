@@ -152,7 +152,12 @@ OnlineShape random_shape(std::mt19937_64& rng, const Vector5& a, const Vector5& 
   sh.q_goal = b;
   sh.duration =
       cycloid_min_time(robot(), a, b).duration * std::exp(std::uniform_real_distribution<double>(log_lo, log_hi)(rng));
-  sh.coefficients = Eigen::MatrixXd::Random(5, 8) * amplitude;
+  // From the test's own engine (Eigen's Random draws from std::rand, whose state the tests run
+  // before would change: the same test gave other shapes in another order).
+  std::uniform_real_distribution<double> u(-1, 1);
+  sh.coefficients.resize(5, 8);
+  for (int j = 0; j < 5; ++j)
+    for (int m = 0; m < 8; ++m) sh.coefficients(j, m) = amplitude * u(rng);
   return sh;
 }
 
@@ -279,17 +284,18 @@ TEST(OnlineRealise, RetryAtAPreStretchedDurationNeverCostsMoreAndStaysValid) {
   }
   std::printf("  retry on random shapes: %d of %d answers cheaper, mean cost ratio to the single pass %.4f\n", cheaper,
               trials, ratio_sum / trials);
-  // Learned answers of three pairs of the dataset's box that one pass stretches by more than 25 %:
-  // the retry makes the first and the third about 10 % cheaper.
+  // Learned answers of three pairs of the dataset's box that one pass of the shipped model
+  // stretches by more than 25 % (found by a seeded search, stop 22): the retry makes them 9-14 %
+  // cheaper.
   const OnlineModel& learned = shipped();
   OnlineWorkspace lws(learned);
   const std::vector<std::pair<Vector5, Vector5>> pairs = {
-      {(Vector5() << -1.7509, 0.328, 1.5775, 1.5199, 1.1165).finished(),
-       (Vector5() << 1.8603, -1.4214, 0.9574, 0.8344, 1.3639).finished()},
-      {(Vector5() << 1.4998, 1.2673, 1.579, 0.8686, 1.3675).finished(),
-       (Vector5() << -1.1229, -1.3236, 1.0647, 0.8185, 0.7768).finished()},
-      {(Vector5() << -0.4936, -1.1323, 1.0638, 0.7712, 1.1327).finished(),
-       (Vector5() << -0.1896, 1.9509, 1.0378, 0.7433, 0.833).finished()}};
+      {(Vector5() << 0.0971, -1.4451, 0.9036, 1.0743, 1.0985).finished(),
+       (Vector5() << 0.1174, -1.1944, 0.7611, 1.0304, 1.2979).finished()},
+      {(Vector5() << -1.5608, -1.3761, 1.4278, 1.0087, 0.8721).finished(),
+       (Vector5() << 0.4114, 1.9979, 1.1472, 0.9354, 0.7573).finished()},
+      {(Vector5() << -0.9880, -0.1280, 1.2464, 1.0137, 0.7705).finished(),
+       (Vector5() << -0.4943, 0.0953, 1.5598, 1.1502, 1.5742).finished()}};
   int learned_cheaper = 0;
   for (const auto& [a, b] : pairs) {
     const OnlineResult one = online_plan(robot(), learned, lws, a, b, {}, single);
@@ -405,9 +411,109 @@ const OnlineModel& shipped() {
 
 TEST(OnlineModelFile, ShippedModelIsForTheDefaultRobot) {
   EXPECT_EQ(shipped().robot_digest, model_digest(robot()));
-  EXPECT_EQ(shipped().anfis.inputs(), 8);
+  EXPECT_EQ(shipped().features, OnlineFeatures::pair_timing);
+  EXPECT_EQ(shipped().anfis.inputs(), online_feature_count(OnlineFeatures::pair_timing));
+  EXPECT_EQ(shipped().anfis.input_names, online_feature_names(OnlineFeatures::pair_timing));
   EXPECT_EQ(shipped().anfis.outputs(), 1 + 5 * shipped().basis_functions);
   EXPECT_GT(shipped().anfis.rules(), 1);
+}
+
+TEST(OnlineFeatures, TimingFeaturesFollowFromTheCycloidProfile) {
+  // Against the definitions, computed here from cycloid_min_time: each joint's share of the
+  // pair's minimum time (1 exactly at the joint that sets it, in [0, 1] for the others), the
+  // absolute displacements, and T_cyc; the first eight are the `pair` features in both sets.
+  std::mt19937_64 rng(4242);
+  for (int trial = 0; trial < 20; ++trial) {
+    auto [a, b] = random_pair(rng);
+    const CycloidProfile cyc = cycloid_min_time(robot(), a, b);
+    Eigen::VectorXd pair(online_feature_count(OnlineFeatures::pair)),
+        timing(online_feature_count(OnlineFeatures::pair_timing));
+    online_features(cyc, OnlineFeatures::pair, pair);
+    online_features(cyc, OnlineFeatures::pair_timing, timing);
+    ASSERT_EQ(pair.size(), 8);
+    ASSERT_EQ(timing.size(), 19);
+    EXPECT_EQ(timing.head(8), pair);
+    EXPECT_DOUBLE_EQ(pair[0], b[0] - a[0]);
+    EXPECT_DOUBLE_EQ(pair[1], b[1] - a[1]);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(pair[2 + i], a[2 + i]);
+      EXPECT_EQ(pair[5 + i], b[2 + i]);
+    }
+    double largest = 0;
+    for (int j = 0; j < 5; ++j) {
+      const double share = cycloid_min_time(robot(), a, b).per_joint[j] / cyc.duration;
+      EXPECT_DOUBLE_EQ(timing[8 + j], share);
+      EXPECT_GE(timing[8 + j], 0);
+      EXPECT_LE(timing[8 + j], 1);
+      largest = std::max(largest, timing[8 + j]);
+      EXPECT_EQ(timing[13 + j], std::abs(b[j] - a[j]));
+    }
+    EXPECT_EQ(largest, 1.0);
+    EXPECT_EQ(timing[8 + cyc.binding_joint], 1.0);
+    EXPECT_EQ(timing[18], cyc.duration);
+  }
+  // A pair that does not move shares no time: zeros, not NaN.
+  Vector5 q;
+  q << 0.5, -0.5, 1.0, 1.1, 1.2;
+  const CycloidProfile still = cycloid_min_time(robot(), q, q);
+  Eigen::VectorXd f(19);
+  online_features(still, OnlineFeatures::pair_timing, f);
+  EXPECT_TRUE(f.allFinite());
+  EXPECT_EQ(f.tail(11).cwiseAbs().maxCoeff(), 0);
+  EXPECT_EQ(to_string(online_features_from_string("pair", "x")), std::string("pair"));
+  EXPECT_EQ(to_string(online_features_from_string("pair_timing", "x")), std::string("pair_timing"));
+  EXPECT_THROW(online_features_from_string("timing", "--features"), InputError);
+  EXPECT_EQ(online_feature_names(OnlineFeatures::pair).size(), 8u);
+  EXPECT_EQ(online_feature_names(OnlineFeatures::pair_timing).size(), 19u);
+}
+
+TEST(OnlineModelFile, ModelWithoutFeaturesKeyIsReadAsThePairFeatures) {
+  // Model files of stops 13-21 have no `features` key and an 8-input ANFIS. One of that shape
+  // (an ANFIS fitted here to random outputs: the file format is under test, not the accuracy)
+  // loads, answers safely, and its JSON gains the key on saving.
+  OnlineModel om = bare_model();
+  om.features = OnlineFeatures::pair;
+  std::mt19937_64 rng(11);
+  Eigen::MatrixXd X(60, 8), Y(60, 1 + 5 * om.basis_functions);
+  for (int r = 0; r < X.rows(); ++r) {
+    auto [a, b] = random_pair(rng);
+    Eigen::VectorXd f(8);
+    online_features(cycloid_min_time(robot(), a, b), OnlineFeatures::pair, f);
+    X.row(r) = f.transpose();
+  }
+  std::uniform_real_distribution<double> small(-0.01, 0.01);
+  for (int r = 0; r < Y.rows(); ++r)
+    for (int c = 0; c < Y.cols(); ++c) Y(r, c) = small(rng);
+  learning::TrainOptions to;
+  to.max_epochs = 2;
+  to.clustering.radius = 1.5;
+  om.anfis = learning::train_anfis(X, Y, to);
+  nlohmann::json j = online_model_to_json(om);
+  EXPECT_EQ(j.at("features"), "pair");
+  j.erase("features");
+  const OnlineModel back = online_model_from_json(j, "old.json");
+  EXPECT_EQ(back.features, OnlineFeatures::pair);
+  OnlineWorkspace ws(back);
+  Vector5 a, b;
+  a << 0, 0, 1.0, 1.1, 1.2;
+  b << 1, 0.5, 1.2, 1.0, 1.1;
+  const OnlineResult r = online_plan(robot(), back, ws, a, b);
+  EXPECT_EQ(r.plan.status, "converged") << r.plan.message;
+  EXPECT_EQ(r.plan.knots.back().q, b);
+  EXPECT_LE(recheck_violation(r.plan), 1e-9);
+  // The same 8-input ANFIS declared as pair_timing, and an unknown feature set: refused, naming
+  // the key.
+  for (const nlohmann::json& value : {nlohmann::json("pair_timing"), nlohmann::json("pairs"), nlohmann::json(3)}) {
+    nlohmann::json bad = j;
+    bad["features"] = value;
+    try {
+      online_model_from_json(bad, "m.json");
+      ADD_FAILURE() << "accepted features " << value.dump();
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_TRUE(what.find("features") != std::string::npos || what.find("anfis") != std::string::npos) << what;
+    }
+  }
 }
 
 TEST(OnlineAccuracyHeldOut, LearnedAnswersBeatTheUntrainedBaselineAgainstTheOfflineOptimum) {
@@ -472,6 +578,12 @@ TEST(OnlineDomain, QueryOutsideTheTrainingBoxIsFlaggedAndStillSafe) {
   a << 0, 0, 1.0, 1.1, 1.2;
   b << 1, 0.5, 1.2, 1.0, 1.1;
   EXPECT_TRUE(online_plan(robot(), om, ws, a, b).in_domain);
+  // A query that does not move, right after one outside the box, is judged on its own features
+  // (it once read the previous query's, left in the workspace).
+  online_plan(robot(), om, ws, Vector5(0, 0, 1.0, 1.1, 1.2), Vector5(6, -6, 1.2, 1.0, 1.1));
+  const OnlineResult still = online_plan(robot(), om, ws, a, a);
+  EXPECT_TRUE(still.in_domain) << still.domain_message;
+  EXPECT_EQ(still.plan.status, "converged");
 }
 
 TEST(OnlineModelFile, RoundTripAndDeterminism) {

@@ -17,7 +17,10 @@ struct TrainArgs {
   double radius = mpm::planning::OnlineTrainOptions{}.anfis.clustering.radius;
   int epochs = mpm::planning::OnlineTrainOptions{}.anfis.max_epochs;
   std::string method = "hybrid";
+  std::string features = mpm::planning::to_string(mpm::planning::OnlineTrainOptions{}.features);
   double test_fraction = 0.15;
+  double ridge = mpm::planning::OnlineTrainOptions{}.anfis.ridge;
+  double width = mpm::planning::OnlineTrainOptions{}.anfis.width_factor;
 };
 
 struct OnlineArgs {
@@ -38,9 +41,14 @@ int run_train(const TrainArgs& a) {
   if (a.epochs < 0 || a.epochs > 100000) throw InputError("--epochs", "expected 0 to 100000");
   pl::OnlineTrainOptions opt;
   opt.basis_functions = a.basis;
+  opt.features = pl::online_features_from_string(a.features, "--features");
   opt.test_fraction = a.test_fraction;
   opt.anfis.clustering.radius = a.radius;
   opt.anfis.max_epochs = a.epochs;
+  if (!(a.ridge >= 0 && a.ridge <= 1e6)) throw InputError("--ridge", "expected a value in [0, 1e6]");
+  opt.anfis.ridge = a.ridge;
+  if (!(a.width > 0 && a.width <= 100)) throw InputError("--width", "expected a factor in (0, 100]");
+  opt.anfis.width_factor = a.width;
   if (a.method == "hybrid")
     opt.anfis.method = mpm::learning::TrainingMethod::hybrid;
   else if (a.method == "lm")
@@ -137,9 +145,15 @@ void add_online_commands(CLI::App& app, std::vector<Command>& out) {
   tr->add_option("--out", ta->out, "model file to write (JSON, atomically)")->required();
   tr->add_option("--basis", ta->basis, "shape functions per joint (default 8)");
   tr->add_option("--radius", ta->radius,
-                 "subtractive-clustering radius in the unit box of the features (default 0.8): smaller, more rules");
+                 "subtractive-clustering radius in the unit box of the features (default 1): smaller, more rules");
   tr->add_option("--epochs", ta->epochs, "most ANFIS training epochs (default 1000; early stopping on validation)");
   tr->add_option("--method", ta->method, "ANFIS training: hybrid (default) or lm");
+  tr->add_option("--ridge", ta->ridge,
+                 "Tikhonov term of the consequents' least squares, in the scaled space (default 1e-5)");
+  tr->add_option("--width", ta->width,
+                 "membership widths as a multiple of the clustering's (sigma = width * radius / sqrt 8; default 3)");
+  tr->add_option("--features", ta->features,
+                 "ANFIS inputs: pair_timing (default: 19, with each joint's share of the cycloid time) or pair (8)");
   tr->add_option("--test-fraction", ta->test_fraction, "records held out for the accuracy report (default 0.15)");
   out.push_back({tr, [ta] { return run_train(*ta); }});
 

@@ -439,7 +439,9 @@ Anfis train_anfis(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Trai
   const Eigen::MatrixXd centres = subtractive_clustering(cluster_points, opt.clustering);
   const Eigen::Index R = centres.rows();
   const int T = premise_terms(opt.shape);
-  const double sigma = opt.clustering.radius / std::sqrt(8.0);
+  if (!(opt.width_factor > 0) || !std::isfinite(opt.width_factor))
+    throw std::invalid_argument("train_anfis: width_factor must be positive and finite");
+  const double sigma = opt.width_factor * opt.clustering.radius / std::sqrt(8.0);
   Premises prem;
   prem.centers = centres.leftCols(n);
   if (opt.shape == MembershipShape::gaussian) {

@@ -26,7 +26,6 @@ namespace mpm::planning {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr int kFeatures = 8;
 // The projection aims 0.5 % inside the kinematic limits, so that ADMM's inexactness and the exact
 // goal correction rarely leave anything for the stretch (each stretch trial re-checks torques).
 constexpr double kInside = 0.995;
@@ -390,7 +389,8 @@ Vector5 shape_position(const OnlineShape& shape, double s) {
   return q;
 }
 
-OnlineWorkspace::OnlineWorkspace(const OnlineModel& model) : anfis(model.anfis), features(kFeatures) {
+OnlineWorkspace::OnlineWorkspace(const OnlineModel& model)
+    : anfis(model.anfis), features(online_feature_count(model.features)) {
   resize(model.N, model.basis_functions, OnlineOptions{}.dense_samples);
 }
 
@@ -425,13 +425,41 @@ void OnlineWorkspace::resize(int n, int m, int d) {
     a->resize(5, G);
 }
 
-void online_features(const Vector5& q_start, const Vector5& q_goal, Eigen::Ref<Eigen::VectorXd> out) {
-  out[0] = q_goal[0] - q_start[0];
-  out[1] = q_goal[1] - q_start[1];
-  for (int i = 0; i < 3; ++i) {
-    out[2 + i] = q_start[2 + i];
-    out[5 + i] = q_goal[2 + i];
+const char* to_string(OnlineFeatures f) { return f == OnlineFeatures::pair ? "pair" : "pair_timing"; }
+
+OnlineFeatures online_features_from_string(const std::string& name, const std::string& source) {
+  if (name == "pair") return OnlineFeatures::pair;
+  if (name == "pair_timing") return OnlineFeatures::pair_timing;
+  throw InputError(source, "expected pair or pair_timing, got \"" + name + "\"");
+}
+
+int online_feature_count(OnlineFeatures f) { return f == OnlineFeatures::pair ? 8 : 19; }
+
+std::vector<std::string> online_feature_names(OnlineFeatures f) {
+  std::vector<std::string> names = {"dthL",      "dthR",     "th1_start", "th2_start",
+                                    "th3_start", "th1_goal", "th2_goal",  "th3_goal"};
+  if (f == OnlineFeatures::pair_timing) {
+    for (int j = 0; j < 5; ++j) names.push_back(std::string("time_share_") + kJointNames[j]);
+    for (int j = 0; j < 5; ++j) names.push_back(std::string("abs_d") + kJointNames[j]);
+    names.push_back("T_cyc");
   }
+  return names;
+}
+
+void online_features(const CycloidProfile& cyc, OnlineFeatures f, Eigen::Ref<Eigen::VectorXd> out) {
+  out[0] = cyc.q_goal[0] - cyc.q_start[0];
+  out[1] = cyc.q_goal[1] - cyc.q_start[1];
+  for (int i = 0; i < 3; ++i) {
+    out[2 + i] = cyc.q_start[2 + i];
+    out[5 + i] = cyc.q_goal[2 + i];
+  }
+  if (f == OnlineFeatures::pair) return;
+  for (int j = 0; j < 5; ++j) {
+    // A pair that does not move has no pace to share: 0 (no joint sets it).
+    out[8 + j] = cyc.duration > 0 ? cyc.per_joint[j] / cyc.duration : 0.0;
+    out[13 + j] = std::abs(cyc.q_goal[j] - cyc.q_start[j]);
+  }
+  out[18] = cyc.duration;
 }
 
 OnlineShape fit_shape(const PlanResult& plan, int M, int samples) {
@@ -456,13 +484,14 @@ OnlineShape fit_shape(const PlanResult& plan, int M, int samples) {
 
 OnlineShape predict_shape(const Model& model, const OnlineModel& om, OnlineWorkspace& ws, const Vector5& q_start,
                           const Vector5& q_goal, double* max_firing) {
-  online_features(q_start, q_goal, ws.features);
+  const CycloidProfile cyc = cycloid_min_time(model, q_start, q_goal, "start", "goal");
+  online_features(cyc, om.features, ws.features);
   const Eigen::VectorXd& y = learning::evaluate(om.anfis, ws.anfis, ws.features);
   if (max_firing) *max_firing = ws.anfis.max_firing;
   OnlineShape sh;
   sh.q_start = q_start;
   sh.q_goal = q_goal;
-  const double t_cyc = cycloid_min_time(model, q_start, q_goal, "start", "goal").duration;
+  const double t_cyc = cyc.duration;
   // Outputs clamped to the training range widened by 10 %: no wild extrapolation.
   auto out = [&](int i) {
     const double off = om.anfis.output_offset[i], sc = om.anfis.output_scale[i];
@@ -942,7 +971,8 @@ OnlineResult online_plan(const Model& model, const OnlineModel& om, OnlineWorksp
 
   double firing = 0;
   OnlineShape shape;
-  if ((q_goal - q_start).cwiseAbs().maxCoeff() == 0) {
+  const bool still = (q_goal - q_start).cwiseAbs().maxCoeff() == 0;
+  if (still) {
     shape.q_start = q_start;
     shape.q_goal = q_goal;
     shape.duration = om.N * model.limits.h_min;  // nothing to do: stay put for the shortest plan
@@ -956,7 +986,9 @@ OnlineResult online_plan(const Model& model, const OnlineModel& om, OnlineWorksp
   res = realise_shape(model, om, ws, shape, base, opt);
   const auto t2 = Clock::now();
 
-  if (!learning::in_domain(om.anfis, ws.features)) {
+  // A pair that does not move is answered without the ANFIS (firing 1): no domain to leave,
+  // and the workspace's features are still the previous query's.
+  if (!still && !learning::in_domain(om.anfis, ws.features)) {
     res.in_domain = false;
     std::string which;
     for (int i = 0; i < om.anfis.inputs(); ++i)
@@ -1070,14 +1102,16 @@ OnlineModel train_online_model(const Model& model, const Dataset& data, const On
     throw InputError("--data", "only " + std::to_string(train.size()) +
                                    " converged training records (need at least 20): generate a larger dataset");
   const int n = static_cast<int>(train.size());
-  Eigen::MatrixXd X(n, kFeatures), Y(n, 1 + 5 * M);
+  const int n_features = online_feature_count(options.features);
+  Eigen::MatrixXd X(n, n_features), Y(n, 1 + 5 * M);
   for (int r = 0; r < n; ++r) {
     const DatasetRecord& rec = data.records[train[r]];
-    Eigen::VectorXd f(kFeatures);
-    online_features(rec.start, rec.goal, f);
+    const CycloidProfile cyc = cycloid_min_time(model, rec.start, rec.goal);
+    Eigen::VectorXd f(n_features);
+    online_features(cyc, options.features, f);
     X.row(r) = f.transpose();
     const OnlineShape sh = fit_shape(rec.result, M);
-    const double t_cyc = cycloid_min_time(model, rec.start, rec.goal).duration;
+    const double t_cyc = cyc.duration;
     Y(r, 0) = std::log(rec.result.duration / t_cyc);
     for (int j = 0; j < 5; ++j)
       for (int m = 0; m < M; ++m) Y(r, 1 + j * M + m) = sh.coefficients(j, m);
@@ -1090,8 +1124,9 @@ OnlineModel train_online_model(const Model& model, const Dataset& data, const On
   om.weights = data.options.weights;
   om.N = data.options.N;
   om.basis_functions = M;
+  om.features = options.features;
   om.anfis = learning::train_anfis(X, Y, to, &rep);
-  om.anfis.input_names = {"dthL", "dthR", "th1_start", "th2_start", "th3_start", "th1_goal", "th2_goal", "th3_goal"};
+  om.anfis.input_names = online_feature_names(options.features);
   om.anfis.output_names.clear();
   om.anfis.output_names.push_back("log_duration_ratio");
   for (int j = 0; j < 5; ++j)
@@ -1168,6 +1203,7 @@ nlohmann::json online_model_to_json(const OnlineModel& om) {
             {"delta", om.weights.delta}}},
           {"N", om.N},
           {"basis_functions", om.basis_functions},
+          {"features", to_string(om.features)},
           {"min_firing", om.min_firing},
           {"training", om.training},
           {"anfis", learning::anfis_to_json(om.anfis)}};
@@ -1179,8 +1215,8 @@ OnlineModel online_model_from_json(const nlohmann::json& j, const std::string& s
   if (!fmt.is_string() || fmt.get<std::string>() != "mpmplan-online")
     throw InputError(source + ": format", "expected \"mpmplan-online\" (a model written by mpm train)");
   if (number(j, "version", source) != 1) throw InputError(source + ": version", "expected 1");
-  static const char* const known[] = {"format",          "version",    "robot_digest", "weights", "N",
-                                      "basis_functions", "min_firing", "training",     "anfis"};
+  static const char* const known[] = {"format",          "version",  "robot_digest", "weights",  "N",
+                                      "basis_functions", "features", "min_firing",   "training", "anfis"};
   for (auto it = j.begin(); it != j.end(); ++it)
     if (std::find_if(std::begin(known), std::end(known), [&](const char* k) { return it.key() == k; }) ==
         std::end(known))
@@ -1202,13 +1238,21 @@ OnlineModel online_model_from_json(const nlohmann::json& j, const std::string& s
     throw InputError(source + ": basis_functions", "expected an integer in [1, 20]");
   om.N = static_cast<int>(N);
   om.basis_functions = static_cast<int>(M);
+  // Models written before stop 22 have no `features`: they see the pair's eight.
+  om.features = OnlineFeatures::pair;
+  if (auto it = j.find("features"); it != j.end()) {
+    if (!it->is_string()) throw InputError(source + ": features", "expected a string (pair or pair_timing)");
+    om.features = online_features_from_string(it->get<std::string>(), source + ": features");
+  }
   om.min_firing = number(j, "min_firing", source);
   om.training = field(j, "training", source);
   om.anfis = learning::anfis_from_json(field(j, "anfis", source), source + ": anfis");
-  if (om.anfis.inputs() != kFeatures || om.anfis.outputs() != 1 + 5 * om.basis_functions)
-    throw InputError(source + ": anfis", "expected 8 inputs and " + std::to_string(1 + 5 * om.basis_functions) +
-                                             " outputs, got " + std::to_string(om.anfis.inputs()) + " and " +
-                                             std::to_string(om.anfis.outputs()));
+  const int n_features = online_feature_count(om.features);
+  if (om.anfis.inputs() != n_features || om.anfis.outputs() != 1 + 5 * om.basis_functions)
+    throw InputError(source + ": anfis",
+                     "expected " + std::to_string(n_features) + " inputs (features " + to_string(om.features) +
+                         ") and " + std::to_string(1 + 5 * om.basis_functions) + " outputs, got " +
+                         std::to_string(om.anfis.inputs()) + " and " + std::to_string(om.anfis.outputs()));
   return om;
 }
 

@@ -162,12 +162,12 @@ def test_thesis_cases():
         mpmplan.thesis_case(4)
 
 
-# Two pairs whose single-pass answers are stretched by more than 25 % (drawn from the dataset's
-# box), and one the retry cannot improve: the retry never gives a costlier answer and keeps the
-# goal, the status and the duration = time_scale x predicted_duration bookkeeping.
-RETRY_PAIRS = [([-1.7509, 0.328, 1.5775, 1.5199, 1.1165], [1.8603, -1.4214, 0.9574, 0.8344, 1.3639]),
-               ([1.4998, 1.2673, 1.579, 0.8686, 1.3675], [-1.1229, -1.3236, 1.0647, 0.8185, 0.7768]),
-               ([-0.4936, -1.1323, 1.0638, 0.7712, 1.1327], [-0.1896, 1.9509, 1.0378, 0.7433, 0.833])]
+# Three pairs whose single-pass answers (shipped model) are stretched by more than 25 % (drawn
+# from the dataset's box by a seeded search): the retry never gives a costlier answer and keeps
+# the goal, the status and the duration = time_scale x predicted_duration bookkeeping.
+RETRY_PAIRS = [([0.0971, -1.4451, 0.9036, 1.0743, 1.0985], [0.1174, -1.1944, 0.7611, 1.0304, 1.2979]),
+               ([-1.5608, -1.3761, 1.4278, 1.0087, 0.8721], [0.4114, 1.9979, 1.1472, 0.9354, 0.7573]),
+               ([-0.9880, -0.1280, 1.2464, 1.0137, 0.7705], [-0.4943, 0.0953, 1.5598, 1.1502, 1.5742])]
 
 
 def test_online_retry_stretched_is_never_costlier(source_dir):

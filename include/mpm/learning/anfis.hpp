@@ -87,6 +87,10 @@ struct TrainOptions {
   /// Clustering is done on the joint [input, output] space (as Chiu and MATLAB's genfis2) when
   /// true, on the inputs only when false.
   bool cluster_outputs = true;
+  /// Initial membership widths as this multiple of genfis2's (sigma = radius / sqrt 8 in the unit
+  /// box): wider functions blend the rules' linear consequents more smoothly, and the number of
+  /// rules (the clustering radius) and their overlap can be chosen apart.
+  double width_factor = 1;
   int max_epochs = 100;
   double step_size = 0.01;   ///< hybrid: initial premise step (adapted by Jang's rules)
   double lm_damping = 1e-3;  ///< levenberg_marquardt: initial damping

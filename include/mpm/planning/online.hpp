@@ -25,6 +25,7 @@
 #include "mpm/learning/anfis.hpp"
 #include "mpm/model/data.hpp"
 #include "mpm/planning/planner.hpp"
+#include "mpm/trajectory/cycloid.hpp"
 
 namespace mpm::planning {
 
@@ -44,16 +45,35 @@ struct OnlineShape {
 /// q(s) of a shape (no discretisation).
 Vector5 shape_position(const OnlineShape& shape, double s);
 
+/// What the ANFIS sees of a pair (a model file's `features`). The wheel angles themselves never
+/// enter: the dynamics do not depend on them.
+enum class OnlineFeatures {
+  /// 8: the wheel displacements and the Delta joints at both ends (the models of stops 13-21;
+  /// a model file without `features`).
+  pair,
+  /// 19: those, each joint's share of the cycloid's minimum time T_j / T_cyc (which joint sets
+  /// the pace, and how closely the others follow), each joint's |q_T - q_0|, and T_cyc. The
+  /// optimum's shape changes with these through a max and absolute values, which the ANFIS's
+  /// linear consequents cannot build from the signed joint values (docs/online.md).
+  pair_timing,
+};
+const char* to_string(OnlineFeatures features);
+/// Parses "pair" / "pair_timing" (InputError naming `source` otherwise).
+OnlineFeatures online_features_from_string(const std::string& name, const std::string& source);
+int online_feature_count(OnlineFeatures features);
+std::vector<std::string> online_feature_names(OnlineFeatures features);
+
 /// The trained planner: what it was trained for, and the ANFIS.
 struct OnlineModel {
-  std::string robot_digest;  ///< mpm::model_digest of the robot it was trained on
-  Weights weights;           ///< the objective the dataset optimised
-  int N = 20;                ///< intervals of the answers (more when h_max needs more)
-  int basis_functions = 8;   ///< M
+  std::string robot_digest;                               ///< mpm::model_digest of the robot it was trained on
+  Weights weights;                                        ///< the objective the dataset optimised
+  int N = 20;                                             ///< intervals of the answers (more when h_max needs more)
+  int basis_functions = 8;                                ///< M
+  OnlineFeatures features = OnlineFeatures::pair_timing;  ///< the ANFIS's inputs
   /// Out-of-domain threshold on the ANFIS's strongest rule firing (a query firing no rule more
   /// than this is far from every training pair); calibrated on the training pairs.
   double min_firing = 0;
-  learning::Anfis anfis;    ///< features (8) -> [log(T / T_cyc), a (5 M, joint-major)]
+  learning::Anfis anfis;    ///< features -> [log(T / T_cyc), a (5 M, joint-major)]
   nlohmann::json training;  ///< training report and test accuracy, as `mpm train` printed them
 };
 
@@ -105,9 +125,9 @@ void projection_rows(const OnlineWorkspace::Projection& p, int N, const Eigen::V
 void projection_rows_transpose(const OnlineWorkspace::Projection& p, int N, const Eigen::VectorXd& w,
                                Eigen::VectorXd& g);
 
-/// The eight features of a pair: the wheel displacements and the Delta joints at both ends.
-/// The wheel angles themselves do not enter: the dynamics do not depend on them.
-void online_features(const Vector5& q_start, const Vector5& q_goal, Eigen::Ref<Eigen::VectorXd> out);
+/// The features of a pair from its cycloid profile (cycloid_min_time: start, goal, T_j, T_cyc).
+/// `out` must have online_feature_count(features) entries.
+void online_features(const CycloidProfile& cycloid, OnlineFeatures features, Eigen::Ref<Eigen::VectorXd> out);
 
 /// Least-squares coefficients of M basis functions for a planned trajectory (its start, goal and
 /// duration): what the ANFIS learns to predict. `samples` points uniform in s.
@@ -175,14 +195,19 @@ double normalised_joint_rmse(const PlanResult& a, const PlanResult& b, int point
 
 struct OnlineTrainOptions {
   int basis_functions = 8;
+  OnlineFeatures features = OnlineFeatures::pair_timing;
   double test_fraction = 0.15;  ///< records held out (chosen by a hash of their index)
   /// Its test_fraction is ignored (the split above is used). Clustering on the inputs only: the
   /// 41 outputs would otherwise dominate the distances and give one rule per sample.
   learning::TrainOptions anfis = [] {
     learning::TrainOptions o;
     o.cluster_outputs = false;
-    o.clustering.radius = 0.8;  // 7 rules on the default 1000 pairs (docs/online.md)
-    o.max_epochs = 1000;        // early stopping ends it (about 800 epochs, 1.5 s)
+    // pair_timing features (19): radius 1 gives 26 rules on 850 pairs; memberships three times
+    // genfis2's width and a small ridge (docs/online.md, "Training").
+    o.clustering.radius = 1.0;
+    o.width_factor = 3;
+    o.ridge = 1e-5;
+    o.max_epochs = 1000;  // early stopping ends it
     return o;
   }();
 };
