@@ -568,16 +568,17 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   }
   if (T / N0 > L.h_max) N0 = static_cast<int>(std::ceil(T / L.h_max));
 
-  // One attempt at a residual cap: beta (joint limits), then lambda (rates, accelerations,
+  // One attempt at a residual cap: beta (joint limits, per joint), then lambda (rates, accelerations,
   // jerks, torques), with more intervals when the stretch needs them. Fills ws and r.status.
-  double beta = 1, lambda = 1;
+  Vector5 beta = Vector5::Ones();
+  double lambda = 1;
   int N = N0;
   // Whether the last pass computed the time-scaling terms on its whole grid (a pass that stops
   // at the kinematic stretch does not get to them; one whose path leaves the workspace stops
   // part-way). Without them the final check evaluates inverse dynamics itself.
   bool assembles = false;
   std::string set_by;
-  auto attempt = [&](double beta_cap) {
+  auto attempt = [&](const Vector5& beta_cap) {
     N = N0;
     r.status.clear();
     r.message.clear();
@@ -593,7 +594,8 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       dense_states(ws.jerk_c, N, dense, ws.knot_qc, ws.knot_dc, ws.knot_ac);
       dense_states(ws.jerk_r, N, dense, ws.knot_qr, ws.knot_dr, ws.knot_ar);
 
-      // beta: the largest residual scale in [0, 1] that keeps every joint inside its limits.
+      // beta_j: the largest scale in [0, 1] of joint j's residual that keeps it inside its limits
+      // (each joint its own: one joint near a limit does not flatten the others' shapes).
       beta = beta_cap;
       std::string joint_problem;
       for (int g = 0; g < G; ++g)
@@ -603,8 +605,8 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
             joint_problem = limit_name(qc > L.q_max[j] ? "q_max" : "q_min", j);
             continue;
           }
-          if (qr > 0 && qc + beta * qr > L.q_max[j]) beta = std::max(0.0, (L.q_max[j] - qc) / qr);
-          if (qr < 0 && qc + beta * qr < L.q_min[j]) beta = std::max(0.0, (L.q_min[j] - qc) / qr);
+          if (qr > 0 && qc + beta[j] * qr > L.q_max[j]) beta[j] = std::max(0.0, (L.q_max[j] - qc) / qr);
+          if (qr < 0 && qc + beta[j] * qr < L.q_min[j]) beta[j] = std::max(0.0, (L.q_min[j] - qc) / qr);
         }
       // Between grid points: each interval's position is a cubic in its local time; where its
       // rate vanishes inside the interval the position peaks. Tighten beta there too (the peak
@@ -619,9 +621,9 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
                             const Eigen::Matrix<double, 5, Eigen::Dynamic>& jk, double sig) {
               return q(j, g0) + d(j, g0) * sig + a(j, g0) * sig * sig / 2 + jk(j, k) * sig * sig * sig / 6;
             };
-            const double D = ws.knot_dc(j, g0) + beta * ws.knot_dr(j, g0),
-                         A = ws.knot_ac(j, g0) + beta * ws.knot_ar(j, g0),
-                         Jk = ws.jerk_c(j, k) + beta * ws.jerk_r(j, k), ds = 1.0 / N;
+            const double D = ws.knot_dc(j, g0) + beta[j] * ws.knot_dr(j, g0),
+                         A = ws.knot_ac(j, g0) + beta[j] * ws.knot_ar(j, g0),
+                         Jk = ws.jerk_c(j, k) + beta[j] * ws.jerk_r(j, k), ds = 1.0 / N;
             double roots[2];
             const int nr = rate_zeros(D, A, Jk, roots);
             for (int i = 0; i < nr; ++i) {
@@ -629,11 +631,11 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
               if (!(sig > 0 && sig < ds)) continue;
               const double qc = q0[j] + part(ws.knot_qc, ws.knot_dc, ws.knot_ac, ws.jerk_c, sig);
               const double qr = part(ws.knot_qr, ws.knot_dr, ws.knot_ar, ws.jerk_r, sig);
-              if (qr > 0 && qc + beta * qr > L.q_max[j]) beta = std::max(0.0, (L.q_max[j] - qc) / qr);
-              if (qr < 0 && qc + beta * qr < L.q_min[j]) beta = std::max(0.0, (L.q_min[j] - qc) / qr);
+              if (qr > 0 && qc + beta[j] * qr > L.q_max[j]) beta[j] = std::max(0.0, (L.q_max[j] - qc) / qr);
+              if (qr < 0 && qc + beta[j] * qr < L.q_min[j]) beta[j] = std::max(0.0, (L.q_min[j] - qc) / qr);
             }
           }
-      ws.jerk = ws.jerk_c + beta * ws.jerk_r;
+      for (int j = 0; j < 5; ++j) ws.jerk.row(j) = ws.jerk_c.row(j) + beta[j] * ws.jerk_r.row(j);
       if (options.project) {
         // Each joint onto its own kinematic and position limits at the predicted duration.
         // Positions are bounded at the knots; where a peak between knots still passes a limit,
@@ -642,14 +644,14 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
           const double lo0 = L.q_min[j] - q0[j], hi0 = L.q_max[j] - q0[j];
           double lo = lo0 + 1e-4, hi = hi0 - 1e-4;
           for (int rep = 0; rep < 4; ++rep) {
-            ws.jerk.row(j) = ws.jerk_c.row(j) + beta * ws.jerk_r.row(j);
+            ws.jerk.row(j) = ws.jerk_c.row(j) + beta[j] * ws.jerk_r.row(j);
             project_joint(ws.projection, ws.jerk.row(j), N, T, kInside * L.qd_max[j], kInside * L.qdd_max[j],
                           kInside * L.qddd_max[j], lo, hi, dq[j], options.projection_iterations);
             double qmin, qmax;
             position_extremes(ws.jerk.row(j), N, qmin, qmax);
             if (qmax <= hi0 && qmin >= lo0) break;
             if (rep == 3) {  // still a peak past a limit: keep this joint unprojected (beta holds it)
-              ws.jerk.row(j) = ws.jerk_c.row(j) + beta * ws.jerk_r.row(j);
+              ws.jerk.row(j) = ws.jerk_c.row(j) + beta[j] * ws.jerk_r.row(j);
               break;
             }
             if (qmax > hi0) hi -= qmax - hi0 + 1e-4;
@@ -658,9 +660,11 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
         }
         dense_states(ws.jerk, N, dense, ws.dense_q, ws.dense_d, ws.dense_a);
       } else {
-        ws.dense_q = ws.knot_qc + beta * ws.knot_qr;
-        ws.dense_d = ws.knot_dc + beta * ws.knot_dr;
-        ws.dense_a = ws.knot_ac + beta * ws.knot_ar;
+        for (int j = 0; j < 5; ++j) {
+          ws.dense_q.row(j) = ws.knot_qc.row(j) + beta[j] * ws.knot_qr.row(j);
+          ws.dense_d.row(j) = ws.knot_dc.row(j) + beta[j] * ws.knot_dr.row(j);
+          ws.dense_a.row(j) = ws.knot_ac.row(j) + beta[j] * ws.knot_ar.row(j);
+        }
       }
 
       // lambda >= the kinematic bound: qd = D / (lambda T), qdd = A / (lambda T)^2, jerk / (lambda T)^3.
@@ -775,14 +779,15 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       N = static_cast<int>(needed);
     }
   };
-  attempt(1.0);
+  attempt(Vector5::Ones());
   // A path error can put the Delta where gravity alone nearly saturates a torque: no stretch then
   // helps much. Blending towards the cycloid path (beta smaller) may: keep the shortest duration.
   if (!r.status.empty() || (torque_bound(set_by) && lambda > 1.5)) {
     double best_duration = r.status.empty() ? lambda * T : std::numeric_limits<double>::infinity();
-    double best_beta = beta, first_beta = beta;
-    for (double cap : {0.5 * first_beta, 0.25 * first_beta, 0.0}) {
-      attempt(cap);
+    Vector5 best_beta = beta;
+    const Vector5 first_beta = beta;
+    for (double cap : {0.5, 0.25, 0.0}) {
+      attempt(cap * first_beta);
       if (r.status.empty() && lambda * T < best_duration * (1 - 1e-9)) {
         best_duration = lambda * T;
         best_beta = beta;
@@ -790,7 +795,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
     }
     attempt(best_beta);  // refill the workspace with the chosen answer
   }
-  res.residual_scale = beta;
+  res.residual_scale = beta.minCoeff();
   res.time_scale = lambda;
   res.scaled = lambda > 1 + 1e-12;
   res.scaled_by = res.scaled ? set_by : "";

@@ -152,14 +152,15 @@ struct OnlineOptions {
 
 /// The answer in the plan result contract, plus what the safety pass did.
 struct OnlineResult {
-  PlanResult plan;                      ///< status "converged" when every limit holds (knots and dense grid)
-  bool in_domain = true;                ///< the query lies inside the training domain
-  std::string domain_message;           ///< why not, when !in_domain
-  double predicted_duration = 0;        ///< T before stretching
-  double time_scale = 1;                ///< lambda (duration = lambda T), the retry's pre-stretch included
-  bool scaled = false;                  ///< lambda > 1
-  std::string scaled_by;                ///< the limit that set lambda ("" when not scaled)
-  double residual_scale = 1;            ///< beta (1: the prediction as is; 0: the bare cycloid shape)
+  PlanResult plan;                ///< status "converged" when every limit holds (knots and dense grid)
+  bool in_domain = true;          ///< the query lies inside the training domain
+  std::string domain_message;     ///< why not, when !in_domain
+  double predicted_duration = 0;  ///< T before stretching
+  double time_scale = 1;          ///< lambda (duration = lambda T), the retry's pre-stretch included
+  bool scaled = false;            ///< lambda > 1
+  std::string scaled_by;          ///< the limit that set lambda ("" when not scaled)
+  double residual_scale =
+      1;  ///< the smallest per-joint beta_j (1: every joint as predicted; 0: one on the cycloid path)
   double predict_us = 0, total_us = 0;  ///< measured latencies of this call
 };
 
