@@ -204,6 +204,46 @@ TEST(OnlineRealise, ReachesTheGoalExactlyAndHoldsEveryLimitDensely) {
   EXPECT_GT(damped, 0);
 }
 
+TEST(OnlineRealise, ResidualScaleIsPerJoint) {
+  // th1's residual alone would carry it 0.55 rad past q_max; th2 and the wheels have residuals
+  // well inside their limits. Only th1's residual is scaled down: the others keep their shapes
+  // (with one scale for all, th2's 0.3 rad bump would shrink with th1's).
+  OnlineModel om = bare_model();
+  OnlineWorkspace ws(om);
+  OnlineShape sh;
+  sh.q_start << 0, 0, 1.0, 1.1, 1.2;
+  sh.q_goal << 1, 0.5, 1.2, 1.0, 1.1;
+  sh.duration = 3 * cycloid_min_time(robot(), sh.q_start, sh.q_goal).duration;  // slow: no stretch
+  sh.coefficients.setZero(5, om.basis_functions);
+  // b_0 = s^3 (1 - s)^3 peaks at 1/64 at s = 1/2.
+  sh.coefficients(0, 0) = 64 * 0.2;
+  sh.coefficients(2, 0) = 64 * 1.1;  // th1: 1.1 + 1.1 at mid-motion, q_max 1.65
+  sh.coefficients(3, 0) = 64 * 0.3;  // th2: 1.05 + 0.3, inside
+  const OnlineResult r = realise_shape(robot(), om, ws, sh);
+  ASSERT_EQ(r.plan.status, "converged") << r.plan.message;
+  EXPECT_LE(recheck_violation(r.plan), 1e-9);
+  EXPECT_GT(r.residual_scale, 0.3);
+  EXPECT_LT(r.residual_scale, 0.7);
+  EXPECT_FALSE(r.scaled) << r.scaled_by;
+  // Positions at normalised times, interpolated from the knots, against the shape itself.
+  double th1_peak = 0, err_th2 = 0, err_thL = 0;
+  for (int i = 0; i <= 40; ++i) {
+    const double s = i / 40.0, t = s * r.plan.duration;
+    size_t k = 0;
+    while (k + 2 < r.plan.knots.size() && r.plan.knots[k + 1].t <= t) ++k;
+    const Knot &a = r.plan.knots[k], &b = r.plan.knots[k + 1];
+    const IntervalState st = interval_state(Discretisation::piecewise_linear, a, b, (t - a.t) / (b.t - a.t));
+    const Vector5 want = shape_position(sh, s);
+    th1_peak = std::max(th1_peak, st.q[2]);
+    err_th2 = std::max(err_th2, std::abs(st.q[3] - want[3]));
+    err_thL = std::max(err_thL, std::abs(st.q[0] - want[0]));
+  }
+  EXPECT_LE(th1_peak, robot().limits.q_max[2] + 1e-9);
+  EXPECT_GT(th1_peak, robot().limits.q_max[2] - 0.05);  // scaled to the limit, not flattened
+  EXPECT_LT(err_th2, 0.01) << "th2 lost its bump";
+  EXPECT_LT(err_thL, 0.01);
+}
+
 TEST(OnlineRealise, StretchIsMinimal) {
   // A shape that is too fast: the result's stretch lambda is within 1 % of the smallest that holds.
   std::mt19937_64 rng(5);
