@@ -2,6 +2,7 @@
 #include "mpm/planning/online.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -785,9 +786,11 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   if (!r.status.empty() || (torque_bound(set_by) && lambda > 1.5)) {
     double best_duration = r.status.empty() ? lambda * T : std::numeric_limits<double>::infinity();
     Vector5 best_beta = beta;
-    const Vector5 first_beta = beta;
-    for (double cap : {0.5, 0.25, 0.0}) {
-      attempt(cap * first_beta);
+    // The residual caps to try: half, a quarter and none of the first attempt's (attempt()
+    // overwrites beta).
+    const std::array<Vector5, 3> caps = {Vector5(0.5 * beta), Vector5(0.25 * beta), Vector5::Zero()};
+    for (const Vector5& cap : caps) {
+      attempt(cap);
       if (r.status.empty() && lambda * T < best_duration * (1 - 1e-9)) {
         best_duration = lambda * T;
         best_beta = beta;
