@@ -598,6 +598,11 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       // beta_j: the largest scale in [0, 1] of joint j's residual that keeps it inside its limits
       // (each joint its own: one joint near a limit does not flatten the others' shapes).
       beta = beta_cap;
+      // Lowers beta_j so that the cycloid part qc plus beta_j times the residual qr holds q_j's limits.
+      const auto hold_position = [&](int j, double qc, double qr) {
+        if (qr > 0 && qc + beta[j] * qr > L.q_max[j]) beta[j] = std::max(0.0, (L.q_max[j] - qc) / qr);
+        if (qr < 0 && qc + beta[j] * qr < L.q_min[j]) beta[j] = std::max(0.0, (L.q_min[j] - qc) / qr);
+      };
       std::string joint_problem;
       for (int g = 0; g < G; ++g)
         for (int j = 0; j < 5; ++j) {
@@ -606,8 +611,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
             joint_problem = limit_name(qc > L.q_max[j] ? "q_max" : "q_min", j);
             continue;
           }
-          if (qr > 0 && qc + beta[j] * qr > L.q_max[j]) beta[j] = std::max(0.0, (L.q_max[j] - qc) / qr);
-          if (qr < 0 && qc + beta[j] * qr < L.q_min[j]) beta[j] = std::max(0.0, (L.q_min[j] - qc) / qr);
+          hold_position(j, qc, qr);
         }
       // Between grid points: each interval's position is a cubic in its local time; where its
       // rate vanishes inside the interval the position peaks. Tighten beta there too (the peak
@@ -632,11 +636,11 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
               if (!(sig > 0 && sig < ds)) continue;
               const double qc = q0[j] + part(ws.knot_qc, ws.knot_dc, ws.knot_ac, ws.jerk_c, sig);
               const double qr = part(ws.knot_qr, ws.knot_dr, ws.knot_ar, ws.jerk_r, sig);
-              if (qr > 0 && qc + beta[j] * qr > L.q_max[j]) beta[j] = std::max(0.0, (L.q_max[j] - qc) / qr);
-              if (qr < 0 && qc + beta[j] * qr < L.q_min[j]) beta[j] = std::max(0.0, (L.q_min[j] - qc) / qr);
+              hold_position(j, qc, qr);
             }
           }
-      for (int j = 0; j < 5; ++j) ws.jerk.row(j) = ws.jerk_c.row(j) + beta[j] * ws.jerk_r.row(j);
+      const auto scaled_jerk = [&](int j) { ws.jerk.row(j) = ws.jerk_c.row(j) + beta[j] * ws.jerk_r.row(j); };
+      for (int j = 0; j < 5; ++j) scaled_jerk(j);
       if (options.project) {
         // Each joint onto its own kinematic and position limits at the predicted duration.
         // Positions are bounded at the knots; where a peak between knots still passes a limit,
@@ -645,14 +649,14 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
           const double lo0 = L.q_min[j] - q0[j], hi0 = L.q_max[j] - q0[j];
           double lo = lo0 + 1e-4, hi = hi0 - 1e-4;
           for (int rep = 0; rep < 4; ++rep) {
-            ws.jerk.row(j) = ws.jerk_c.row(j) + beta[j] * ws.jerk_r.row(j);
+            scaled_jerk(j);
             project_joint(ws.projection, ws.jerk.row(j), N, T, kInside * L.qd_max[j], kInside * L.qdd_max[j],
                           kInside * L.qddd_max[j], lo, hi, dq[j], options.projection_iterations);
             double qmin, qmax;
             position_extremes(ws.jerk.row(j), N, qmin, qmax);
             if (qmax <= hi0 && qmin >= lo0) break;
             if (rep == 3) {  // still a peak past a limit: keep this joint unprojected (beta holds it)
-              ws.jerk.row(j) = ws.jerk_c.row(j) + beta[j] * ws.jerk_r.row(j);
+              scaled_jerk(j);
               break;
             }
             if (qmax > hi0) hi -= qmax - hi0 + 1e-4;
