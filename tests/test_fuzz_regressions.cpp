@@ -92,6 +92,14 @@ TEST(FuzzRegressions, SeveralYamlDocumentsAreStillCountedAfterTheProgressCheck) 
                      {"2 YAML documents"});
 }
 
+// ---- a robot name that the writer does not give back: "thesis\r" was written plainly and read
+// back as "thesis" (model_to_yaml -> model_from_yaml changed the model) -------------------------
+
+TEST(FuzzRegressions, RobotNameWithACarriageReturnIsRefused) {
+  const std::string path = regression("fuzz_robot_yaml", "name_carriage_return.yaml");
+  expect_input_error([&] { mpm::load_model(path); }, path + ": name", {"printable UTF-8", "control character 0xD"});
+}
+
 // ---- JSON numbers beyond a double: nlohmann's out_of_range.406 escaped the file readers ----------
 
 TEST(FuzzRegressions, ResultFileWithANumberBeyondADoubleNamesTheFile) {

@@ -473,7 +473,8 @@ TEST(RobotYaml, RoundTripOfAnEditedModelIsExact) {
 }
 
 TEST(RobotYaml, RoundTripKeepsAwkwardNames) {
-  for (const std::string name : {"", "null", "true", "123", "[x]", "a\"b'c", "  padded  "}) {
+  for (const std::string name : {"", "null", "true", "123", "[x]", "a\"b'c", "  padded  ", "~", "a: b", "#x", "- a",
+                                 "\xC3\xA9 \xE6\xBC\xA2\xE5\xAD\x97 \xF0\x9F\xA4\x96", "back\\slash"}) {
     SCOPED_TRACE("name '" + name + "'");
     mpm::Model m = mpm::default_model();
     m.name = name;
@@ -482,6 +483,33 @@ TEST(RobotYaml, RoundTripKeepsAwkwardNames) {
     } catch (const std::exception& e) {
       ADD_FAILURE() << e.what() << "\n" << mpm::model_to_yaml(m);
     }
+  }
+}
+
+TEST(RobotYaml, NameThatWouldNotReadBackIsRefused) {
+  // Each `name:` value (YAML double-quoted escapes, or raw bytes) holds something that yaml-cpp's
+  // writer does not give back unchanged; the first one came from fuzz_robot_yaml.
+  const std::string robot = mpm::default_model_yaml();
+  const std::size_t at = robot.find("name:");
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t eol = robot.find('\n', at);
+  struct Case {
+    std::string value, reason;
+  };
+  for (const Case& c : std::vector<Case>{{"\"a\\r\"", "control character 0xD at byte 2"},
+                                         {"\"tab\\there\"", "control character 0x9 at byte 4"},
+                                         {"\"\\x7F\"", "control character 0x7F"},
+                                         {"\"\\x85\"", "control character 0x85"},
+                                         {"\"a\\u2028b\"", "line separator"},
+                                         {"\"\\uFEFF\"", "byte-order mark"},
+                                         {"\"\\uFDD0\"", "noncharacter"},
+                                         {"\"\\uFFFE\"", "noncharacter"},
+                                         {"x\xFF", "invalid UTF-8 at byte 2"},
+                                         {"\xC0\xAF", "invalid UTF-8 at byte 1"},
+                                         {"\xED\xA0\x80", "invalid UTF-8 at byte 1"},
+                                         {"ab\xE6\xBC", "invalid UTF-8 at byte 3"}}) {
+    const std::string text = robot.substr(0, at) + "name: " + c.value + robot.substr(eol);
+    expect_rejected(text, {": name", "printable UTF-8", c.reason}, "name " + c.value);
   }
 }
 

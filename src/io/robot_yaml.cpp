@@ -65,8 +65,7 @@ Model model_from_yaml(const std::string& text, const std::string& source) {
                 {"name", "geometry", "inertia", "gravity", "limits", "friction", "dynamics", "singularity_tolerance"});
   Model m;
   if (root["name"]) {
-    if (!root["name"].IsScalar()) rd.fail("name", "expected a string");
-    m.name = root["name"].Scalar();
+    m.name = rd.text(root["name"], "name");
   }
   {
     const YAML::Node g = rd.require(root, "", "geometry");

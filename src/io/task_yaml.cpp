@@ -175,9 +175,9 @@ planning::Task task_from_yaml(const std::string& text, const std::string& source
                 {"name", "robot", "start", "goal", "via_points", "weights", "N", "discretisation", "limits",
                  "manipulability_min", "solver"});
   Task t;
-  if (root["name"]) t.name = rd.string(root["name"], "name");
+  if (root["name"]) t.name = rd.text(root["name"], "name");
   if (root["robot"]) {
-    t.robot = rd.string(root["robot"], "robot");
+    t.robot = rd.text(root["robot"], "robot");
     if (t.robot.empty()) rd.fail("robot", "expected a file name, got an empty string");
   }
   read_start(rd, rd.require(root, "", "start"), t);

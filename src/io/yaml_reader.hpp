@@ -138,6 +138,44 @@ class Reader {
     return n.Scalar();
   }
 
+  // Free text that the writers emit again (a robot's or task's name, a file name): printable
+  // UTF-8 only. yaml-cpp writes what it is given, and a control character or a noncharacter does
+  // not read back the same (fuzz_robot_yaml: a name ending in "\r" came back without it).
+  std::string text(const YAML::Node& n, const std::string& key) const {
+    std::string s = string(n, key);
+    const std::string why = unprintable(s);
+    if (!why.empty()) fail(key, "expected printable UTF-8 text: " + why);
+    return s;
+  }
+
+  // Why `s` is not printable UTF-8 text (empty if it is): invalid UTF-8, a control character
+  // (C0, DEL, C1), a line or paragraph separator, a byte-order mark or a Unicode noncharacter.
+  static std::string unprintable(const std::string& s) {
+    auto at = [](std::size_t i) { return " at byte " + std::to_string(i + 1); };
+    for (std::size_t i = 0; i < s.size();) {
+      const auto b = static_cast<unsigned char>(s[i]);
+      const std::size_t len = b < 0x80 ? 1 : (b >> 5) == 0x6 ? 2 : (b >> 4) == 0xE ? 3 : (b >> 3) == 0x1E ? 4 : 0;
+      if (len == 0 || i + len > s.size()) return "invalid UTF-8" + at(i);
+      unsigned cp = len == 1 ? b : b & (0x7Fu >> len);
+      for (std::size_t k = 1; k < len; ++k) {
+        const auto c = static_cast<unsigned char>(s[i + k]);
+        if ((c >> 6) != 0x2) return "invalid UTF-8" + at(i);
+        cp = (cp << 6) | (c & 0x3Fu);
+      }
+      static constexpr unsigned kShortest[5] = {0, 0, 0x80, 0x800, 0x10000};
+      if (cp < kShortest[len] || cp > 0x10FFFF || (cp >= 0xD800 && cp < 0xE000)) return "invalid UTF-8" + at(i);
+      if (cp < 0x20 || (cp >= 0x7F && cp < 0xA0)) {
+        std::ostringstream hex;
+        hex << "control character 0x" << std::hex << std::uppercase << cp << at(i);
+        return hex.str();
+      }
+      if (cp == 0x2028 || cp == 0x2029 || cp == 0xFEFF || (cp >= 0xFDD0 && cp <= 0xFDEF) || (cp & 0xFFFEu) == 0xFFFEu)
+        return "a line separator, byte-order mark or noncharacter" + at(i);
+      i += len;
+    }
+    return {};
+  }
+
   // A list of exactly N numbers; `names` describes the entries in messages, e.g. "[x, y, z]".
   template <int N>
   Eigen::Matrix<double, N, 1> vector(const YAML::Node& n, const std::string& key, const std::string& names) const {
