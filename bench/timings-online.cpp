@@ -93,9 +93,10 @@ void BM_OnlinePlan(benchmark::State& state) {
   OnlineOptions opt;
   opt.dense_samples = static_cast<int>(state.range(0));
   opt.retry_stretched = state.range(1) != 0;
+  opt.retime = state.range(2) != 0;
   const auto& p = pairs();
   std::vector<double> us;
-  size_t i = 0, scaled = 0;
+  size_t i = 0, scaled = 0, retimed = 0;
   for (auto _ : state) {
     const auto& [a, b] = p[i++ % p.size()];
     const auto t0 = std::chrono::steady_clock::now();
@@ -103,12 +104,20 @@ void BM_OnlinePlan(benchmark::State& state) {
     benchmark::DoNotOptimize(r.plan.duration);
     us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
     scaled += r.scaled;
+    retimed += r.retimed;
   }
   latency_counters(state, us);
   state.counters["scaled_fraction"] = static_cast<double>(scaled) / std::max<size_t>(1, i);
+  state.counters["retimed_fraction"] = static_cast<double>(retimed) / std::max<size_t>(1, i);
 }
-// Arguments: dense samples per interval, retry_stretched (0 / 1).
-BENCHMARK(BM_OnlinePlan)->Args({0, 1})->Args({4, 1})->Args({10, 1})->Args({4, 0});
+// Arguments: dense samples per interval, retry_stretched (0 / 1), retime (0 / 1).
+BENCHMARK(BM_OnlinePlan)
+    ->Args({0, 1, 1})
+    ->Args({4, 1, 1})
+    ->Args({10, 1, 1})
+    ->Args({4, 0, 1})
+    ->Args({4, 1, 0})
+    ->Args({4, 0, 0});
 
 void BM_OfflinePlan(benchmark::State& state) {
   // The same pairs solved by the offline planner (its default solver, the model's N and weights).

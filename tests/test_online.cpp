@@ -268,23 +268,29 @@ TEST(OnlineRealise, StretchIsMinimal) {
   }
 }
 
+// projection_rows and projection_rows_transpose of p against its dense matrix C, on random vectors.
+void expect_rows_match_matrix(const OnlineWorkspace::Projection& p) {
+  const int N = static_cast<int>(p.C.cols());
+  for (int trial = 0; trial < 5; ++trial) {
+    const Eigen::VectorXd x = Eigen::VectorXd::Random(N), w = Eigen::VectorXd::Random(5 * N);
+    Eigen::VectorXd z(5 * N), g(N);
+    projection_rows(p, N, x, z);
+    projection_rows_transpose(p, N, w, g);
+    const Eigen::VectorXd z_ref = p.C * x, g_ref = p.C.transpose() * w;
+    EXPECT_LE((z - z_ref).cwiseAbs().maxCoeff(), 1e-12 * (1 + z_ref.cwiseAbs().maxCoeff()));
+    EXPECT_LE((g - g_ref).cwiseAbs().maxCoeff(), 1e-12 * (1 + g_ref.cwiseAbs().maxCoeff()));
+  }
+}
+
 // The O(N) products of the projection against its dense matrix, for several N.
 TEST(OnlineRealise, ProjectionRowsEqualTheDenseMatrixProducts) {
   OnlineModel om = bare_model();
   OnlineWorkspace ws(om);
   for (int N : {2, 3, 20, 57}) {
     ws.resize(N, 8, 4);
-    const OnlineWorkspace::Projection& p = ws.projection;
-    ASSERT_EQ(p.C.rows(), 5 * N);
-    for (int trial = 0; trial < 5; ++trial) {
-      const Eigen::VectorXd x = Eigen::VectorXd::Random(N), w = Eigen::VectorXd::Random(5 * N);
-      Eigen::VectorXd z(5 * N), g(N);
-      projection_rows(p, N, x, z);
-      projection_rows_transpose(p, N, w, g);
-      const Eigen::VectorXd z_ref = p.C * x, g_ref = p.C.transpose() * w;
-      EXPECT_LE((z - z_ref).cwiseAbs().maxCoeff(), 1e-12 * (1 + z_ref.cwiseAbs().maxCoeff())) << "N = " << N;
-      EXPECT_LE((g - g_ref).cwiseAbs().maxCoeff(), 1e-12 * (1 + g_ref.cwiseAbs().maxCoeff())) << "N = " << N;
-    }
+    ASSERT_EQ(ws.projection.C.rows(), 5 * N);
+    SCOPED_TRACE("N = " + std::to_string(N));
+    expect_rows_match_matrix(ws.projection);
   }
 }
 
@@ -292,23 +298,41 @@ TEST(OnlineRealise, ProjectionRowsEqualTheDenseMatrixProducts) {
 // than the single pass, always a valid one, and on some shapes a cheaper one.
 const OnlineModel& shipped();  // below, with the shipped model's tests
 
+// A random pair and a shape too fast for it, realised with two sets of options (the retry and
+// re-timing tests compare them).
+struct Realised {
+  Vector5 goal;
+  OnlineShape shape;
+  OnlineResult first, second;
+};
+Realised realise_twice(std::mt19937_64& rng, const OnlineModel& om, OnlineWorkspace& ws, const OnlineOptions& first,
+                       const OnlineOptions& second) {
+  auto [a, b] = random_pair(rng);
+  Realised out{b, random_shape(rng, a, b, -0.7, 0.3, 2.0), {}, {}};
+  out.first = realise_shape(robot(), om, ws, out.shape, {}, first);
+  out.second = realise_shape(robot(), om, ws, out.shape, {}, second);
+  return out;
+}
+
 TEST(OnlineRealise, RetryAtAPreStretchedDurationNeverCostsMoreAndStaysValid) {
   std::mt19937_64 rng(17);
   OnlineModel om = bare_model();
   OnlineWorkspace ws(om);
+  // The retry on its own: both without the re-timing (tested below), which recovers part of
+  // what the retry does.
   OnlineOptions single, retry;
   single.retry_stretched = false;
+  single.retime = retry.retime = false;
   EXPECT_TRUE(OnlineOptions{}.retry_stretched);
   int cheaper = 0, trials = 0;
   double ratio_sum = 0;
   for (int trial = 0; trial < 40; ++trial) {
-    auto [a, b] = random_pair(rng);
-    const OnlineShape sh = random_shape(rng, a, b, -0.7, 0.3, 2.0);
-    const OnlineResult one = realise_shape(robot(), om, ws, sh, {}, single);
-    const OnlineResult r = realise_shape(robot(), om, ws, sh, {}, retry);
+    const Realised both = realise_twice(rng, om, ws, single, retry);
+    const OnlineShape& sh = both.shape;
+    const OnlineResult &one = both.first, &r = both.second;
     ASSERT_EQ(one.plan.status, "converged") << one.plan.message;
     ASSERT_EQ(r.plan.status, "converged") << r.plan.message;
-    EXPECT_EQ(r.plan.knots.back().q, b);
+    EXPECT_EQ(r.plan.knots.back().q, both.goal);
     EXPECT_LE(recheck_violation(r.plan), 1e-9) << "trial " << trial;
     EXPECT_EQ(r.predicted_duration, sh.duration);
     EXPECT_NEAR(r.plan.duration, r.time_scale * sh.duration, 1e-12 * r.plan.duration);
@@ -350,6 +374,71 @@ TEST(OnlineRealise, RetryAtAPreStretchedDurationNeverCostsMoreAndStaysValid) {
     learned_cheaper += c < 0.95 * c1;
   }
   EXPECT_GE(learned_cheaper, 2);
+}
+
+// The re-timing (OnlineOptions::retime): from the same equal-interval answer, unequal intervals
+// that hold every limit (re-checked independently from the knots), reach the goal exactly, are
+// never faster than predicted, and cost less; the projection's O(N) products on unequal widths.
+TEST(OnlineRealise, RetimedAnswersHoldEveryLimitAndCostLess) {
+  std::mt19937_64 rng(23);
+  OnlineModel om = bare_model();
+  OnlineWorkspace ws(om);
+  OnlineOptions equal, retimed;
+  equal.retry_stretched = retimed.retry_stretched = false;
+  equal.retime = false;
+  EXPECT_TRUE(OnlineOptions{}.retime);
+  int count = 0;
+  double ratio_sum = 0, worst_ratio = 0;
+  DynamicsData dyn;
+  for (int trial = 0; trial < 40; ++trial) {
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    const Realised both = realise_twice(rng, om, ws, equal, retimed);
+    const OnlineShape& sh = both.shape;
+    const OnlineResult &e = both.first, &r = both.second;
+    ASSERT_EQ(e.plan.status, "converged") << e.plan.message;
+    ASSERT_EQ(r.plan.status, "converged") << r.plan.message;
+    EXPECT_FALSE(e.retimed);
+    EXPECT_NEAR(r.uniform_time_scale, e.time_scale, 1e-12 * e.time_scale);  // re-timed from that answer
+    EXPECT_NEAR(r.plan.duration, r.time_scale * sh.duration, 1e-12 * r.plan.duration);
+    EXPECT_EQ(r.plan.knots.back().q, both.goal);
+    EXPECT_LE(recheck_violation(r.plan), 1e-9);
+    if (!r.retimed) {
+      EXPECT_EQ(r.plan.duration, e.plan.duration);
+      continue;
+    }
+    ++count;
+    double h_min = 1e300, h_max = 0;
+    for (size_t k = 0; k + 1 < r.plan.knots.size(); ++k) {
+      const Knot &p0 = r.plan.knots[k], &p1 = r.plan.knots[k + 1];
+      h_min = std::min(h_min, p0.h);
+      h_max = std::max(h_max, p0.h);
+      EXPECT_NEAR(p1.t - p0.t, p0.h, 1e-12 * r.plan.duration);
+      const IntervalState st = interval_state(Discretisation::piecewise_linear, p0, p1, 1.0);
+      EXPECT_LE((st.q - p1.q).cwiseAbs().maxCoeff(), 1e-9) << "knot " << k;
+      EXPECT_LE((st.qd - p1.qd).cwiseAbs().maxCoeff(), 1e-9) << "knot " << k;
+      EXPECT_LE((p0.tau - inverse_dynamics(robot(), dyn, p0.q, p0.qd, p0.qdd)).cwiseAbs().maxCoeff(), 1e-10);
+    }
+    EXPECT_GT(h_max, 1.01 * h_min) << "re-timed but equal intervals";
+    EXPECT_GE(r.plan.duration, sh.duration * (1 - 1e-12)) << "faster than predicted";
+    EXPECT_LT(r.plan.duration, e.plan.duration);
+    // What the robot spends (the time integral at 2 kHz, not the grid sum the choice is made on).
+    const double ratio =
+        trajectory_cost_integral(robot(), om.weights, r.plan) / trajectory_cost_integral(robot(), om.weights, e.plan);
+    ratio_sum += ratio;
+    worst_ratio = std::max(worst_ratio, ratio);
+  }
+  std::printf("  re-timing on random shapes: %d of 40 re-timed, cost ratio to equal intervals mean %.4f, worst %.4f\n",
+              count, ratio_sum / std::max(count, 1), worst_ratio);
+  EXPECT_GE(count, 10);
+  EXPECT_LT(ratio_sum / std::max(count, 1), 0.97);
+  EXPECT_LT(worst_ratio, 1.0);
+  // The last re-timing's projection has unequal widths: its O(N) products against its matrix.
+  const OnlineWorkspace::Projection& p = ws.retime_projection;
+  const int N = static_cast<int>(p.width.size());
+  ASSERT_GT(p.width.maxCoeff(), 1.01 * p.width.minCoeff());
+  EXPECT_NEAR(p.width.sum(), 1.0, 1e-12);
+  EXPECT_EQ(p.C.rows(), 5 * N);
+  expect_rows_match_matrix(p);
 }
 
 // A prediction far too fast for the kinematic limits, with max_time_scale below the stretch it

@@ -31,6 +31,7 @@ struct OnlineArgs {
   int dense = mpm::planning::OnlineOptions{}.dense_samples;
   double max_time_scale = mpm::planning::OnlineOptions{}.max_time_scale;
   bool retry_stretched = mpm::planning::OnlineOptions{}.retry_stretched;
+  bool retime = mpm::planning::OnlineOptions{}.retime;
 };
 
 int run_train(const TrainArgs& a) {
@@ -115,6 +116,7 @@ int run_online(const OnlineArgs& a) {
   opt.dense_samples = a.dense;
   opt.max_time_scale = a.max_time_scale;
   opt.retry_stretched = a.retry_stretched;
+  opt.retime = a.retime;
   const pl::OnlineResult r = pl::online_plan(model, om, ws, q0, qT, base, opt);
   const nlohmann::json j = mpm::planning::online_result_to_json(r, a.model);
   if (!a.out.empty()) {
@@ -127,8 +129,9 @@ int run_online(const OnlineArgs& a) {
   print(j, a.common.json, [&] {
     print_plan_summary(r.plan);
     std::printf(
-        "online:        predicted T %.4g s, stretched x%.4g%s, residual x%.3g, %s; %.1f us (prediction %.1f us)\n",
-        r.predicted_duration, r.time_scale, r.scaled ? (" by " + r.scaled_by).c_str() : "", r.residual_scale,
+        "online:        predicted T %.4g s, stretched x%.4g%s%s, residual x%.3g, %s; %.1f us (prediction %.1f us)\n",
+        r.predicted_duration, r.time_scale, r.scaled ? (" by " + r.scaled_by).c_str() : "",
+        r.retimed ? (", re-timed from x" + std::to_string(r.uniform_time_scale)).c_str() : "", r.residual_scale,
         r.in_domain ? "inside the training domain" : r.domain_message.c_str(), r.total_us, r.predict_us);
   });
   return r.plan.status == "converged" ? 0 : 1;
@@ -171,7 +174,10 @@ void add_online_commands(CLI::App& app, std::vector<Command>& out) {
   on->add_option("--max-time-scale", oa->max_time_scale, "largest duration stretch before infeasible (default 20)");
   on->add_flag("--retry-stretched,!--no-retry-stretched", oa->retry_stretched,
                "realise an answer stretched by more than 5 % once more at a pre-stretched duration and keep the "
-               "cheaper one (default; --no-retry-stretched: one pass, about 2 % costlier on held-out pairs)");
+               "cheaper one (default; --no-retry-stretched: one pass, about 1 % costlier on held-out pairs)");
+  on->add_flag("--retime,!--no-retime", oa->retime,
+               "re-time a stretched answer with unequal intervals, each as short as its own limits allow, and keep "
+               "it when cheaper (default; --no-retime: equal intervals, about 3 % costlier and 45 % faster to answer)");
   out.push_back({on, [oa] { return run_online(*oa); }});
 }
 

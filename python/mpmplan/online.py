@@ -35,16 +35,20 @@ def _numbers(value, n, name, what):
 
 
 def online(planner, start, goal, *, robot=None, base=(0.0, 0.0, 0.0), dense=4, max_time_scale=20.0,
-           retry_stretched=True):
+           retry_stretched=True, retime=True):
     """Plans start -> goal (joints [thL, thR, th1, th2, th3], goal reached at rest) with a trained
     online model: an OnlinePlanner or a model-file path. robot: a Model or robot-file path (default:
     the embedded robot; it must be the one the model was trained for). Returns the Record of
     `mpm online --json`: the plan result of SPEC §7 plus `online` (in_domain, domain_message,
-    predicted_duration, time_scale, scaled, scaled_by, residual_scale, predict_us, total_us).
+    predicted_duration, time_scale, scaled, scaled_by, uniform_time_scale, retimed, residual_scale,
+    predict_us, total_us).
     retry_stretched: realise an answer stretched by more than 5 % once more at a pre-stretched
-    duration and keep the cheaper one (default; False is `mpm online --no-retry-stretched`). Bad input raises InputError."""
+    duration and keep the cheaper one (default; False is `mpm online --no-retry-stretched`).
+    retime: re-time a stretched answer with unequal intervals and keep it when cheaper (default;
+    False is `mpm online --no-retime`). Bad input raises InputError."""
     if not isinstance(planner, OnlinePlanner):
         planner = OnlinePlanner(planner)
     joints = "joint angles [thL, thR, th1, th2, th3]"
     return _core._online(planner, _robot(robot), _numbers(start, 5, "start", joints), _numbers(goal, 5, "goal", joints),
-                         _numbers(base, 3, "base", "numbers [x, y, phi]"), dense, max_time_scale, retry_stretched)
+                         _numbers(base, 3, "base", "numbers [x, y, phi]"), dense, max_time_scale, retry_stretched,
+                         retime)

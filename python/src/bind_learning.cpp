@@ -60,7 +60,7 @@ void bind_learning(py::module_& m) {
       "_online",
       [](OnlinePlanner& p, const mpm::Model& robot, const std::vector<double>& start, const std::vector<double>& goal,
          const std::vector<double>& base, const py::object& dense, const py::object& max_time_scale,
-         const py::object& retry_stretched) {
+         const py::object& retry_stretched, const py::object& retime) {
         mpm::validate_model(robot, "robot");
         if (base.size() != 3) throw mpm::InputError("base", "expected [x, y, phi]");
         mpm::planning::OnlineOptions opt;
@@ -72,6 +72,8 @@ void bind_learning(py::module_& m) {
         if (!py::isinstance<py::bool_>(retry_stretched))
           throw mpm::InputError("retry_stretched", "expected True or False");
         opt.retry_stretched = retry_stretched.cast<bool>();
+        if (!py::isinstance<py::bool_>(retime)) throw mpm::InputError("retime", "expected True or False");
+        opt.retime = retime.cast<bool>();
         // Named by its file, as the CLI does: online_plan's own check can only say "online model".
         if (p.model.robot_digest != mpm::model_digest(robot))
           throw mpm::InputError(p.path, "trained for the robot with digest " + p.model.robot_digest +
@@ -82,5 +84,5 @@ void bind_learning(py::module_& m) {
         return mpm_python::record_from_json(mpm::planning::online_result_to_json(r, p.path));
       },
       py::arg("planner"), py::arg("robot"), py::arg("start"), py::arg("goal"), py::arg("base"), py::arg("dense"),
-      py::arg("max_time_scale"), py::arg("retry_stretched"));
+      py::arg("max_time_scale"), py::arg("retry_stretched"), py::arg("retime"));
 }

@@ -83,14 +83,16 @@ void discretisation_map(int N, Eigen::MatrixXd& X, Eigen::VectorXd& x_goal) {
 }
 
 // Exact state at knots and `dense` interior points per interval of the jerk sequences (5 x N),
-// s units, relative to the start: columns g = k (dense + 1) + i.
-void dense_states(const Eigen::Matrix<double, 5, Eigen::Dynamic>& jerk, int N, int dense,
+// s units (interval k of width[k], the widths summing to 1), relative to the start: columns
+// g = k (dense + 1) + i.
+void dense_states(const Eigen::Matrix<double, 5, Eigen::Dynamic>& jerk, const Eigen::VectorXd& width, int dense,
                   Eigen::Matrix<double, 5, Eigen::Dynamic>& q, Eigen::Matrix<double, 5, Eigen::Dynamic>& d,
                   Eigen::Matrix<double, 5, Eigen::Dynamic>& a) {
-  const double ds = 1.0 / N;
+  const int N = static_cast<int>(width.size());
   for (int j = 0; j < 5; ++j) {
     double qq = 0, dd = 0, aa = 0;
     for (int k = 0; k < N; ++k) {
+      const double ds = width[k];
       const int g0 = k * (dense + 1);
       q(j, g0) = qq;
       d(j, g0) = dd;
@@ -146,51 +148,61 @@ double quantile(std::vector<double> v, double p) {
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
-// Rows of the per-joint projection (docs/online.md), in scaled jerks x_i = jerk_i ds^3 (ds = 1/N)
-// so that positions are O(x): jerk k (N rows), acceleration at knots 1..N-1, rate at knots 1..N-1
-// and at every interval's midpoint (N), position at knots 1..N-1, then q_N, q'_N, q''_N.
-void build_projection(int N, OnlineWorkspace::Projection& p) {
-  const double ds = 1.0 / N, s3 = ds * ds * ds;
-  const int rows = 5 * N;
-  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(rows, N);
+// Rows of the per-joint projection (docs/online.md), in scaled jerks x_i = jerk_i / N^3 so that
+// positions are O(x): jerk k (N rows), acceleration at knots 1..N-1, rate at knots 1..N-1 and at
+// every interval's midpoint (N), position at knots 1..N-1, then q_N, q'_N, q''_N; interval k of
+// p.width[k] in normalised time. Allocates only when N changes (the re-timing rebuilds it per answer).
+void build_projection(const Eigen::VectorXd& width, OnlineWorkspace::Projection& p) {
+  const int N = static_cast<int>(width.size()), rows = 5 * N;
+  const double s3 = 1.0 / (static_cast<double>(N) * N * N);
+  const int rA = N, rD = 2 * N - 1, rDm = 3 * N - 2, rQ = 4 * N - 2, rE = 5 * N - 3;
+  p.width = width;
+  p.C.setZero(rows, N);
   for (int i = 0; i < N; ++i) {
     double q = 0, d = 0, a = 0;
-    const int rA = N, rD = 2 * N - 1, rDm = 3 * N - 2, rQ = 4 * N - 2, rE = 5 * N - 3;
     for (int k = 0; k < N; ++k) {
-      const double j = k == i ? 1.0 / s3 : 0.0;  // x_i = 1
+      const double j = k == i ? 1.0 / s3 : 0.0, ds = width[k];  // x_i = 1
       double qm = q, dm = d, am = a;
       step(qm, dm, am, j, ds / 2);
-      C(rDm + k, i) = dm;
+      p.C(rDm + k, i) = dm;
       step(q, d, a, j, ds);
       if (k + 1 < N) {
-        C(rA + k, i) = a;
-        C(rD + k, i) = d;
-        C(rQ + k, i) = q;
+        p.C(rA + k, i) = a;
+        p.C(rD + k, i) = d;
+        p.C(rQ + k, i) = q;
       }
     }
-    C(i, i) = 1.0 / s3;
-    C(rE, i) = q;
-    C(rE + 1, i) = d;
-    C(rE + 2, i) = a;
+    p.C(i, i) = 1.0 / s3;
+    p.C(rE, i) = q;
+    p.C(rE + 1, i) = d;
+    p.C(rE + 2, i) = a;
   }
-  p.row_norm = C.rowwise().norm();
-  p.row_scale = p.row_norm.cwiseInverse();
-  p.C = p.row_scale.asDiagonal() * C;
-  const Eigen::MatrixXd P = C.middleRows(4 * N - 2, N - 1);
-  p.H = P.transpose() * P;
+  p.H.resize(N, N);
+  p.H.noalias() = p.C.middleRows(rQ, N - 1).transpose() * p.C.middleRows(rQ, N - 1);
   p.H.diagonal().array() += 1e-8 * p.H.trace() / N;
-  const double rho = 0.1 * p.H.trace() / N;
-  p.rho = Eigen::VectorXd::Constant(rows, rho);
-  p.rho.tail(3).setConstant(1e3 * rho);
+  p.goal_rows = p.C.bottomRows(3);
+  const Eigen::Matrix3d gram = p.goal_rows * p.goal_rows.transpose();
+  p.goal_correction.resize(N, 3);
+  p.goal_correction.noalias() = p.goal_rows.transpose() * gram.inverse();
+  p.row_norm = p.C.rowwise().norm();
+  p.row_scale = p.row_norm.cwiseInverse();
+  p.C = p.row_scale.asDiagonal() * p.C;
+  const double rho = 0.1 * p.H.trace() / N, rho_goal = 1e3 * rho;
+  p.rho.setConstant(rows, rho);
+  p.rho.tail(3).setConstant(rho_goal);
   p.rho_inverse = p.rho.cwiseInverse();
-  const double sigma = 1e-6 * rho;
-  Eigen::MatrixXd K = p.H + p.C.transpose() * p.rho.asDiagonal() * p.C;
-  K.diagonal().array() += sigma;
-  // Its inverse, once per N: each ADMM iteration is then one matrix-vector product instead of two
+  // K = H + sigma I + C^T diag(rho) C, with rho the same on every row but the goal's three.
+  p.K.resize(N, N);
+  p.K.noalias() = p.C.transpose() * p.C;
+  p.K *= rho;
+  p.K.noalias() += (rho_goal - rho) * (p.C.bottomRows(3).transpose() * p.C.bottomRows(3));
+  p.K += p.H;
+  p.K.diagonal().array() += 1e-6 * rho;  // sigma
+  // Its inverse: each ADMM iteration is then one matrix-vector product instead of two
   // triangular solves (which Eigen does not vectorise at these sizes).
-  p.K_inverse = K.llt().solve(Eigen::MatrixXd::Identity(N, N));
-  p.goal_rows = C.bottomRows(3);
-  p.goal_correction = p.goal_rows.transpose() * (p.goal_rows * p.goal_rows.transpose()).inverse();
+  p.K_factor.compute(p.K);
+  p.K_inverse.setIdentity(N, N);
+  p.K_factor.solveInPlace(p.K_inverse);
   for (auto* v : {&p.l, &p.u, &p.z, &p.y, &p.zn, &p.zt}) v->resize(rows);
   for (auto* v : {&p.x, &p.x0, &p.hx0, &p.xt, &p.rhs}) v->resize(N);
 }
@@ -200,11 +212,11 @@ void build_projection(int N, OnlineWorkspace::Projection& p) {
 // z = C x without forming the product: C maps scaled jerks to the rows' states, which one
 // forward integration gives in O(N) (the dense product is O(N^2); rows normalised as in C).
 void projection_rows(const OnlineWorkspace::Projection& p, int N, const Eigen::VectorXd& x, Eigen::VectorXd& z) {
-  const double ds = 1.0 / N, inv_s3 = static_cast<double>(N) * N * N;
+  const double inv_s3 = static_cast<double>(N) * N * N;
   const int rA = N, rD = 2 * N - 1, rDm = 3 * N - 2, rQ = 4 * N - 2, rE = 5 * N - 3;
   double q = 0, d = 0, a = 0;
   for (int k = 0; k < N; ++k) {
-    const double j = x[k] * inv_s3;
+    const double j = x[k] * inv_s3, ds = p.width[k];
     z[k] = j;
     z[rDm + k] = d + a * (ds / 2) + j * (ds * ds / 8);
     step(q, d, a, j, ds);
@@ -223,12 +235,13 @@ void projection_rows(const OnlineWorkspace::Projection& p, int N, const Eigen::V
 // g = C^T w by the adjoint of the same integration, O(N).
 void projection_rows_transpose(const OnlineWorkspace::Projection& p, int N, const Eigen::VectorXd& w,
                                Eigen::VectorXd& g) {
-  const double ds = 1.0 / N, inv_s3 = static_cast<double>(N) * N * N;
+  const double inv_s3 = static_cast<double>(N) * N * N;
   const int rA = N, rD = 2 * N - 1, rDm = 3 * N - 2, rQ = 4 * N - 2, rE = 5 * N - 3;
   auto wn = [&](int r) { return w[r] * p.row_scale[r]; };
   // adjoints of the state (q, d, a) after interval k
   double Lq = wn(rE), Ld = wn(rE + 1), La = wn(rE + 2);
   for (int k = N - 1; k >= 0; --k) {
+    const double ds = p.width[k];
     if (k + 1 < N) {
       Lq += wn(rQ + k);
       Ld += wn(rD + k);
@@ -263,13 +276,12 @@ int rate_zeros(double d, double a, double j, double roots[2]) {
 
 // Smallest and largest position (relative to the start) of a jerk sequence from rest, exact:
 // each interval's cubic checked at its ends and where its rate vanishes.
-void position_extremes(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& jerk, int N, double& lo,
-                       double& hi) {
-  const double ds = 1.0 / N;
+void position_extremes(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>& jerk,
+                       const Eigen::VectorXd& width, double& lo, double& hi) {
   double q = 0, d = 0, a = 0;
   lo = hi = 0;
-  for (int k = 0; k < N; ++k) {
-    const double j = jerk[k];
+  for (Eigen::Index k = 0; k < width.size(); ++k) {
+    const double j = jerk[k], ds = width[k];
     double roots[2];
     const int nr = rate_zeros(d, a, j, roots);
     for (int i = 0; i < nr; ++i)
@@ -288,10 +300,13 @@ void position_extremes(const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::Inne
 // the interior knot positions subject to |jerk| <= j T^3, |qdd| <= a T^2, |qd| <= v T at the knots
 // and midpoints, the position limits, and the goal exactly. ADMM (the OSQP iteration, fixed rho,
 // relaxation 1.6) from the unprojected jerks; the goal rows are re-imposed exactly at the end.
+// With `target` (the N-1 interior knot positions, s units) the fit is to those positions instead
+// of to the unprojected jerks' own, which then only start the iteration (the re-timing).
 // Returns false when the rows cannot all be met (the stretch then repairs what is left).
 bool project_joint(OnlineWorkspace::Projection& p, Eigen::Ref<Eigen::RowVectorXd, 0, Eigen::InnerStride<>> jerk, int N,
                    double T, double v_max, double a_max, double j_max, double lo, double hi, double delta,
-                   int iterations) {
+                   int iterations,
+                   const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>>* target = nullptr) {
   const double ds = 1.0 / N, s3 = ds * ds * ds;
   const int rA = N, rD = 2 * N - 1, rDm = 3 * N - 2, rQ = 4 * N - 2, rE = 5 * N - 3;
   auto bound = [&](int r0, int count, double lower, double upper) {
@@ -310,14 +325,22 @@ bool project_joint(OnlineWorkspace::Projection& p, Eigen::Ref<Eigen::RowVectorXd
   p.x0 = jerk.transpose() * s3;
   projection_rows(p, N, p.x0, p.zt);
   const double tol = 1e-9;
-  if (((p.zt - p.u).array() <= tol * p.u.cwiseAbs().array().max(1e-12)).all() &&
+  if (!target && ((p.zt - p.u).array() <= tol * p.u.cwiseAbs().array().max(1e-12)).all() &&
       ((p.l - p.zt).array() <= tol * p.l.cwiseAbs().array().max(1e-12)).all())
     return true;  // nothing to project
   p.x = p.x0;
   p.z = p.zt.cwiseMax(p.l).cwiseMin(p.u);
   p.y.setZero();
   const double alpha = 1.6, sigma = 1e-6 * p.rho[0];
-  p.hx0.noalias() = p.H * p.x0;  // the fit's linear term: the same in every iteration
+  // The fit's linear term, the same in every iteration: H x0, or P^T target (P: the unnormalised
+  // position rows, C^T of the target rows times their norms).
+  if (target) {
+    p.zn.setZero();
+    for (int k = 0; k + 1 < N; ++k) p.zn[rQ + k] = (*target)[k] * p.row_norm[rQ + k];
+    projection_rows_transpose(p, N, p.zn, p.hx0);
+  } else {
+    p.hx0.noalias() = p.H * p.x0;
+  }
   bool converged = false;
   const Eigen::Index rows = p.z.size();
   p.zn = p.rho.cwiseProduct(p.z) - p.y;
@@ -412,7 +435,8 @@ void OnlineWorkspace::resize(int n, int m, int d) {
     }
     cycloid_jerk = X * c + xg;
     residual_jerk = X * B;
-    build_projection(n, projection);
+    build_projection(Eigen::VectorXd::Constant(n, 1.0 / n), projection);
+    retime_projection = projection;
   }
   N = n;
   M = m;
@@ -420,6 +444,9 @@ void OnlineWorkspace::resize(int n, int m, int d) {
   jerk_c.resize(5, N);
   jerk_r.resize(5, N);
   jerk.resize(5, N);
+  width.setConstant(N, 1.0 / N);
+  retime_factor.resize(N);
+  retime_target.resize(5, N + 1);
   const int G = N * (dense + 1) + 1;
   for (auto* a : {&knot_qc, &knot_qr, &knot_dc, &knot_dr, &knot_ac, &knot_ar, &dense_q, &dense_d, &dense_a, &tau_rate,
                   &tau_gravity})
@@ -569,31 +596,147 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   }
   if (T / N0 > L.h_max) N0 = static_cast<int>(std::ceil(T / L.h_max));
 
-  // One attempt at a residual cap: beta (joint limits, per joint), then lambda (rates, accelerations,
-  // jerks, torques), with more intervals when the stretch needs them. Fills ws and r.status.
+  // The answer's state: beta (joint limits, per joint), then lambda (rates, accelerations, jerks,
+  // torques) on N intervals of widths ws.width.
   Vector5 beta = Vector5::Ones();
   double lambda = 1;
   int N = N0;
-  // Whether the last pass computed the time-scaling terms on its whole grid (a pass that stops
-  // at the kinematic stretch does not get to them; one whose path leaves the workspace stops
+  // Whether the last stretch computed the time-scaling terms on its whole grid (one that stops at
+  // the kinematic stretch does not get to them; one whose path leaves the workspace stops
   // part-way). Without them the final check evaluates inverse dynamics itself.
   bool assembles = false;
   std::string set_by;
+  // The torques at grid point g at base duration Tb stretched by lam: tau = rate / (lam Tb)^2 +
+  // gravity + f(qd), from the time-scaling terms (the path is fixed while the time scale varies).
+  const auto grid_tau = [&](int g, double lam, double Tb) {
+    const double s = 1 / (lam * Tb);
+    return Vector5(s * s * ws.tau_rate.col(g) + ws.tau_gravity.col(g) +
+                   friction_torque(model, Vector5(s * ws.dense_d.col(g))));
+  };
+  // Torques that hold their limits with a margin of 0.1 % of the range, so that points between
+  // the grid points hold too; `which`, when given, names the first that fails.
+  const auto tau_holds = [&](const Vector5& tau, std::string* which) {
+    for (int j = 0; j < 5; ++j) {
+      const double margin = 1e-3 * (L.tau_max[j] - L.tau_min[j]);
+      if (tau[j] > L.tau_max[j] - margin || tau[j] < L.tau_min[j] + margin) {
+        if (which) *which = limit_name(tau[j] > L.tau_max[j] - margin ? "tau_max" : "tau_min", j);
+        return false;
+      }
+    }
+    return true;
+  };
+
+  // The smallest stretch lambda >= 1 of the grid in ws (jerks, dense states, widths) at base
+  // duration Tb: the kinematic bound, then the torques on the dense grid. Sets lambda, set_by,
+  // assembles, and r.status / r.message when no stretch up to max_time_scale holds.
+  auto stretch = [&](double Tb) {
+    const int G = N * (dense + 1) + 1;
+    assembles = false;
+    // lambda >= the kinematic bound: qd = D / (lambda Tb), qdd = A / (lambda Tb)^2, jerk / (lambda Tb)^3.
+    lambda = 1;
+    set_by.clear();
+    auto raise = [&](double need, const char* limit, int j) {  // j < 0: no joint
+      if (need > lambda * (1 + 1e-12)) {
+        lambda = need;
+        set_by = j < 0 ? std::string(limit) : limit_name(limit, j);
+      }
+    };
+    for (int j = 0; j < 5; ++j) {
+      const double dmax = ws.dense_d.row(j).cwiseAbs().maxCoeff();
+      double dvertex = 0;  // qd is quadratic within an interval: its interior extremum
+      for (int k = 0; k < N; ++k) {
+        const double jk = ws.jerk(j, k), ds = ws.width[k];
+        const int g0 = k * (dense + 1);
+        if (jk != 0) {
+          const double sig = -ws.dense_a(j, g0) / jk;
+          if (sig > 0 && sig < ds)
+            dvertex = std::max(dvertex, std::abs(ws.dense_d(j, g0) + ws.dense_a(j, g0) * sig + jk * sig * sig / 2));
+        }
+      }
+      const double amax = ws.dense_a.row(j).cwiseAbs().maxCoeff();
+      const double jmax = ws.jerk.row(j).cwiseAbs().maxCoeff();
+      raise(std::max(dmax, dvertex) / (Tb * L.qd_max[j]), "qd_max", j);
+      raise(std::sqrt(amax / (Tb * Tb * L.qdd_max[j])), "qdd_max", j);
+      raise(std::cbrt(jmax / (Tb * Tb * Tb * L.qddd_max[j])), "qddd_max", j);
+    }
+    raise(L.h_min / (Tb * ws.width.minCoeff()), "h_min", -1);
+    if (lambda > options.max_time_scale) {
+      r.status = "infeasible";
+      char buf[200];
+      std::snprintf(buf, sizeof buf, "%s needs the duration stretched %.4g x, beyond max_time_scale %.4g",
+                    set_by.c_str(), lambda, options.max_time_scale);
+      r.message = buf;
+      return;
+    }
+
+    // Torque on the dense grid: the dynamics once per grid point (time_scaling_terms; the grid's
+    // rates and accelerations are per unit of normalised time), each trial stretch a few
+    // multiplications per point.
+    assembles = true;
+    for (int g = 0; g < G && assembles; ++g) {
+      Vector5 rate = Vector5::Zero(), gravity = Vector5::Zero();
+      try {
+        time_scaling_terms(model, q0 + ws.dense_q.col(g), ws.dense_d.col(g), ws.dense_a.col(g), rate, gravity);
+      } catch (const InputError&) {  // the path leaves the workspace
+        assembles = false;
+      }
+      ws.tau_rate.col(g) = rate;
+      ws.tau_gravity.col(g) = gravity;
+    }
+    auto torque_ok = [&](double lam, std::string* which) {
+      if (!assembles) {
+        if (which) *which = "the workspace (the Delta cannot assemble)";
+        return false;
+      }
+      for (int g = 0; g < G; ++g)
+        if (!tau_holds(grid_tau(g, lam, Tb), which)) return false;
+      return true;
+    };
+    std::string tau_limit;
+    if (!torque_ok(lambda, &tau_limit)) {
+      double lo = lambda, hi = lambda;
+      bool found = false;
+      while (hi < options.max_time_scale) {
+        hi = std::min(hi * 1.25, options.max_time_scale);
+        if (torque_ok(hi, nullptr)) {
+          found = true;
+          break;
+        }
+        lo = hi;
+      }
+      if (!found) {
+        r.status = "infeasible";
+        r.message = tau_limit + " cannot be met by stretching the duration up to " +
+                    std::to_string(options.max_time_scale) + " x the prediction";
+        lambda = hi;
+      } else {
+        for (int it = 0; it < 12 && hi - lo > 1e-4 * hi; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          (torque_ok(mid, nullptr) ? hi : lo) = mid;
+        }
+        lambda = hi;
+        set_by = tau_limit;
+      }
+    }
+  };
+
+  // One attempt at a residual cap, on equal intervals, with more intervals when the stretch needs
+  // them. Fills ws and r.status.
   auto attempt = [&](const Vector5& beta_cap) {
     N = N0;
     r.status.clear();
     r.message.clear();
     for (int pass = 0; pass < 5; ++pass) {
-      assembles = false;  // until this pass's torque terms exist
       ws.resize(N, static_cast<int>(shape.coefficients.cols()), dense);
+      ws.width.setConstant(N, 1.0 / N);
       const int G = N * (dense + 1) + 1;
       // Jerks (s units) of the cycloid part and of the residual part, per joint.
       for (int j = 0; j < 5; ++j) {
         ws.jerk_c.row(j) = dq[j] * ws.cycloid_jerk.transpose();
         ws.jerk_r.row(j) = (ws.residual_jerk * shape.coefficients.row(j).transpose()).transpose();
       }
-      dense_states(ws.jerk_c, N, dense, ws.knot_qc, ws.knot_dc, ws.knot_ac);
-      dense_states(ws.jerk_r, N, dense, ws.knot_qr, ws.knot_dr, ws.knot_ar);
+      dense_states(ws.jerk_c, ws.width, dense, ws.knot_qc, ws.knot_dc, ws.knot_ac);
+      dense_states(ws.jerk_r, ws.width, dense, ws.knot_qr, ws.knot_dr, ws.knot_ar);
 
       // beta_j: the largest scale in [0, 1] of joint j's residual that keeps it inside its limits
       // (each joint its own: one joint near a limit does not flatten the others' shapes).
@@ -653,7 +796,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
             project_joint(ws.projection, ws.jerk.row(j), N, T, kInside * L.qd_max[j], kInside * L.qdd_max[j],
                           kInside * L.qddd_max[j], lo, hi, dq[j], options.projection_iterations);
             double qmin, qmax;
-            position_extremes(ws.jerk.row(j), N, qmin, qmax);
+            position_extremes(ws.jerk.row(j), ws.width, qmin, qmax);
             if (qmax <= hi0 && qmin >= lo0) break;
             if (rep == 3) {  // still a peak past a limit: keep this joint unprojected (beta holds it)
               scaled_jerk(j);
@@ -663,7 +806,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
             if (qmin < lo0) lo += lo0 - qmin + 1e-4;
           }
         }
-        dense_states(ws.jerk, N, dense, ws.dense_q, ws.dense_d, ws.dense_a);
+        dense_states(ws.jerk, ws.width, dense, ws.dense_q, ws.dense_d, ws.dense_a);
       } else {
         for (int j = 0; j < 5; ++j) {
           ws.dense_q.row(j) = ws.knot_qc.row(j) + beta[j] * ws.knot_qr.row(j);
@@ -672,104 +815,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
         }
       }
 
-      // lambda >= the kinematic bound: qd = D / (lambda T), qdd = A / (lambda T)^2, jerk / (lambda T)^3.
-      lambda = 1;
-      set_by.clear();
-      auto raise = [&](double need, const char* limit, int j) {  // j < 0: no joint
-        if (need > lambda * (1 + 1e-12)) {
-          lambda = need;
-          set_by = j < 0 ? std::string(limit) : limit_name(limit, j);
-        }
-      };
-      for (int j = 0; j < 5; ++j) {
-        const double dmax = ws.dense_d.row(j).cwiseAbs().maxCoeff();
-        double dvertex = 0;  // qd is quadratic within an interval: its interior extremum
-        const double ds = 1.0 / N;
-        for (int k = 0; k < N; ++k) {
-          const double jk = ws.jerk(j, k);
-          const int g0 = k * (dense + 1);
-          if (jk != 0) {
-            const double sig = -ws.dense_a(j, g0) / jk;
-            if (sig > 0 && sig < ds)
-              dvertex = std::max(dvertex, std::abs(ws.dense_d(j, g0) + ws.dense_a(j, g0) * sig + jk * sig * sig / 2));
-          }
-        }
-        const double amax = ws.dense_a.row(j).cwiseAbs().maxCoeff();
-        const double jmax = ws.jerk.row(j).cwiseAbs().maxCoeff();
-        raise(std::max(dmax, dvertex) / (T * L.qd_max[j]), "qd_max", j);
-        raise(std::sqrt(amax / (T * T * L.qdd_max[j])), "qdd_max", j);
-        raise(std::cbrt(jmax / (T * T * T * L.qddd_max[j])), "qddd_max", j);
-      }
-      raise(L.h_min * N / T, "h_min", -1);
-      if (lambda > options.max_time_scale) {
-        r.status = "infeasible";
-        char buf[200];
-        std::snprintf(buf, sizeof buf, "%s needs the duration stretched %.4g x, beyond max_time_scale %.4g",
-                      set_by.c_str(), lambda, options.max_time_scale);
-        r.message = buf;
-        break;
-      }
-
-      // Torque on the dense grid, with a small margin so that points between the samples hold too.
-      // The path is fixed while lambda varies, so the torques at every stretch come from one
-      // evaluation per grid point: tau(lambda) = rate / (lambda T)^2 + gravity + f(qd)
-      // (time_scaling_terms; the grid's rates and accelerations are per unit of normalised time).
-      assembles = true;
-      for (int g = 0; g < G && assembles; ++g) {
-        Vector5 rate = Vector5::Zero(), gravity = Vector5::Zero();
-        try {
-          time_scaling_terms(model, q0 + ws.dense_q.col(g), ws.dense_d.col(g), ws.dense_a.col(g), rate, gravity);
-        } catch (const InputError&) {  // the path leaves the workspace
-          assembles = false;
-        }
-        ws.tau_rate.col(g) = rate;
-        ws.tau_gravity.col(g) = gravity;
-      }
-      auto torque_ok = [&](double lam, std::string* which) {
-        if (!assembles) {
-          if (which) *which = "the workspace (the Delta cannot assemble)";
-          return false;
-        }
-        const double s = 1 / (lam * T);
-        for (int g = 0; g < G; ++g) {
-          const Vector5 tau = s * s * ws.tau_rate.col(g) + ws.tau_gravity.col(g) +
-                              friction_torque(model, Vector5(s * ws.dense_d.col(g)));
-          for (int j = 0; j < 5; ++j) {
-            const double margin = 1e-3 * (L.tau_max[j] - L.tau_min[j]);
-            if (tau[j] > L.tau_max[j] - margin || tau[j] < L.tau_min[j] + margin) {
-              if (which) *which = limit_name(tau[j] > L.tau_max[j] - margin ? "tau_max" : "tau_min", j);
-              return false;
-            }
-          }
-        }
-        return true;
-      };
-      std::string tau_limit;
-      if (!torque_ok(lambda, &tau_limit)) {
-        double lo = lambda, hi = lambda;
-        bool found = false;
-        while (hi < options.max_time_scale) {
-          hi = std::min(hi * 1.25, options.max_time_scale);
-          if (torque_ok(hi, nullptr)) {
-            found = true;
-            break;
-          }
-          lo = hi;
-        }
-        if (!found) {
-          r.status = "infeasible";
-          r.message = tau_limit + " cannot be met by stretching the duration up to " +
-                      std::to_string(options.max_time_scale) + " x the prediction";
-          lambda = hi;
-        } else {
-          for (int it = 0; it < 12 && hi - lo > 1e-4 * hi; ++it) {
-            const double mid = 0.5 * (lo + hi);
-            (torque_ok(mid, nullptr) ? hi : lo) = mid;
-          }
-          lambda = hi;
-          set_by = tau_limit;
-        }
-      }
+      stretch(T);
       if (!joint_problem.empty() && r.status.empty()) {
         r.status = "infeasible";
         r.message = joint_problem + ": the cycloid between start and goal leaves the joint limits";
@@ -803,105 +849,211 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
     attempt(best_beta);  // refill the workspace with the chosen answer
   }
   res.residual_scale = beta.minCoeff();
-  res.time_scale = lambda;
-  res.scaled = lambda > 1 + 1e-12;
-  res.scaled_by = res.scaled ? set_by : "";
+  res.uniform_time_scale = lambda;
+  const std::string uniform_set_by = set_by;
 
-  // The knots (physical units) and what they need.
-  const int G = N * (dense + 1) + 1;
-  const double Tl = lambda * T, h = Tl / N;
-  r.knots.resize(N + 1);
-  // The torques on the grid at the chosen stretch, from the last pass's time-scaling terms (the
-  // same expression the stretch was chosen with; tests/test_dynamics.cpp checks it against inverse
-  // dynamics to 1e-14). Without them (see `assembles`), inverse dynamics, which names why a path
-  // outside the workspace fails.
-  auto grid_torque = [&](int g, const Vector5& qd) -> Vector5 {
-    if (!assembles)
-      return inverse_dynamics(model, ws.dynamics, q0 + ws.dense_q.col(g), qd, ws.dense_a.col(g) / (Tl * Tl));
-    return ws.tau_rate.col(g) / (Tl * Tl) + ws.tau_gravity.col(g) + friction_torque(model, qd);
-  };
-  BasePose pose = base;
-  for (int k = 0; k <= N; ++k) {
-    Knot& kn = r.knots[k];
-    const int g = k * (dense + 1);
-    kn.t = k == N ? Tl : k * h;
-    kn.h = k < N ? h : 0.0;
-    kn.q = q0 + ws.dense_q.col(g);
-    kn.qd = ws.dense_d.col(g) / Tl;
-    kn.qdd = ws.dense_a.col(g) / (Tl * Tl);
-    if (k == N) {  // exact by construction up to rounding: state it exactly
-      kn.q = shape.q_goal;
-      kn.qd.setZero();
-      kn.qdd.setZero();
+  // The result from ws at base duration Tb (knots in physical units, objective, violations on the
+  // grid, status); `grid_cost` gets its cost (eq. 6.5, no singularity term) integrated over the
+  // dense grid by the trapezoidal rule, which compares answers whatever their intervals.
+  double grid_cost = 0;
+  auto finish = [&](double Tb) {
+    const int G = N * (dense + 1) + 1;
+    const double Tl = lambda * Tb;
+    res.time_scale = Tl / T;
+    res.scaled = std::abs(res.time_scale - 1) > 1e-12;
+    res.scaled_by = res.uniform_time_scale > 1 + 1e-12 ? uniform_set_by : "";
+    r.objective = Objective{};
+    r.max_violation = r.max_violation_knots = 0;
+    r.worst_violation.clear();
+    r.binding.clear();
+    r.knots.resize(N + 1);
+    // The torques on the grid at the chosen stretch, from the last stretch's time-scaling terms
+    // (the same expression the stretch was chosen with; tests/test_dynamics.cpp checks it against
+    // inverse dynamics to 1e-14). Without them (see `assembles`), inverse dynamics, which names
+    // why a path outside the workspace fails.
+    auto tau_at = [&](int g, const Vector5& qd) -> Vector5 {
+      if (!assembles)
+        return inverse_dynamics(model, ws.dynamics, q0 + ws.dense_q.col(g), qd, ws.dense_a.col(g) / (Tl * Tl));
+      return grid_tau(g, lambda, Tb);
+    };
+    BasePose pose = base;
+    double t = 0;
+    for (int k = 0; k <= N; ++k) {
+      Knot& kn = r.knots[k];
+      const int g = k * (dense + 1);
+      const double h = k < N ? Tl * ws.width[k] : 0.0;
+      kn.t = k == N ? Tl : t;
+      kn.h = h;
+      t += h;
+      kn.q = q0 + ws.dense_q.col(g);
+      kn.qd = ws.dense_d.col(g) / Tl;
+      kn.qdd = ws.dense_a.col(g) / (Tl * Tl);
+      if (k == N) {  // exact by construction up to rounding: state it exactly
+        kn.q = shape.q_goal;
+        kn.qd.setZero();
+        kn.qdd.setZero();
+      }
+      kn.tau = k == N ? inverse_dynamics(model, ws.dynamics, kn.q, kn.qd, kn.qdd) : tau_at(g, kn.qd);
+      kn.base = pose;
+      if (forward_kinematics(model, ws.kinematics, kn.base, kn.q) == FkFailure::none)
+        kn.pose = ws.kinematics.pose;
+      else
+        kn.pose.setConstant(std::numeric_limits<double>::quiet_NaN());
+      if (k < N) {
+        const Eigen::Vector2d jerk(ws.jerk(0, k) / (Tl * Tl * Tl), ws.jerk(1, k) / (Tl * Tl * Tl));
+        pose = integrate_base_polynomial(model, pose, kn.qd.head<2>(), kn.qdd.head<2>(), jerk, h);
+      }
     }
-    kn.tau = k == N ? inverse_dynamics(model, ws.dynamics, kn.q, kn.qd, kn.qdd) : grid_torque(g, kn.qd);
-    kn.base = pose;
-    if (forward_kinematics(model, ws.kinematics, kn.base, kn.q) == FkFailure::none)
-      kn.pose = ws.kinematics.pose;
-    else
-      kn.pose.setConstant(std::numeric_limits<double>::quiet_NaN());
-    if (k < N) {
-      const Eigen::Vector2d jerk(ws.jerk(0, k) / (Tl * Tl * Tl), ws.jerk(1, k) / (Tl * Tl * Tl));
-      pose = integrate_base_polynomial(model, pose, kn.qd.head<2>(), kn.qdd.head<2>(), jerk, h);
+    r.duration = Tl;
+    r.objective.time = om.weights.w_t * Tl;
+    for (const Knot& kn : r.knots) {
+      r.objective.energy += kn.tau.dot(om.weights.U.cwiseProduct(kn.tau)) * kn.h;
+      r.objective.kinetic += kn.qd.dot(om.weights.Q.cwiseProduct(kn.qd)) * kn.h;
     }
-  }
-  r.duration = Tl;
-  r.objective.time = om.weights.w_t * Tl;
-  for (const Knot& kn : r.knots) {
-    r.objective.energy += kn.tau.dot(om.weights.U.cwiseProduct(kn.tau)) * kn.h;
-    r.objective.kinetic += kn.qd.dot(om.weights.Q.cwiseProduct(kn.qd)) * kn.h;
-  }
-  r.objective.total = r.objective.time + r.objective.energy + r.objective.kinetic;
-  r.duration_at_max = h >= L.h_max * (1 - 1e-9);
+    r.objective.total = r.objective.time + r.objective.energy + r.objective.kinetic;
+    const double h_shortest = Tl * ws.width.minCoeff(), h_longest = Tl * ws.width.maxCoeff();
+    r.duration_at_max = h_longest >= L.h_max * (1 - 1e-9);
 
-  // Violations on the grid (physical units), as the planner reports them; the worst one is named
-  // once at the end (no strings per point).
-  const char* worst_limit = nullptr;
-  int worst_joint = -1;
-  auto note = [&](double v, const char* limit, int j, bool at_knot) {
-    if (v > r.max_violation) {
-      r.max_violation = v;
-      worst_limit = limit;
-      worst_joint = j;
+    // Violations on the grid (physical units), as the planner reports them; the worst one is
+    // named once at the end (no strings per point).
+    const char* worst_limit = nullptr;
+    int worst_joint = -1;
+    auto note = [&](double v, const char* limit, int j, bool at_knot) {
+      if (v > r.max_violation) {
+        r.max_violation = v;
+        worst_limit = limit;
+        worst_joint = j;
+      }
+      if (at_knot) r.max_violation_knots = std::max(r.max_violation_knots, v);
+    };
+    grid_cost = 0;
+    double f_last = 0;
+    for (int g = 0; g < G; ++g) {
+      const bool at_knot = g % (dense + 1) == 0;
+      const Vector5 q = q0 + ws.dense_q.col(g), qd = ws.dense_d.col(g) / Tl, qdd = ws.dense_a.col(g) / (Tl * Tl);
+      const Vector5 tau = tau_at(g, qd);
+      for (int j = 0; j < 5; ++j) {
+        note(q[j] - L.q_max[j], "q_max", j, at_knot);
+        note(L.q_min[j] - q[j], "q_min", j, at_knot);
+        note(std::abs(qd[j]) - L.qd_max[j], "qd_max", j, at_knot);
+        note(std::abs(qdd[j]) - L.qdd_max[j], "qdd_max", j, at_knot);
+        note(tau[j] - L.tau_max[j], "tau_max", j, at_knot);
+        note(L.tau_min[j] - tau[j], "tau_min", j, at_knot);
+      }
+      const double f = tau.dot(om.weights.U.cwiseProduct(tau)) + om.weights.w_t + qd.dot(om.weights.Q.cwiseProduct(qd));
+      if (g > 0) grid_cost += 0.5 * (f_last + f) * Tl * ws.width[(g - 1) / (dense + 1)] / (dense + 1);
+      f_last = f;
     }
-    if (at_knot) r.max_violation_knots = std::max(r.max_violation_knots, v);
+    for (int k = 0; k < N; ++k)
+      for (int j = 0; j < 5; ++j) note(std::abs(ws.jerk(j, k)) / (Tl * Tl * Tl) - L.qddd_max[j], "qddd_max", j, true);
+    note(L.h_min - h_shortest, "h_min", -1, true);
+    note(h_longest - L.h_max, "h_max", -1, true);
+    const int gN = N * (dense + 1);
+    const Vector5 q_end = q0 + ws.dense_q.col(gN);
+    note((q_end - shape.q_goal).cwiseAbs().maxCoeff(), "goal.q", -1, true);
+    note(ws.dense_d.col(gN).cwiseAbs().maxCoeff() / Tl, "goal qd", -1, true);
+    if (worst_limit)
+      r.worst_violation = worst_joint < 0 ? std::string(worst_limit) : limit_name(worst_limit, worst_joint);
+    if (r.status.empty()) {
+      // Relative slack as the planner's tolerance (docs/online.md): round-off, not a violation.
+      if (r.max_violation <= 1e-9) {
+        r.status = "converged";
+      } else {
+        r.status = "infeasible";
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "%s violated by %.3g after the safety pass", r.worst_violation.c_str(),
+                      r.max_violation);
+        r.message = buf;
+      }
+    }
+    if (!res.scaled_by.empty()) r.binding.push_back({res.scaled_by, 1});
   };
-  for (int g = 0; g < G; ++g) {
-    const bool at_knot = g % (dense + 1) == 0;
-    const Vector5 q = q0 + ws.dense_q.col(g), qd = ws.dense_d.col(g) / Tl, qdd = ws.dense_a.col(g) / (Tl * Tl);
-    const Vector5 tau = grid_torque(g, qd);
+
+  // Re-timing (OnlineOptions::retime, docs/online.md): the equal intervals hold their limits at
+  // the stretch that the most demanding one needs, so every other interval is slower than its
+  // own limits require. Interval k gets a speed factor m_k in [1 / lambda, 1] (times its stretched
+  // length; never faster than predicted): the smallest at which its grid points hold their rate,
+  // acceleration and torque limits and its jerk its limit, adjacent factors within 15 % of each
+  // other so that the speed changes smoothly. The jerks are then projected again on those
+  // unequal widths, fitting the equal-interval answer's knot positions, and the stretch is
+  // re-checked on the new grid. Returns false (ws then no longer holds the answer) when the
+  // re-timed path would leave the position limits, the stretch fails, or there is nothing to gain.
+  auto retime = [&](double Tb, double& Tr) -> bool {
+    if (!assembles) return false;
+    const double Tl = lambda * Tb;
+    const int per = dense + 1;
+    // The smallest speed factor in [lo, 1] at which grid point g holds its limits (the torques
+    // hold at 1: the equal-interval answer's stretch).
+    auto speed_factor = [&](int g, double lo) {
+      double need = lo;
+      for (int j = 0; j < 5; ++j) {
+        need = std::max(need, std::abs(ws.dense_d(j, g)) / (Tl * kInside * L.qd_max[j]));
+        need = std::max(need, std::sqrt(std::abs(ws.dense_a(j, g)) / (Tl * Tl * kInside * L.qdd_max[j])));
+      }
+      if (need >= 1) return 1.0;
+      if (tau_holds(grid_tau(g, lambda * need, Tb), nullptr)) return need;
+      double hi = 1;
+      for (int it = 0; it < 10; ++it) {
+        const double mid = 0.5 * (need + hi);
+        (tau_holds(grid_tau(g, lambda * mid, Tb), nullptr) ? hi : need) = mid;
+      }
+      return hi;
+    };
+    Eigen::VectorXd& m = ws.retime_factor;
+    for (int k = 0; k < N; ++k) {
+      double need = std::max(1 / lambda, L.h_min / (Tl * ws.width[k]));
+      for (int j = 0; j < 5; ++j)
+        need = std::max(need, std::cbrt(std::abs(ws.jerk(j, k)) / (Tl * Tl * Tl * kInside * L.qddd_max[j])));
+      for (int g = k * per; g <= (k + 1) * per && need < 1; ++g) need = std::max(need, speed_factor(g, need));
+      m[k] = std::min(need, 1.0);
+    }
+    constexpr double kSmooth = 1.15;
+    for (int k = 1; k < N; ++k) m[k] = std::max(m[k], m[k - 1] / kSmooth);
+    for (int k = N - 2; k >= 0; --k) m[k] = std::max(m[k], m[k + 1] / kSmooth);
+    const double total = ws.width.dot(m);  // the new duration over the old
+    if (total > 0.995) return false;       // less than 0.5 % to gain
+    Tr = Tl * total;
+    for (int k = 0; k <= N; ++k) ws.retime_target.col(k) = ws.dense_q.col(k * per);
+    // The old jerks, each interval m_k times shorter, start the projection.
+    for (int k = 0; k < N; ++k) ws.jerk.col(k) *= std::pow(Tr / Tl, 3) / (m[k] * m[k] * m[k]);
+    ws.width = ws.width.cwiseProduct(m) / total;
+    build_projection(ws.width, ws.retime_projection);
     for (int j = 0; j < 5; ++j) {
-      note(q[j] - L.q_max[j], "q_max", j, at_knot);
-      note(L.q_min[j] - q[j], "q_min", j, at_knot);
-      note(std::abs(qd[j]) - L.qd_max[j], "qd_max", j, at_knot);
-      note(std::abs(qdd[j]) - L.qdd_max[j], "qdd_max", j, at_knot);
-      note(tau[j] - L.tau_max[j], "tau_max", j, at_knot);
-      note(L.tau_min[j] - tau[j], "tau_min", j, at_knot);
+      const double lo0 = L.q_min[j] - q0[j], hi0 = L.q_max[j] - q0[j];
+      const Eigen::Ref<const Eigen::RowVectorXd, 0, Eigen::InnerStride<>> target =
+          ws.retime_target.row(j).segment(1, N - 1);
+      project_joint(ws.retime_projection, ws.jerk.row(j), N, Tr, kInside * L.qd_max[j], kInside * L.qdd_max[j],
+                    kInside * L.qddd_max[j], lo0 + 1e-4, hi0 - 1e-4, dq[j], options.projection_iterations, &target);
+      double qmin, qmax;
+      position_extremes(ws.jerk.row(j), ws.width, qmin, qmax);
+      if (qmax > hi0 || qmin < lo0) return false;
+    }
+    dense_states(ws.jerk, ws.width, dense, ws.dense_q, ws.dense_d, ws.dense_a);
+    stretch(Tr);
+    return r.status.empty() && lambda * Tr * ws.width.maxCoeff() <= L.h_max * (1 + 1e-12);
+  };
+
+  finish(T);
+  if (options.retime && r.status == "converged") {
+    // Up to three rounds: each re-checks the stretch on the new grid, and what is left of it can
+    // be re-timed again. A round is kept only if its answer holds every limit and costs less.
+    double Tb = T;
+    for (int round = 0; round < 3 && lambda > 1 + 1e-9; ++round) {
+      OnlineResult kept = res;
+      const double kept_cost = grid_cost;
+      r.status.clear();
+      r.message.clear();
+      double Tr = 0;
+      const bool done = retime(Tb, Tr);
+      if (done) finish(Tr);
+      if (!done || r.status != "converged" || !(grid_cost < kept_cost * (1 - 1e-9))) {
+        res = std::move(kept);
+        break;
+      }
+      res.retimed = true;
+      Tb = Tr;
     }
   }
-  for (int k = 0; k < N; ++k)
-    for (int j = 0; j < 5; ++j) note(std::abs(ws.jerk(j, k)) / (Tl * Tl * Tl) - L.qddd_max[j], "qddd_max", j, true);
-  note(L.h_min - h, "h_min", -1, true);
-  note(h - L.h_max, "h_max", -1, true);
-  const int gN = N * (dense + 1);
-  const Vector5 q_end = q0 + ws.dense_q.col(gN);
-  note((q_end - shape.q_goal).cwiseAbs().maxCoeff(), "goal.q", -1, true);
-  note(ws.dense_d.col(gN).cwiseAbs().maxCoeff() / Tl, "goal qd", -1, true);
-  if (worst_limit)
-    r.worst_violation = worst_joint < 0 ? std::string(worst_limit) : limit_name(worst_limit, worst_joint);
-  if (r.status.empty()) {
-    // Relative slack as the planner's tolerance (docs/online.md): round-off, not a violation.
-    if (r.max_violation <= 1e-9) {
-      r.status = "converged";
-    } else {
-      r.status = "infeasible";
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "%s violated by %.3g after the safety pass", r.worst_violation.c_str(),
-                    r.max_violation);
-      r.message = buf;
-    }
-  }
-  if (res.scaled) r.binding.push_back({res.scaled_by, 1});
   return res;
 }
 
@@ -924,22 +1076,23 @@ OnlineResult realise_shape_once(const Model& model, const OnlineModel& om, Onlin
 OnlineResult realise_shape(const Model& model, const OnlineModel& om, OnlineWorkspace& ws, const OnlineShape& shape,
                            const BasePose& base, const OnlineOptions& options) {
   OnlineResult first = realise_shape_once(model, om, ws, shape, base, options);
-  if (!options.retry_stretched || first.plan.status != "converged" || first.time_scale <= 1.05) return first;
+  if (!options.retry_stretched || first.plan.status != "converged" || first.uniform_time_scale <= 1.05) return first;
   // The projection works at the predicted duration; where it cannot meet the limits there, the
   // whole answer is stretched by what is left. Projected at a duration half-way to that stretch
   // the shape usually meets more of them itself and needs less stretch in all: keep the cheaper
   // answer by the planner's cost (docs/online.md, "From a prediction to a trajectory", step 5).
   // Below a 5 % stretch the gain is small and the second pass would double the median latency.
   OnlineShape longer = shape;
-  const double pre = 0.5 * (1 + first.time_scale);
+  const double pre = 0.5 * (1 + first.uniform_time_scale);
   longer.duration *= pre;
   OnlineResult second = realise_shape_once(model, om, ws, longer, base, options);
   if (second.plan.status != "converged" || pre * second.time_scale > options.max_time_scale ||
       !(trajectory_cost(om.weights, second.plan.knots) < trajectory_cost(om.weights, first.plan.knots)))
     return first;
   second.predicted_duration = shape.duration;
-  if (second.time_scale <= 1 + 1e-12) second.scaled_by = first.scaled_by;  // the pre-stretch's reason
+  if (second.uniform_time_scale <= 1 + 1e-12) second.scaled_by = first.scaled_by;  // the pre-stretch's reason
   second.time_scale *= pre;
+  second.uniform_time_scale *= pre;
   second.scaled = true;
   return second;
 }
@@ -1033,6 +1186,8 @@ nlohmann::json online_result_to_json(const OnlineResult& r, const std::string& m
                  {"time_scale", r.time_scale},
                  {"scaled", r.scaled},
                  {"scaled_by", r.scaled_by},
+                 {"uniform_time_scale", r.uniform_time_scale},
+                 {"retimed", r.retimed},
                  {"residual_scale", r.residual_scale},
                  {"predict_us", r.predict_us},
                  {"total_us", r.total_us}};

@@ -676,6 +676,7 @@ def online_rows():
         Row("online-max_time_scale_string", O(max_time_scale="x"), ["max_time_scale", "expected a number"]),
         Row("online-retry_stretched_string", O(retry_stretched="yes"), ["retry_stretched", "True or False"]),
         Row("online-retry_stretched_number", O(retry_stretched=1), ["retry_stretched", "True or False"]),
+        Row("online-retime_string", O(retime="no"), ["retime", "True or False"]),
         Row("online-planner_not_a_path", lambda c: mpmplan.online(5, Q0, Q1), [], raises=TypeError),
         Row("online-singular_start_infeasible", O(start=SINGULAR), ["status=infeasible", "start", "tau th1"], raises=None,
             result=online_summary),

@@ -174,8 +174,9 @@ def test_online_retry_stretched_is_never_costlier(source_dir):
     planner = mpmplan.OnlinePlanner(str(source_dir / "examples" / "models" / "online_default.json"))
     cheaper = 0
     for a, b in RETRY_PAIRS:
-        single = mpmplan.online(planner, a, b, retry_stretched=False)
-        retry = mpmplan.online(planner, a, b)
+        # The retry on its own (the re-timing, tested below, recovers part of what it does).
+        single = mpmplan.online(planner, a, b, retry_stretched=False, retime=False)
+        retry = mpmplan.online(planner, a, b, retime=False)
         assert single.status == retry.status == "converged"
         assert single.online.time_scale > 1.25
         np.testing.assert_allclose(retry.knots[-1].q, b, atol=1e-12)
@@ -184,3 +185,19 @@ def test_online_retry_stretched_is_never_costlier(source_dir):
         assert retry.objective.total <= single.objective.total
         cheaper += retry.objective.total < 0.95 * single.objective.total
     assert cheaper >= 1
+
+
+def test_online_retime_gives_unequal_intervals_and_a_shorter_answer(source_dir):
+    planner = mpmplan.OnlinePlanner(str(source_dir / "examples" / "models" / "online_default.json"))
+    for a, b in RETRY_PAIRS:
+        equal = mpmplan.online(planner, a, b, retime=False)
+        r = mpmplan.online(planner, a, b)
+        assert equal.status == r.status == "converged"
+        assert not equal.online.retimed and r.online.retimed
+        np.testing.assert_allclose(r.knots[-1].q, b, atol=1e-12)
+        h = np.array([k.h for k in r.knots[:-1]])
+        assert h.max() > 1.01 * h.min()
+        assert h.sum() == pytest.approx(r.duration, rel=1e-12)
+        assert r.duration == pytest.approx(r.online.time_scale * r.online.predicted_duration, rel=1e-12)
+        assert r.online.predicted_duration <= r.duration < equal.duration
+        assert r.online.uniform_time_scale > r.online.time_scale

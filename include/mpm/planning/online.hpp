@@ -104,17 +104,26 @@ struct OnlineWorkspace {
   /// docs/online.md): rows of jerk, acceleration, rate, position and the goal in scaled jerks
   /// x = jerk / N^3, each row normalised; the ADMM matrix factored once per N.
   struct Projection {
-    Eigen::MatrixXd C;                                        ///< 5N x N, unit rows
-    Eigen::VectorXd row_norm;                                 ///< the norms the rows were divided by
-    Eigen::VectorXd row_scale;                                ///< 1 / row_norm (products, not divisions)
-    Eigen::MatrixXd H;                                        ///< position-fit Hessian (interior knots)
-    Eigen::VectorXd rho;                                      ///< ADMM penalty per row (equalities larger)
-    Eigen::VectorXd rho_inverse;                              ///< 1 / rho
-    Eigen::MatrixXd K_inverse;                                ///< (H + sigma I + C^T diag(rho) C)^-1
+    Eigen::VectorXd width;         ///< N interval widths in normalised time (sum 1)
+    Eigen::MatrixXd C;             ///< 5N x N, unit rows
+    Eigen::VectorXd row_norm;      ///< the norms the rows were divided by
+    Eigen::VectorXd row_scale;     ///< 1 / row_norm (products, not divisions)
+    Eigen::MatrixXd H;             ///< position-fit Hessian (interior knots)
+    Eigen::VectorXd rho;           ///< ADMM penalty per row (equalities larger)
+    Eigen::VectorXd rho_inverse;   ///< 1 / rho
+    Eigen::MatrixXd K, K_inverse;  ///< H + sigma I + C^T diag(rho) C, its inverse
+    Eigen::LLT<Eigen::MatrixXd> K_factor;
     Eigen::MatrixXd goal_correction;                          ///< N x 3: E^T (E E^T)^-1 for the three goal rows
     Eigen::MatrixXd goal_rows;                                ///< 3 x N
     Eigen::VectorXd l, u, z, y, zn, x, x0, hx0, xt, zt, rhs;  ///< per-joint scratch
-  } projection;
+  } projection;                                               ///< equal intervals, built once per N
+  /// The answer's interval widths in normalised time (sum 1): equal, or those of the re-timing.
+  Eigen::VectorXd width;
+  // Re-timing scratch: the projection on the re-timed widths (rebuilt per answer, no allocation),
+  // each interval's speed factor, and the equal-interval answer's knot positions it keeps.
+  Projection retime_projection;
+  Eigen::VectorXd retime_factor;
+  Eigen::Matrix<double, 5, Eigen::Dynamic> retime_target;
   void resize(int N, int M, int dense);
 };
 
@@ -148,6 +157,9 @@ struct OnlineOptions {
   /// When the answer had to be stretched by lambda > 1.05, realise the shape once more with the
   /// predicted duration stretched by (1 + lambda) / 2 and keep the answer of lower cost (eq. 6.5).
   bool retry_stretched = true;
+  /// Re-time a stretched answer with unequal intervals: each interval as short as its own limits
+  /// allow (never shorter than predicted), the knot positions kept; the cheaper answer is kept.
+  bool retime = true;
 };
 
 /// The answer in the plan result contract, plus what the safety pass did.
@@ -156,17 +168,19 @@ struct OnlineResult {
   bool in_domain = true;          ///< the query lies inside the training domain
   std::string domain_message;     ///< why not, when !in_domain
   double predicted_duration = 0;  ///< T before stretching
-  double time_scale = 1;          ///< lambda (duration = lambda T), the retry's pre-stretch included
-  bool scaled = false;            ///< lambda > 1
-  std::string scaled_by;          ///< the limit that set lambda ("" when not scaled)
+  double time_scale = 1;          ///< duration / T (lambda of the equal intervals, or of the re-timing)
+  bool scaled = false;            ///< duration != T
+  std::string scaled_by;          ///< the limit that set the equal intervals' lambda ("" when not stretched)
+  double uniform_time_scale = 1;  ///< lambda of the equal-interval answer (= time_scale unless retimed)
+  bool retimed = false;           ///< unequal intervals (OnlineOptions::retime)
   double residual_scale =
       1;  ///< the smallest per-joint beta_j (1: every joint as predicted; 0: one on the cycloid path)
   double predict_us = 0, total_us = 0;  ///< measured latencies of this call
 };
 
 /// The result contract of SPEC §7 (plan_result_to_json) plus an `online` object: model,
-/// in_domain, domain_message, predicted_duration, time_scale, scaled, scaled_by, residual_scale,
-/// predict_us, total_us. What `mpm online --json` prints.
+/// in_domain, domain_message, predicted_duration, time_scale, scaled, scaled_by, uniform_time_scale,
+/// retimed, residual_scale, predict_us, total_us. What `mpm online --json` prints.
 nlohmann::json online_result_to_json(const OnlineResult& result, const std::string& model_path);
 
 /// Discretises and makes safe a shape (the second half of online_plan; also used to measure
