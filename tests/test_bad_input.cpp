@@ -619,8 +619,8 @@ std::vector<Case> learning_cases() {
                      {"--max-time-scale", "1 to 1000"}));
   v.push_back(online("online_retry_stretched_with_a_value", {}, cat(cat(shipped, q), {"--retry-stretched=maybe"}),
                      {"--retry-stretched", "maybe"}));
-  v.push_back(online("online_retime_with_a_value", {}, cat(cat(shipped, q), {"--retime=perhaps"}),
-                     {"--retime", "perhaps"}));
+  v.push_back(
+      online("online_retime_with_a_value", {}, cat(cat(shipped, q), {"--retime=perhaps"}), {"--retime", "perhaps"}));
   v.push_back(online("online_out_under_a_file", {{Input::text, "file", "x"}},
                      cat(cat(shipped, q), {"--out", "{D}/file/out"}), {"--out", "is not a folder"}));
   v.push_back(online("online_out_empty", {}, cat(cat(shipped, q), {"--out", ""}), {"--out", "empty string"}));

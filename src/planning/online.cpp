@@ -1080,7 +1080,7 @@ OnlineResult realise_shape(const Model& model, const OnlineModel& om, OnlineWork
   // The projection works at the predicted duration; where it cannot meet the limits there, the
   // whole answer is stretched by what is left. Projected at a duration half-way to that stretch
   // the shape usually meets more of them itself and needs less stretch in all: keep the cheaper
-  // answer by the planner's cost (docs/online.md, "From a prediction to a trajectory", step 5).
+  // answer by the planner's cost (docs/online.md, "From a prediction to a trajectory", step 6).
   // Below a 5 % stretch the gain is small and the second pass would double the median latency.
   OnlineShape longer = shape;
   const double pre = 0.5 * (1 + first.uniform_time_scale);
