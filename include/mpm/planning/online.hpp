@@ -78,7 +78,7 @@ struct OnlineModel {
 };
 
 /// Per-query buffers and the precomputed discretisation maps for one OnlineModel; online_plan
-/// allocates only its result.
+/// allocates only results (its answer, and while re-timing a copy of the answer it may keep).
 struct OnlineWorkspace {
   explicit OnlineWorkspace(const OnlineModel& model);
   int N = 0, M = 0, dense = -1;
