@@ -645,6 +645,31 @@ TEST(OnlineModelFile, ModelWithoutFeaturesKeyIsReadAsThePairFeatures) {
   }
 }
 
+// The shipped model on 300 pairs of the dataset's box it has not seen (this test's own
+// generator): every `converged` answer holds every limit at 40 points per interval, re-checked
+// from its knots with inverse dynamics recomputed, most of them re-timed; the rest say why not.
+TEST(OnlineShippedModel, UnseenPairsHoldEveryLimitBetweenTheKnots) {
+  std::mt19937_64 rng(31);
+  OnlineWorkspace ws(shipped());
+  int converged = 0, retimed = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    auto [a, b] = random_pair(rng);
+    const OnlineResult r = online_plan(robot(), shipped(), ws, a, b);
+    if (r.plan.status != "converged") {
+      EXPECT_EQ(r.plan.status, "infeasible");
+      EXPECT_FALSE(r.plan.message.empty());
+      continue;
+    }
+    ++converged;
+    retimed += r.retimed;
+    EXPECT_EQ(r.plan.knots.back().q, b);
+    EXPECT_LE(recheck_violation(r.plan), 1e-9) << "trial " << trial;
+  }
+  std::printf("  unseen pairs: %d of 300 converged, %d re-timed\n", converged, retimed);
+  EXPECT_GE(converged, 294);
+  EXPECT_GE(retimed, 100);
+}
+
 TEST(OnlineAccuracyHeldOut, LearnedAnswersBeatTheUntrainedBaselineAgainstTheOfflineOptimum) {
   // Pairs drawn here, with a generator the dataset does not use: not seen in training. Each is
   // solved offline, answered online, and answered by the untrained baseline (the cycloid path at
