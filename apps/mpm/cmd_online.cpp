@@ -128,10 +128,11 @@ int run_online(const OnlineArgs& a) {
   }
   print(j, a.common.json, [&] {
     print_plan_summary(r.plan);
+    char retimed[64] = "";
+    if (r.retimed) std::snprintf(retimed, sizeof retimed, ", re-timed from x%.4g", r.uniform_time_scale);
     std::printf(
         "online:        predicted T %.4g s, stretched x%.4g%s%s, residual x%.3g, %s; %.1f us (prediction %.1f us)\n",
-        r.predicted_duration, r.time_scale, r.scaled ? (" by " + r.scaled_by).c_str() : "",
-        r.retimed ? (", re-timed from x" + std::to_string(r.uniform_time_scale)).c_str() : "", r.residual_scale,
+        r.predicted_duration, r.time_scale, r.scaled ? (" by " + r.scaled_by).c_str() : "", retimed, r.residual_scale,
         r.in_domain ? "inside the training domain" : r.domain_message.c_str(), r.total_us, r.predict_us);
   });
   return r.plan.status == "converged" ? 0 : 1;
