@@ -102,7 +102,8 @@ struct OnlineWorkspace {
   Eigen::Matrix<double, 5, Eigen::Dynamic> jerk;  ///< the answer's jerks (s units), after projection
   /// The per-joint projection onto the kinematic limits (a small QP solved by ADMM, see
   /// docs/online.md): rows of jerk, acceleration, rate, position and the goal in scaled jerks
-  /// x = jerk / N^3, each row normalised; the ADMM matrix factored once per N.
+  /// x = jerk / N^3, each row normalised; the ADMM matrix factored once per N (equal intervals) or
+  /// per re-timing.
   struct Projection {
     Eigen::VectorXd width;         ///< N interval widths in normalised time (sum 1)
     Eigen::MatrixXd C;             ///< 5N x N, unit rows
@@ -127,8 +128,8 @@ struct OnlineWorkspace {
   void resize(int N, int M, int dense);
 };
 
-/// projection.C x and projection.C^T w (C: the 5N x N rows of OnlineWorkspace::Projection for N
-/// intervals) in O(N), by integrating the jerks forward and the adjoint backward; what each ADMM
+/// projection.C x and projection.C^T w (C: the 5N x N rows of OnlineWorkspace::Projection for its
+/// N intervals of widths p.width) in O(N), by integrating the jerks forward and the adjoint backward; what each ADMM
 /// iteration uses instead of the dense products (tests/test_online.cpp checks them against C).
 void projection_rows(const OnlineWorkspace::Projection& p, int N, const Eigen::VectorXd& x, Eigen::VectorXd& z);
 void projection_rows_transpose(const OnlineWorkspace::Projection& p, int N, const Eigen::VectorXd& w,
