@@ -387,7 +387,7 @@ TEST(OnlineRealise, RetimedAnswersHoldEveryLimitAndCostLess) {
   equal.retry_stretched = retimed.retry_stretched = false;
   equal.retime = false;
   EXPECT_TRUE(OnlineOptions{}.retime);
-  int count = 0;
+  int count = 0, same_path = 0;
   double ratio_sum = 0, worst_ratio = 0;
   DynamicsData dyn;
   for (int trial = 0; trial < 40; ++trial) {
@@ -398,7 +398,12 @@ TEST(OnlineRealise, RetimedAnswersHoldEveryLimitAndCostLess) {
     ASSERT_EQ(e.plan.status, "converged") << e.plan.message;
     ASSERT_EQ(r.plan.status, "converged") << r.plan.message;
     EXPECT_FALSE(e.retimed);
-    EXPECT_NEAR(r.uniform_time_scale, e.time_scale, 1e-12 * e.time_scale);  // re-timed from that answer
+    // Re-timed from that answer, unless a torque-bound path was blended towards the cycloid path,
+    // where the cheapest blend (re-timed) may differ from the shortest one (equal intervals).
+    if (r.residual_scale == e.residual_scale) {
+      ++same_path;
+      EXPECT_NEAR(r.uniform_time_scale, e.time_scale, 1e-12 * e.time_scale);
+    }
     EXPECT_NEAR(r.plan.duration, r.time_scale * sh.duration, 1e-12 * r.plan.duration);
     EXPECT_EQ(r.plan.knots.back().q, both.goal);
     EXPECT_LE(recheck_violation(r.plan), 1e-9);
@@ -430,6 +435,7 @@ TEST(OnlineRealise, RetimedAnswersHoldEveryLimitAndCostLess) {
   std::printf("  re-timing on random shapes: %d of 40 re-timed, cost ratio to equal intervals mean %.4f, worst %.4f\n",
               count, ratio_sum / std::max(count, 1), worst_ratio);
   EXPECT_GE(count, 10);
+  EXPECT_GE(same_path, 30);
   EXPECT_LT(ratio_sum / std::max(count, 1), 0.97);
   EXPECT_LT(worst_ratio, 1.0);
   // The last re-timing's projection has unequal widths: its O(N) products against its matrix.

@@ -830,27 +830,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       N = static_cast<int>(needed);
     }
   };
-  attempt(Vector5::Ones());
-  // A path error can put the Delta where gravity alone nearly saturates a torque: no stretch then
-  // helps much. Blending towards the cycloid path (beta smaller) may: keep the shortest duration.
-  if (!r.status.empty() || (torque_bound(set_by) && lambda > 1.5)) {
-    double best_duration = r.status.empty() ? lambda * T : std::numeric_limits<double>::infinity();
-    Vector5 best_beta = beta;
-    // The residual caps to try: half, a quarter and none of the first attempt's (attempt()
-    // overwrites beta).
-    const std::array<Vector5, 3> caps = {Vector5(0.5 * beta), Vector5(0.25 * beta), Vector5::Zero()};
-    for (const Vector5& cap : caps) {
-      attempt(cap);
-      if (r.status.empty() && lambda * T < best_duration * (1 - 1e-9)) {
-        best_duration = lambda * T;
-        best_beta = beta;
-      }
-    }
-    attempt(best_beta);  // refill the workspace with the chosen answer
-  }
-  res.residual_scale = beta.minCoeff();
-  res.uniform_time_scale = lambda;
-  const std::string uniform_set_by = set_by;
+  std::string uniform_set_by;  // the limit that set the equal intervals' lambda
 
   // The result from ws at base duration Tb (knots in physical units, objective, violations on the
   // grid, status); `grid_cost` gets its cost (eq. 6.5, no singularity term) integrated over the
@@ -1033,10 +1013,17 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
     return r.status.empty() && lambda * Tr * ws.width.maxCoeff() <= L.h_max * (1 + 1e-12);
   };
 
-  finish(T);
-  if (options.retime && r.status == "converged") {
-    // Up to three rounds: each re-checks the stretch on the new grid, and what is left of it can
-    // be re-timed again. A round is kept only if its answer holds every limit and costs less.
+  // The answer at a residual cap: equal intervals (attempt), the result, then up to three
+  // re-timing rounds (each re-checks the stretch on the new grid, and what is left of it can be
+  // re-timed again; a round is kept only if its answer holds every limit and costs less).
+  auto answer = [&](const Vector5& cap) {
+    attempt(cap);
+    res.residual_scale = beta.minCoeff();
+    res.uniform_time_scale = lambda;
+    res.retimed = false;
+    uniform_set_by = set_by;
+    finish(T);
+    if (!options.retime || r.status != "converged") return;
     double Tb = T;
     for (int round = 0; round < 3 && lambda > 1 + 1e-9; ++round) {
       OnlineResult kept = res;
@@ -1048,11 +1035,30 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       if (done) finish(Tr);
       if (!done || r.status != "converged" || !(grid_cost < kept_cost * (1 - 1e-9))) {
         res = std::move(kept);
-        break;
+        grid_cost = kept_cost;
+        return;
       }
       res.retimed = true;
       Tb = Tr;
     }
+  };
+  answer(Vector5::Ones());
+  // A path error can put the Delta where gravity alone nearly saturates a torque: no stretch then
+  // helps much. Blending towards the cycloid path (beta smaller) may: keep the cheapest answer
+  // that holds every limit (re-timed where that pays), or the first one if none does.
+  if (r.status != "converged" || (torque_bound(uniform_set_by) && res.uniform_time_scale > 1.5)) {
+    // The residual caps to try: half, a quarter and none of the first answer's.
+    const std::array<Vector5, 3> caps = {Vector5(0.5 * beta), Vector5(0.25 * beta), Vector5::Zero()};
+    OnlineResult best = res;
+    double best_cost = r.status == "converged" ? grid_cost : std::numeric_limits<double>::infinity();
+    for (const Vector5& cap : caps) {
+      answer(cap);
+      if (r.status == "converged" && grid_cost < best_cost * (1 - 1e-9)) {
+        best = res;
+        best_cost = grid_cost;
+      }
+    }
+    res = std::move(best);
   }
   return res;
 }
