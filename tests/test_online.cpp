@@ -676,6 +676,56 @@ TEST(OnlineShippedModel, UnseenPairsHoldEveryLimitBetweenTheKnots) {
   EXPECT_GE(retimed, 100);
 }
 
+// Two pairs (from a sweep of 3000 random pairs) whose answers once broke tau_min th2 between their
+// grid points, by 1.8e-3 N m re-timed and 1.3e-4 N m on equal intervals, while every grid point
+// held: the torques' interpolated peaks inside each interval are now checked too.
+TEST(OnlineShippedModel, TorquePeaksBetweenTheGridPointsHold) {
+  const std::vector<std::pair<Vector5, Vector5>> pairs = {
+      {(Vector5() << 1.7965028557542455, 1.0017608507421416, 1.5131599363155881, 1.5304075741096592, 1.1026781710137246)
+           .finished(),
+       (Vector5() << -1.7204020291705282, 0.74114489149409568, 0.96994227133719957, 0.81320559764502987,
+        1.4706076046360068)
+           .finished()},
+      {(Vector5() << 0.30589323501690435, 1.3079144598097492, 1.4623765635227537, 1.3906034503440008,
+        1.2214610552442953)
+           .finished(),
+       (Vector5() << -0.10514395991851777, -1.2325709893965033, 1.3337022682960473, 1.5560855202163468,
+        1.4197799445393882)
+           .finished()}};
+  OnlineWorkspace ws(shipped());
+  OnlineOptions equal;
+  equal.retime = false;
+  for (const auto& [a, b] : pairs)
+    for (const OnlineOptions& opt : {OnlineOptions{}, equal}) {
+      const OnlineResult r = online_plan(robot(), shipped(), ws, a, b, {}, opt);
+      ASSERT_EQ(r.plan.status, "converged") << r.plan.message;
+      EXPECT_LE(recheck_violation(r.plan), 1e-9) << "retime " << opt.retime;
+    }
+}
+
+// A pair (from the same sweep) one of whose blends towards the cycloid path still needed more
+// intervals after the fifth pass: the result was then built for more intervals than the workspace
+// held (out-of-range reads and writes; Eigen's bounds assertion under the sanitizers, heap
+// corruption in Release). That blend is now `infeasible` on its own intervals, and the answer is
+// another blend.
+TEST(OnlineShippedModel, BlendNeedingMorePassesStaysWithinItsIntervals) {
+  const Vector5 a = (Vector5() << -1.7007293946960389, -0.40310205553926282, 0.71727772653369271, 1.1132413872249898,
+                     1.3534175619023685)
+                        .finished();
+  const Vector5 b = (Vector5() << 0.99820861222763169, 0.92555382625308447, 0.77844614652389243, 1.1404147066161656,
+                     1.521637445287418)
+                        .finished();
+  OnlineWorkspace ws(shipped());
+  const OnlineResult r = online_plan(robot(), shipped(), ws, a, b);
+  ASSERT_EQ(r.plan.status, "converged") << r.plan.message;
+  EXPECT_LT(r.residual_scale, 1);  // a blend
+  EXPECT_EQ(r.plan.knots.back().q, b);
+  double sum = 0;
+  for (size_t k = 0; k + 1 < r.plan.knots.size(); ++k) sum += r.plan.knots[k].h;
+  EXPECT_NEAR(sum, r.plan.duration, 1e-12 * r.plan.duration);
+  EXPECT_LE(recheck_violation(r.plan), 1e-9);
+}
+
 TEST(OnlineAccuracyHeldOut, LearnedAnswersBeatTheUntrainedBaselineAgainstTheOfflineOptimum) {
   // Pairs drawn here, with a generator the dataset does not use: not seen in training. Each is
   // solved offline, answered online, and answered by the untrained baseline (the cycloid path at

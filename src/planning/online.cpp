@@ -449,7 +449,7 @@ void OnlineWorkspace::resize(int n, int m, int d) {
   retime_target.resize(5, N + 1);
   const int G = N * (dense + 1) + 1;
   for (auto* a : {&knot_qc, &knot_qr, &knot_dc, &knot_dr, &knot_ac, &knot_ar, &dense_q, &dense_d, &dense_a, &tau_rate,
-                  &tau_gravity})
+                  &tau_gravity, &tau_grid})
     a->resize(5, G);
 }
 
@@ -573,6 +573,30 @@ std::string too_many_intervals(double duration, double h_max) {
          " intervals of at most h_max = " + std::to_string(h_max) + " s: re-solve offline";
 }
 
+// Between three neighbouring grid samples a, b, c of a smooth quantity (equally spaced in time),
+// the extremum of the parabola through them when it falls between a and c: where a torque peaks
+// between the grid points (found by fuzzing-scale sweeps: 1 answer in 3000 broke a torque limit by
+// up to 2e-3 N m between its grid points). Returns false when the parabola has no such extremum.
+bool parabola_peak(double a, double b, double c, double& peak) {
+  const double curvature = a - 2 * b + c;
+  if (curvature == 0) return false;
+  const double x = -(c - a) / (2 * curvature);
+  if (!(std::abs(x) < 1)) return false;
+  peak = b - (c - a) * (c - a) / (8 * curvature);
+  return true;
+}
+
+// The answer when inverse dynamics meets a configuration the Delta cannot assemble.
+OnlineResult leaves_workspace(const OnlineShape& shape, const InputError& e) {
+  OnlineResult res;
+  res.plan.status = "infeasible";
+  res.plan.message = std::string("the predicted path leaves the workspace: ") + e.what();
+  res.plan.solver = "al-anfis";
+  res.plan.discretisation = to_string(Discretisation::piecewise_linear);
+  res.predicted_duration = shape.duration;
+  return res;
+}
+
 OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, OnlineWorkspace& ws,
                                      const OnlineShape& shape, const BasePose& base, const OnlineOptions& options) {
   const Limits& L = model.limits;
@@ -621,6 +645,25 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       if (tau[j] > L.tau_max[j] - margin || tau[j] < L.tau_min[j] + margin) {
         if (which) *which = limit_name(tau[j] > L.tau_max[j] - margin ? "tau_max" : "tau_min", j);
         return false;
+      }
+    }
+    return true;
+  };
+
+  // The torques in ws.tau_grid between the grid points of each interval (equally spaced there):
+  // each interpolated peak within the limits with the grid points' margin.
+  const auto torque_peaks_hold = [&](int per, std::string* which) {
+    const int G = static_cast<int>(ws.tau_grid.cols());
+    for (int g = 1; g + 1 < G; ++g) {
+      if (g % (per + 1) == 0) continue;  // a knot: its neighbours lie in two intervals
+      for (int j = 0; j < 5; ++j) {
+        double peak;
+        if (!parabola_peak(ws.tau_grid(j, g - 1), ws.tau_grid(j, g), ws.tau_grid(j, g + 1), peak)) continue;
+        const double margin = 1e-3 * (L.tau_max[j] - L.tau_min[j]);
+        if (peak > L.tau_max[j] - margin || peak < L.tau_min[j] + margin) {
+          if (which) *which = limit_name(peak > L.tau_max[j] - margin ? "tau_max" : "tau_min", j);
+          return false;
+        }
       }
     }
     return true;
@@ -688,9 +731,11 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
         if (which) *which = "the workspace (the Delta cannot assemble)";
         return false;
       }
-      for (int g = 0; g < G; ++g)
-        if (!tau_holds(grid_tau(g, lam, Tb), which)) return false;
-      return true;
+      for (int g = 0; g < G; ++g) {
+        ws.tau_grid.col(g) = grid_tau(g, lam, Tb);
+        if (!tau_holds(ws.tau_grid.col(g), which)) return false;
+      }
+      return torque_peaks_hold(dense, which);
     };
     std::string tau_limit;
     if (!torque_ok(lambda, &tau_limit)) {
@@ -726,7 +771,8 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
     N = N0;
     r.status.clear();
     r.message.clear();
-    for (int pass = 0; pass < 5; ++pass) {
+    constexpr int kPasses = 5;
+    for (int pass = 0; pass < kPasses; ++pass) {
       ws.resize(N, static_cast<int>(shape.coefficients.cols()), dense);
       ws.width.setConstant(N, 1.0 / N);
       const int G = N * (dense + 1) + 1;
@@ -827,6 +873,13 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
         r.message = too_many_intervals(lambda * T, L.h_max);
         break;
       }
+      if (pass == kPasses - 1) {
+        // ws holds this pass's N intervals: the answer stays on them, its h_max violation named.
+        r.status = "infeasible";
+        r.message = "the stretch still needs intervals longer than h_max after " + std::to_string(kPasses) +
+                    " passes with more intervals: re-solve offline";
+        break;
+      }
       N = static_cast<int>(needed);
     }
   };
@@ -912,6 +965,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       const bool at_knot = g % (dense + 1) == 0;
       const Vector5 q = q0 + ws.dense_q.col(g), qd = ws.dense_d.col(g) / Tl, qdd = ws.dense_a.col(g) / (Tl * Tl);
       const Vector5 tau = tau_at(g, qd);
+      ws.tau_grid.col(g) = tau;
       for (int j = 0; j < 5; ++j) {
         note(q[j] - L.q_max[j], "q_max", j, at_knot);
         note(L.q_min[j] - q[j], "q_min", j, at_knot);
@@ -923,6 +977,16 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       const double f = tau.dot(om.weights.U.cwiseProduct(tau)) + om.weights.w_t + qd.dot(om.weights.Q.cwiseProduct(qd));
       if (g > 0) grid_cost += 0.5 * (f_last + f) * Tl * ws.width[(g - 1) / (dense + 1)] / (dense + 1);
       f_last = f;
+    }
+    // Between the grid points: the torques' interpolated peaks inside each interval.
+    for (int g = 1; g + 1 < G; ++g) {
+      if (g % (dense + 1) == 0) continue;
+      for (int j = 0; j < 5; ++j) {
+        double peak;
+        if (!parabola_peak(ws.tau_grid(j, g - 1), ws.tau_grid(j, g), ws.tau_grid(j, g + 1), peak)) continue;
+        note(peak - L.tau_max[j], "tau_max", j, false);
+        note(L.tau_min[j] - peak, "tau_min", j, false);
+      }
     }
     for (int k = 0; k < N; ++k)
       for (int j = 0; j < 5; ++j) note(std::abs(ws.jerk(j, k)) / (Tl * Tl * Tl) - L.qddd_max[j], "qddd_max", j, true);
@@ -1022,7 +1086,12 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
     res.uniform_time_scale = lambda;
     res.retimed = false;
     uniform_set_by = set_by;
-    finish(T);
+    try {
+      finish(T);
+    } catch (const InputError& e) {  // a blend whose path the Delta cannot assemble: not an answer
+      res = leaves_workspace(shape, e);
+      return;
+    }
     if (!options.retime || r.status != "converged") return;
     double Tb = T;
     for (int round = 0; round < 3 && lambda > 1 + 1e-9; ++round) {
@@ -1067,14 +1136,8 @@ OnlineResult realise_shape_once(const Model& model, const OnlineModel& om, Onlin
                                 const OnlineShape& shape, const BasePose& base, const OnlineOptions& options) {
   try {
     return realise_shape_unchecked(model, om, ws, shape, base, options);
-  } catch (const InputError& e) {  // inverse dynamics at a configuration the Delta cannot assemble
-    OnlineResult res;
-    res.plan.status = "infeasible";
-    res.plan.message = std::string("the predicted path leaves the workspace: ") + e.what();
-    res.plan.solver = "al-anfis";
-    res.plan.discretisation = to_string(Discretisation::piecewise_linear);
-    res.predicted_duration = shape.duration;
-    return res;
+  } catch (const InputError& e) {
+    return leaves_workspace(shape, e);
   }
 }
 }  // namespace

@@ -99,7 +99,8 @@ struct OnlineWorkspace {
   Eigen::Matrix<double, 5, Eigen::Dynamic> dense_q, dense_d, dense_a;
   /// The dense grid's torques as functions of the stretch (time_scaling_terms).
   Eigen::Matrix<double, 5, Eigen::Dynamic> tau_rate, tau_gravity;
-  Eigen::Matrix<double, 5, Eigen::Dynamic> jerk;  ///< the answer's jerks (s units), after projection
+  Eigen::Matrix<double, 5, Eigen::Dynamic> tau_grid;  ///< the torques on the grid at one trial stretch
+  Eigen::Matrix<double, 5, Eigen::Dynamic> jerk;      ///< the answer's jerks (s units), after projection
   /// The per-joint projection onto the kinematic limits (a small QP solved by ADMM, see
   /// docs/online.md): rows of jerk, acceleration, rate, position and the goal in scaled jerks
   /// x = jerk / N^3, each row normalised; the ADMM matrix factored once per N (equal intervals) or
