@@ -639,31 +639,28 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
   };
   // Torques that hold their limits with a margin of 0.1 % of the range, so that points between
   // the grid points hold too; `which`, when given, names the first that fails.
+  const auto tau_joint_holds = [&](int j, double tau, std::string* which) {
+    const double margin = 1e-3 * (L.tau_max[j] - L.tau_min[j]);
+    if (tau <= L.tau_max[j] - margin && tau >= L.tau_min[j] + margin) return true;
+    if (which) *which = limit_name(tau > L.tau_max[j] - margin ? "tau_max" : "tau_min", j);
+    return false;
+  };
   const auto tau_holds = [&](const Vector5& tau, std::string* which) {
-    for (int j = 0; j < 5; ++j) {
-      const double margin = 1e-3 * (L.tau_max[j] - L.tau_min[j]);
-      if (tau[j] > L.tau_max[j] - margin || tau[j] < L.tau_min[j] + margin) {
-        if (which) *which = limit_name(tau[j] > L.tau_max[j] - margin ? "tau_max" : "tau_min", j);
-        return false;
-      }
-    }
+    for (int j = 0; j < 5; ++j)
+      if (!tau_joint_holds(j, tau[j], which)) return false;
     return true;
   };
-
-  // The torques in ws.tau_grid between the grid points of each interval (equally spaced there):
-  // each interpolated peak within the limits with the grid points' margin.
-  const auto torque_peaks_hold = [&](int per, std::string* which) {
+  // Visits the torques' interpolated peaks between the grid points of each interval (equally
+  // spaced there) from the samples in ws.tau_grid: visit(j, peak) returns false to stop, and
+  // then so does this.
+  const auto visit_torque_peaks = [&](const auto& visit) {
     const int G = static_cast<int>(ws.tau_grid.cols());
     for (int g = 1; g + 1 < G; ++g) {
-      if (g % (per + 1) == 0) continue;  // a knot: its neighbours lie in two intervals
+      if (g % (dense + 1) == 0) continue;  // a knot: its neighbours lie in two intervals
       for (int j = 0; j < 5; ++j) {
         double peak;
-        if (!parabola_peak(ws.tau_grid(j, g - 1), ws.tau_grid(j, g), ws.tau_grid(j, g + 1), peak)) continue;
-        const double margin = 1e-3 * (L.tau_max[j] - L.tau_min[j]);
-        if (peak > L.tau_max[j] - margin || peak < L.tau_min[j] + margin) {
-          if (which) *which = limit_name(peak > L.tau_max[j] - margin ? "tau_max" : "tau_min", j);
+        if (parabola_peak(ws.tau_grid(j, g - 1), ws.tau_grid(j, g), ws.tau_grid(j, g + 1), peak) && !visit(j, peak))
           return false;
-        }
       }
     }
     return true;
@@ -735,7 +732,7 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
         ws.tau_grid.col(g) = grid_tau(g, lam, Tb);
         if (!tau_holds(ws.tau_grid.col(g), which)) return false;
       }
-      return torque_peaks_hold(dense, which);
+      return visit_torque_peaks([&](int j, double peak) { return tau_joint_holds(j, peak, which); });
     };
     std::string tau_limit;
     if (!torque_ok(lambda, &tau_limit)) {
@@ -979,15 +976,11 @@ OnlineResult realise_shape_unchecked(const Model& model, const OnlineModel& om, 
       f_last = f;
     }
     // Between the grid points: the torques' interpolated peaks inside each interval.
-    for (int g = 1; g + 1 < G; ++g) {
-      if (g % (dense + 1) == 0) continue;
-      for (int j = 0; j < 5; ++j) {
-        double peak;
-        if (!parabola_peak(ws.tau_grid(j, g - 1), ws.tau_grid(j, g), ws.tau_grid(j, g + 1), peak)) continue;
-        note(peak - L.tau_max[j], "tau_max", j, false);
-        note(L.tau_min[j] - peak, "tau_min", j, false);
-      }
-    }
+    visit_torque_peaks([&](int j, double peak) {
+      note(peak - L.tau_max[j], "tau_max", j, false);
+      note(L.tau_min[j] - peak, "tau_min", j, false);
+      return true;
+    });
     for (int k = 0; k < N; ++k)
       for (int j = 0; j < 5; ++j) note(std::abs(ws.jerk(j, k)) / (Tl * Tl * Tl) - L.qddd_max[j], "qddd_max", j, true);
     note(L.h_min - h_shortest, "h_min", -1, true);
