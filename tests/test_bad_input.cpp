@@ -718,6 +718,23 @@ std::vector<Case> learning_cases() {
                  {"--features", "pair or pair_timing", "timing"}));
   v.push_back(
       tr("train_width_zero", {}, cat(good, {"--out", "{D}/model.json", "--width", "0"}), {"--width", "(0, 100]"}));
+  // mpm evaluate (an online model against the optima of a dataset): the same dataset readers, and
+  // a --pairs file that cannot be written is refused before any query.
+  auto ev = [&](std::string name, std::vector<Input> inputs, const std::vector<std::string>& argv,
+                std::vector<std::string> expect) {
+    return Case{std::move(name), std::move(inputs), cat({"evaluate", "--model", kOnlineModel}, argv), 2,
+                std::move(expect)};
+  };
+  const std::vector<std::string> evaluate_mine = {"--data", "{D}/ds.jsonl", "--json"};
+  v.push_back(ev("evaluate_data_truncated", data("@twothirds:{F}/ds.jsonl"), evaluate_mine, {"ds.jsonl", "cut short"}));
+  v.push_back(ev("evaluate_data_empty", data(""), evaluate_mine, {"ds.jsonl", "empty file"}));
+  v.push_back(ev("evaluate_data_binary_blob", data(kBlob), evaluate_mine, {"ds.jsonl"}));
+  v.push_back(ev("evaluate_data_is_a_directory", {{Input::folder, "ds.jsonl", ""}}, evaluate_mine,
+                 {"ds.jsonl", "is a directory"}));
+  v.push_back(ev("evaluate_data_missing", {}, evaluate_mine, {"ds.jsonl", "cannot open the dataset file"}));
+  v.push_back(ev("evaluate_pairs_is_a_folder", {{Input::folder, "pairs.csv", ""}},
+                 {"--data", "{F}/ds.jsonl", "--pairs", "{D}/pairs.csv"}, {"--pairs", "is a folder"}));
+  v.push_back(ev("evaluate_dense_huge", {}, {"--data", "{F}/ds.jsonl", "--dense", "5000"}, {"--dense", "0 to 1000"}));
   v.push_back(
       tr("train_ridge_negative", {}, cat(good, {"--out", "{D}/model.json", "--ridge", "-1"}), {"--ridge", "[0, 1e6]"}));
   // mpm dataset
@@ -779,6 +796,8 @@ std::vector<Case> device_cases() {
       dev("simulate_trajectory_dev_zero", {"simulate", "--trajectory", "/dev/zero", "--json"}),
       dev("online_model_dev_zero", cat(cat({"online", "--model", "/dev/zero"}, cat(kFrom, kTo)), {"--json"})),
       dev("train_data_dev_zero", {"train", "--data", "/dev/zero", "--out", "{D}/model.json"}),
+      dev("evaluate_data_dev_zero", {"evaluate", "--model", kOnlineModel, "--data", "/dev/zero"}),
+      dev("evaluate_model_dev_zero", {"evaluate", "--model", "/dev/zero", "--data", "{F}/ds.jsonl"}),
       dev("nefik_model_dev_zero", {"nefik", "eval", "--model", "/dev/zero", "--json"}),
   };
 }

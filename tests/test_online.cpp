@@ -9,12 +9,14 @@
 #include <fstream>
 #include <numeric>
 #include <random>
+#include <sstream>
 
 #include "cli_runner.hpp"
 #include "mpm/dynamics/dynamics.hpp"
 #include "mpm/io/error.hpp"
 #include "mpm/io/json.hpp"
 #include "mpm/io/plan_json.hpp"
+#include "mpm/planning/dataset.hpp"
 #include "mpm/planning/online.hpp"
 #include "mpm/planning/planner.hpp"
 #include "mpm/planning/transcription.hpp"
@@ -885,6 +887,92 @@ TEST(OnlineCli, AnswersInThePlanResultContract) {
   EXPECT_NEAR(r.knots.back().q[0], 1.5, 1e-15);
   EXPECT_NEAR(r.knots.back().q[4], 1.0, 1e-15);
   EXPECT_LE(recheck_violation(r), 1e-9);
+}
+
+// mpm evaluate on a small dataset of seeds the shipped model was not trained on (1 and 2): each
+// CSV row is that pair's answer measured against its record's optimum, the summary is the rows'.
+TEST(OnlineCli, EvaluateMeasuresEachPairAgainstItsRecordsOptimum) {
+  const std::string dir = mpm_test::fresh_path("evaluate").string();
+  std::filesystem::create_directories(dir);
+  const std::string ds = dir + "/ds.jsonl", csv = dir + "/pairs.csv";
+  ASSERT_EQ(run_mpm({"dataset", "--count", "4", "--seed", "7", "--threads", "2", "--out", ds}).exit_code, 0);
+  const Dataset data = read_dataset(ds);
+  int converged = 0;
+  for (const DatasetRecord& rec : data.records) converged += rec.status == "converged";
+  ASSERT_GE(converged, 2);
+  const nlohmann::json j =
+      mpm_test::run_json({"evaluate", "--model", kShippedModel, "--data", ds, "--pairs", csv, "--json"});
+  EXPECT_EQ(j["pairs"], converged);
+  EXPECT_EQ(j["records"], data.records.size());
+  EXPECT_EQ(j["records_not_converged_offline"], static_cast<int>(data.records.size()) - converged);
+  // The rows, recomputed from the records with the library.
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "file,index,status,in_domain,scaled,retimed,time_scale,joint_rmse,cost_ratio,total_us");
+  const OnlineModel om = load_online_model(kShippedModel);
+  OnlineWorkspace ws(om);
+  std::vector<double> ratio;
+  int rows = 0, not_converged = 0, within = 0;
+  double ratio_converged = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    ASSERT_EQ(f.size(), 10u) << line;
+    EXPECT_EQ(f[0], "0");
+    const auto rec = std::find_if(data.records.begin(), data.records.end(),
+                                  [&](const DatasetRecord& r) { return r.index == std::stoi(f[1]); });
+    ASSERT_NE(rec, data.records.end()) << line;
+    EXPECT_EQ(rec->status, "converged");
+    const OnlineResult on = online_plan(robot(), om, ws, rec->start, rec->goal);
+    EXPECT_EQ(f[2], on.plan.status);
+    EXPECT_EQ(f[5], on.retimed ? "1" : "0");
+    EXPECT_NEAR(std::stod(f[7]), normalised_joint_rmse(on.plan, rec->result), 1e-12);
+    const double r = trajectory_cost_integral(robot(), om.weights, on.plan) /
+                     trajectory_cost_integral(robot(), om.weights, rec->result);
+    EXPECT_NEAR(std::stod(f[8]), r, 1e-12 * r);
+    EXPECT_GT(std::stod(f[9]), 0);
+    // An answer at rest at the goal that holds every limit cannot beat the optimum by much (the
+    // optimum minimises the knot sum; the ratio is of the time integrals).
+    EXPECT_GT(r, 0.9);
+    ratio.push_back(r);
+    ++rows;
+    if (on.plan.status == "converged") {
+      ratio_converged += r;
+      within += r <= 1.05;
+    } else {
+      ++not_converged;
+    }
+  }
+  EXPECT_EQ(rows, converged);
+  EXPECT_NEAR(j["cost_ratio_mean"].get<double>(), std::accumulate(ratio.begin(), ratio.end(), 0.0) / rows, 1e-12);
+  EXPECT_NEAR(j["cost_ratio_max"].get<double>(), *std::max_element(ratio.begin(), ratio.end()), 1e-12);
+  EXPECT_EQ(j["not_converged"], not_converged);
+  EXPECT_EQ(j["within_5_percent"], within);
+  if (rows > not_converged) {
+    EXPECT_NEAR(j["cost_ratio_mean_converged"].get<double>(), ratio_converged / (rows - not_converged), 1e-12);
+  }
+  EXPECT_GT(j["latency_us_median"].get<double>(), 0);
+  EXPECT_GE(j["latency_us_p99"].get<double>(), j["latency_us_median"].get<double>());
+
+  // A dataset of other objective weights would compare different objectives: refused, naming it.
+  std::ifstream src(ds);
+  std::string header, rest, l;
+  std::getline(src, header);
+  while (std::getline(src, l)) rest += l + "\n";
+  nlohmann::json h = nlohmann::json::parse(header);
+  h["options"]["weights"]["w_t"] = 2.0;
+  const std::string other = dir + "/other_weights.jsonl";
+  std::ofstream(other) << h.dump() << "\n" << rest;
+  const std::string csv2 = dir + "/pairs2.csv";
+  mpm_test::expect_failure({"evaluate", "--model", kShippedModel, "--data", ds, other, "--pairs", csv2},
+                           {"other_weights.jsonl", "objective weights"});
+  EXPECT_FALSE(std::filesystem::exists(csv2));
+  mpm_test::expect_failure({"evaluate", "--model", kShippedModel, "--data", ds, "--pairs", dir + "/no/such/p.csv"},
+                           {"--pairs", "folder does not exist"});
+  mpm_test::expect_failure({"evaluate", "--model", dir + "/missing.json", "--data", ds}, {"missing.json"});
+  mpm_test::expect_failure({"evaluate", "--model", kShippedModel, "--data", ds, "--dense", "-1"}, {"--dense"});
 }
 
 TEST(OnlineCli, BadInputIsRefused) {

@@ -1,5 +1,6 @@
-// mpm train, mpm online — the AL-ANFIS online planner (docs/online.md).
+// mpm train, mpm online, mpm evaluate — the AL-ANFIS online planner (docs/online.md).
 #include <cstdio>
+#include <numeric>
 
 #include "cli_common.hpp"
 #include "mpm/planning/dataset.hpp"
@@ -34,6 +35,24 @@ struct OnlineArgs {
   bool retime = mpm::planning::OnlineOptions{}.retime;
 };
 
+struct EvaluateArgs {
+  Common common;
+  std::string model, pairs;
+  std::vector<std::string> data;
+  int dense = mpm::planning::OnlineOptions{}.dense_samples;
+  bool retry_stretched = mpm::planning::OnlineOptions{}.retry_stretched;
+  bool retime = mpm::planning::OnlineOptions{}.retime;
+};
+
+// The model file (or --pairs CSV) must be writable before hours of work: probe its folder.
+void check_out_file(const std::string& path, const std::string& option) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path parent = fs::absolute(path, ec).parent_path();
+  if (!fs::is_directory(parent, ec)) throw InputError(option + " " + path, "its folder does not exist");
+  if (fs::is_directory(path, ec)) throw InputError(option + " " + path, "is a folder, expected a file name");
+}
+
 int run_train(const TrainArgs& a) {
   namespace pl = mpm::planning;
   if (a.out.empty()) throw InputError("--out", "a model file is required");
@@ -56,14 +75,7 @@ int run_train(const TrainArgs& a) {
     opt.anfis.method = mpm::learning::TrainingMethod::levenberg_marquardt;
   else
     throw InputError("--method", "expected hybrid or lm, got \"" + a.method + "\"");
-  // The model file must be writable before hours of training: probe its folder.
-  {
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    const fs::path parent = fs::absolute(a.out, ec).parent_path();
-    if (!fs::is_directory(parent, ec)) throw InputError("--out " + a.out, "its folder does not exist");
-    if (fs::is_directory(a.out, ec)) throw InputError("--out " + a.out, "is a folder, expected a file name");
-  }
+  check_out_file(a.out, "--out");
   // Several files (e.g. runs with different seeds) train one model: same robot, N and weights.
   pl::Dataset data = pl::read_dataset(a.data.at(0));
   for (size_t i = 1; i < a.data.size(); ++i) {
@@ -87,8 +99,11 @@ int run_train(const TrainArgs& a) {
   print(j, a.common.json, [&] {
     std::printf("trained on %d pairs (%d held out): %d rules, %d parameters, %.1f s\n", j["train_pairs"].get<int>(),
                 j["test_pairs"].get<int>(), om.anfis.rules(), om.anfis.parameters(), j["seconds"].get<double>());
-    std::printf("held-out pairs: joint RMSE mean %.4g rad (p95 %.4g, max %.4g), cost ratio mean %.4f (max %.4f)\n",
-                acc.joint_rmse_mean, acc.joint_rmse_p95, acc.joint_rmse_max, acc.cost_ratio_mean, acc.cost_ratio_max);
+    std::printf(
+        "held-out pairs: joint RMSE mean %.4g rad (p95 %.4g, max %.4g), cost ratio mean %.4f (max %.4f; converged "
+        "answers only %.4f)\n",
+        acc.joint_rmse_mean, acc.joint_rmse_p95, acc.joint_rmse_max, acc.cost_ratio_mean, acc.cost_ratio_max,
+        acc.cost_ratio_mean_converged);
     std::printf("  %d scaled, %d out of domain, %d not converged; the basis alone: %.4g rad\n", acc.scaled,
                 acc.out_of_domain, acc.not_converged, acc.projection_rmse_mean);
     std::printf("model written to %s\n", a.out.c_str());
@@ -138,6 +153,73 @@ int run_online(const OnlineArgs& a) {
   return r.plan.status == "converged" ? 0 : 1;
 }
 
+int run_evaluate(const EvaluateArgs& a) {
+  namespace pl = mpm::planning;
+  if (a.dense < 0 || a.dense > 1000) throw InputError("--dense", "expected 0 to 1000 samples per interval");
+  if (!a.pairs.empty()) check_out_file(a.pairs, "--pairs");
+  const mpm::Model model = resolve_model(a.common);
+  const pl::OnlineModel om = pl::load_online_model(a.model);
+  if (om.robot_digest != mpm::model_digest(model))
+    throw InputError(a.model, "trained for the robot with digest " + om.robot_digest + ", not this one (" +
+                                  mpm::model_digest(model) + ")");
+  // Every file is checked before any query: a mismatch found after minutes of work helps no one.
+  std::vector<pl::Dataset> sets;
+  for (const std::string& f : a.data) {
+    sets.push_back(pl::read_dataset(f));
+    pl::check_dataset_fits_online_model(model, om, sets.back(), f);
+  }
+  pl::OnlineOptions opt;
+  opt.dense_samples = a.dense;
+  opt.retry_stretched = a.retry_stretched;
+  opt.retime = a.retime;
+  // One evaluation over all files' records, so that the statistics are of the whole set.
+  pl::Dataset all = sets.front();
+  std::vector<int> file_of(all.records.size(), 0);
+  for (size_t i = 1; i < sets.size(); ++i) {
+    all.records.insert(all.records.end(), sets[i].records.begin(), sets[i].records.end());
+    file_of.resize(all.records.size(), static_cast<int>(i));
+  }
+  std::vector<int> records(all.records.size());
+  std::iota(records.begin(), records.end(), 0);
+  std::vector<pl::OnlinePairEvaluation> rows;
+  const pl::OnlineAccuracy acc = pl::evaluate_online_model(model, om, all, records, opt, &rows);
+  if (acc.pairs == 0) throw InputError("--data", "no record whose offline solve converged: nothing to compare with");
+  if (!a.pairs.empty()) {
+    std::string csv = "file,index,status,in_domain,scaled,retimed,time_scale,joint_rmse,cost_ratio,total_us\n";
+    char line[512];
+    for (const pl::OnlinePairEvaluation& e : rows) {
+      const pl::DatasetRecord& rec = all.records[e.record];
+      std::snprintf(line, sizeof line, "%d,%d,%s,%d,%d,%d,%.17g,%.17g,%.17g,%.6g\n", file_of[e.record], rec.index,
+                    e.status.c_str(), e.in_domain, e.scaled, e.retimed, e.time_scale, e.joint_rmse, e.cost_ratio,
+                    e.total_us);
+      csv += line;
+    }
+    mpm::write_file_atomic(a.pairs, csv);
+  }
+  int skipped = 0;
+  for (const auto& r : all.records) skipped += r.status != "converged";
+  nlohmann::json j = pl::online_accuracy_to_json(acc);
+  j["model"] = a.model;
+  j["records"] = all.records.size();
+  j["records_not_converged_offline"] = skipped;
+  print(j, a.common.json, [&] {
+    std::printf("%d pairs (%d records, %d whose offline solve did not converge were skipped)\n", acc.pairs,
+                static_cast<int>(all.records.size()), skipped);
+    std::printf("joint RMSE:  mean %.4g rad, median %.4g, p95 %.4g, max %.4g\n", acc.joint_rmse_mean,
+                acc.joint_rmse_median, acc.joint_rmse_p95, acc.joint_rmse_max);
+    std::printf(
+        "cost ratio:  mean %.4f, median %.4f, p95 %.4f, max %.4f; converged answers only: mean %.4f, %d "
+        "within 5 %%\n",
+        acc.cost_ratio_mean, acc.cost_ratio_median, acc.cost_ratio_p95, acc.cost_ratio_max,
+        acc.cost_ratio_mean_converged, acc.within_5_percent);
+    std::printf(
+        "answers:     %d not converged, %d stretched, %d re-timed, %d out of domain; latency median %.1f us, "
+        "p99 %.1f us\n",
+        acc.not_converged, acc.scaled, acc.retimed, acc.out_of_domain, acc.latency_us_median, acc.latency_us_p99);
+  });
+  return 0;
+}
+
 }  // namespace
 
 void add_online_commands(CLI::App& app, std::vector<Command>& out) {
@@ -180,6 +262,21 @@ void add_online_commands(CLI::App& app, std::vector<Command>& out) {
                "re-time a stretched answer with unequal intervals, each as short as its own limits allow, and keep "
                "it when cheaper (default; --no-retime: equal intervals, about 3 % costlier and 45 % faster to answer)");
   out.push_back({on, [oa] { return run_online(*oa); }});
+
+  auto ea = std::make_shared<EvaluateArgs>();
+  CLI::App* ev = app.add_subcommand(
+      "evaluate",
+      "accuracy of an online model on the pairs of a dataset (mpm dataset with a seed it was not trained on): joint "
+      "RMSE and cost against each offline optimum, statuses, latency");
+  add_common(ev, ea->common);
+  ev->add_option("--model", ea->model, "model file written by mpm train")->required();
+  ev->add_option("--data", ea->data, "dataset file(s) written by mpm dataset (same robot and weights as the model)")
+      ->required();
+  ev->add_option("--pairs", ea->pairs, "CSV file to write with one row per pair (atomically)")->check(non_empty);
+  ev->add_option("--dense", ea->dense, "limit checks per interval besides the knots (default 4)");
+  ev->add_flag("--retry-stretched,!--no-retry-stretched", ea->retry_stretched, "as for mpm online (default on)");
+  ev->add_flag("--retime,!--no-retime", ea->retime, "as for mpm online (default on)");
+  out.push_back({ev, [ea] { return run_evaluate(*ea); }});
 }
 
 }  // namespace mpm::cli

@@ -1259,49 +1259,99 @@ nlohmann::json online_result_to_json(const OnlineResult& r, const std::string& m
 nlohmann::json online_accuracy_to_json(const OnlineAccuracy& a) {
   return {{"pairs", a.pairs},
           {"joint_rmse_mean", a.joint_rmse_mean},
+          {"joint_rmse_median", a.joint_rmse_median},
           {"joint_rmse_p95", a.joint_rmse_p95},
           {"joint_rmse_max", a.joint_rmse_max},
           {"cost_ratio_mean", a.cost_ratio_mean},
+          {"cost_ratio_median", a.cost_ratio_median},
           {"cost_ratio_p95", a.cost_ratio_p95},
           {"cost_ratio_max", a.cost_ratio_max},
+          {"cost_ratio_mean_converged", a.cost_ratio_mean_converged},
+          {"within_5_percent", a.within_5_percent},
           {"knot_cost_ratio_mean", a.knot_cost_ratio_mean},
           {"projection_rmse_mean", a.projection_rmse_mean},
+          {"latency_us_median", a.latency_us_median},
+          {"latency_us_p99", a.latency_us_p99},
           {"scaled", a.scaled},
+          {"retimed", a.retimed},
           {"out_of_domain", a.out_of_domain},
           {"not_converged", a.not_converged}};
 }
 
 OnlineAccuracy evaluate_online_model(const Model& model, const OnlineModel& om, const Dataset& data,
-                                     const std::vector<int>& records) {
+                                     const std::vector<int>& records, const OnlineOptions& options,
+                                     std::vector<OnlinePairEvaluation>* pairs) {
   OnlineAccuracy acc;
   OnlineWorkspace ws(om);
-  std::vector<double> rmse, ratio;
-  double proj = 0, knot_ratio = 0;
+  std::vector<double> rmse, ratio, latency;
+  double proj = 0, knot_ratio = 0, converged_ratio = 0;
+  if (pairs) pairs->clear();
   for (int i : records) {
     const DatasetRecord& rec = data.records.at(i);
     if (rec.status != "converged") continue;
-    const OnlineResult on = online_plan(model, om, ws, rec.start, rec.goal);
+    const OnlineResult on = online_plan(model, om, ws, rec.start, rec.goal, {}, options);
+    OnlinePairEvaluation e;
+    e.record = i;
+    e.status = on.plan.status;
+    e.in_domain = on.in_domain;
+    e.scaled = on.scaled;
+    e.retimed = on.retimed;
+    e.time_scale = on.time_scale;
+    e.joint_rmse = normalised_joint_rmse(on.plan, rec.result);
+    e.cost_ratio =
+        trajectory_cost_integral(model, om.weights, on.plan) / trajectory_cost_integral(model, om.weights, rec.result);
+    e.total_us = on.total_us;
     ++acc.pairs;
-    if (on.plan.status != "converged") ++acc.not_converged;
-    if (on.scaled) ++acc.scaled;
-    if (!on.in_domain) ++acc.out_of_domain;
-    rmse.push_back(normalised_joint_rmse(on.plan, rec.result));
-    ratio.push_back(trajectory_cost_integral(model, om.weights, on.plan) /
-                    trajectory_cost_integral(model, om.weights, rec.result));
+    if (e.status == "converged") {
+      converged_ratio += e.cost_ratio;
+      acc.within_5_percent += e.cost_ratio <= 1.05;
+    } else {
+      ++acc.not_converged;
+    }
+    acc.scaled += e.scaled;
+    acc.retimed += e.retimed;
+    acc.out_of_domain += !e.in_domain;
+    rmse.push_back(e.joint_rmse);
+    ratio.push_back(e.cost_ratio);
+    latency.push_back(e.total_us);
     knot_ratio += trajectory_cost(om.weights, on.plan.knots) / trajectory_cost(om.weights, rec.result.knots);
-    const OnlineResult fitted = realise_shape(model, om, ws, fit_shape(rec.result, om.basis_functions));
+    const OnlineResult fitted = realise_shape(model, om, ws, fit_shape(rec.result, om.basis_functions), {}, options);
     proj += normalised_joint_rmse(fitted.plan, rec.result);
+    if (pairs) pairs->push_back(std::move(e));
   }
   if (acc.pairs == 0) return acc;
   acc.joint_rmse_mean = std::accumulate(rmse.begin(), rmse.end(), 0.0) / acc.pairs;
+  acc.joint_rmse_median = quantile(rmse, 0.5);
   acc.joint_rmse_p95 = quantile(rmse, 0.95);
   acc.joint_rmse_max = *std::max_element(rmse.begin(), rmse.end());
   acc.cost_ratio_mean = std::accumulate(ratio.begin(), ratio.end(), 0.0) / acc.pairs;
+  acc.cost_ratio_median = quantile(ratio, 0.5);
   acc.cost_ratio_p95 = quantile(ratio, 0.95);
   acc.cost_ratio_max = *std::max_element(ratio.begin(), ratio.end());
+  const int converged = acc.pairs - acc.not_converged;
+  acc.cost_ratio_mean_converged = converged > 0 ? converged_ratio / converged : 0;
   acc.projection_rmse_mean = proj / acc.pairs;
   acc.knot_cost_ratio_mean = knot_ratio / acc.pairs;
+  acc.latency_us_median = quantile(latency, 0.5);
+  acc.latency_us_p99 = quantile(latency, 0.99);
   return acc;
+}
+
+void check_dataset_fits_online_model(const Model& model, const OnlineModel& om, const Dataset& data,
+                                     const std::string& source) {
+  if (data.robot_digest != model_digest(model))
+    throw InputError(source, "the dataset was made for the robot with digest " + data.robot_digest +
+                                 ", not this one (" + model_digest(model) + ")");
+  if (om.robot_digest != data.robot_digest)
+    throw InputError(source, "the dataset was made for the robot with digest " + data.robot_digest +
+                                 ", the online model for " + om.robot_digest);
+  const Weights& w = data.options.weights;
+  if (w.U != om.weights.U || w.w_t != om.weights.w_t || w.Q != om.weights.Q || w.delta != om.weights.delta)
+    throw InputError(source,
+                     "its objective weights differ from the online model's: the cost ratios would compare "
+                     "different objectives");
+  if (data.options.discretisation != Discretisation::piecewise_linear)
+    throw InputError(source, "the online planner answers with piecewise-linear (jerk-limited) plans only");
 }
 
 OnlineModel train_online_model(const Model& model, const Dataset& data, const OnlineTrainOptions& options,

@@ -232,14 +232,32 @@ struct OnlineTrainOptions {
 /// Accuracy of an online model against offline optima.
 struct OnlineAccuracy {
   int pairs = 0;
-  double joint_rmse_mean = 0, joint_rmse_p95 = 0, joint_rmse_max = 0;  ///< normalised_joint_rmse, rad
-  /// online cost / offline cost, both by trajectory_cost_integral
-  double cost_ratio_mean = 0, cost_ratio_p95 = 0, cost_ratio_max = 0;
-  double knot_cost_ratio_mean = 0;  ///< the same by the knot sum (trajectory_cost)
-  double projection_rmse_mean = 0;  ///< the basis's own floor: the realised fit_shape vs offline
-  int scaled = 0;                   ///< answers that needed stretching
+  double joint_rmse_mean = 0, joint_rmse_median = 0, joint_rmse_p95 = 0,
+         joint_rmse_max = 0;  ///< normalised_joint_rmse, rad
+  /// online cost / offline cost, both by trajectory_cost_integral, over every answer
+  double cost_ratio_mean = 0, cost_ratio_median = 0, cost_ratio_p95 = 0, cost_ratio_max = 0;
+  /// the same mean over the answers returned `converged` only (the others must be re-solved
+  /// offline, whatever they cost: they are counted in not_converged)
+  double cost_ratio_mean_converged = 0;
+  int within_5_percent = 0;                          ///< converged answers with a cost ratio <= 1.05
+  double knot_cost_ratio_mean = 0;                   ///< the same by the knot sum (trajectory_cost)
+  double projection_rmse_mean = 0;                   ///< the basis's own floor: the realised fit_shape vs offline
+  double latency_us_median = 0, latency_us_p99 = 0;  ///< OnlineResult::total_us of the queries
+  int scaled = 0;                                    ///< answers that needed stretching
+  int retimed = 0;                                   ///< answers re-timed with unequal intervals
   int out_of_domain = 0;
   int not_converged = 0;
+};
+
+/// One pair of evaluate_online_model: the online answer against the record's offline optimum.
+struct OnlinePairEvaluation {
+  int record = 0;      ///< index into Dataset::records
+  std::string status;  ///< the online answer's
+  bool in_domain = true, scaled = false, retimed = false;
+  double time_scale = 1;
+  double joint_rmse = 0;  ///< normalised_joint_rmse, rad
+  double cost_ratio = 0;  ///< trajectory_cost_integral, online / offline
+  double total_us = 0;    ///< the query's latency
 };
 nlohmann::json online_accuracy_to_json(const OnlineAccuracy& a);
 
@@ -249,9 +267,16 @@ nlohmann::json online_accuracy_to_json(const OnlineAccuracy& a);
 OnlineModel train_online_model(const Model& model, const Dataset& data, const OnlineTrainOptions& options,
                                OnlineAccuracy* test_accuracy = nullptr, std::vector<int>* test_records = nullptr);
 
-/// online_plan on the given records (indices into data.records, converged ones only).
+/// online_plan on the given records (indices into data.records; records whose offline solve did
+/// not converge are skipped). `pairs`, when given, receives one row per evaluated record.
 OnlineAccuracy evaluate_online_model(const Model& model, const OnlineModel& om, const Dataset& data,
-                                     const std::vector<int>& records);
+                                     const std::vector<int>& records, const OnlineOptions& options = {},
+                                     std::vector<OnlinePairEvaluation>* pairs = nullptr);
+
+/// Checks that `data` can measure `om`: the same robot (digest) and objective weights, the
+/// planner's own discretisation. Throws InputError naming `source` otherwise.
+void check_dataset_fits_online_model(const Model& model, const OnlineModel& om, const Dataset& data,
+                                     const std::string& source);
 
 nlohmann::json online_model_to_json(const OnlineModel& om);
 OnlineModel online_model_from_json(const nlohmann::json& j, const std::string& source);
