@@ -12,8 +12,8 @@
 //    pareto, workspace, profile, simulate, view, plot, dataset, train) the words
 //    `--robot missing-robot.yaml` are inserted: such a command then parses and checks its
 //    arguments and stops at the missing robot file, before any solve, simulation, training,
-//    sampling or exec of Python. model, fk, ik, dynamics, nefik eval|ik and online run for real
-//    (microseconds; the last two stop at their missing model file).
+//    sampling or exec of Python. model, fk, ik, dynamics, nefik eval|ik, online and evaluate run
+//    for real (microseconds; the last three stop at their missing model file).
 // The oracle: the exit code is 0 (success, --help, --version) or 2 (bad input) and a non-zero
 // exit code comes with an "mpm: error: " message; 3 ("mpm: internal error", a non-InputError
 // exception) or anything else aborts; no file may appear in the scratch folder.
