@@ -1,6 +1,5 @@
 // mpm train, mpm online, mpm evaluate — the AL-ANFIS online planner (docs/online.md).
 #include <cstdio>
-#include <numeric>
 
 #include "cli_common.hpp"
 #include "mpm/planning/dataset.hpp"
@@ -162,49 +161,18 @@ int run_evaluate(const EvaluateArgs& a) {
   if (om.robot_digest != mpm::model_digest(model))
     throw InputError(a.model, "trained for the robot with digest " + om.robot_digest + ", not this one (" +
                                   mpm::model_digest(model) + ")");
-  // Every file is checked before any query: a mismatch found after minutes of work helps no one.
-  std::vector<pl::Dataset> sets;
-  for (const std::string& f : a.data) {
-    sets.push_back(pl::read_dataset(f));
-    pl::check_dataset_fits_online_model(model, om, sets.back(), f);
-  }
   pl::OnlineOptions opt;
   opt.dense_samples = a.dense;
   opt.retry_stretched = a.retry_stretched;
   opt.retime = a.retime;
-  // One evaluation over all files' records, so that the statistics are of the whole set.
-  pl::Dataset all = sets.front();
-  std::vector<int> file_of(all.records.size(), 0);
-  for (size_t i = 1; i < sets.size(); ++i) {
-    all.records.insert(all.records.end(), sets[i].records.begin(), sets[i].records.end());
-    file_of.resize(all.records.size(), static_cast<int>(i));
-  }
-  std::vector<int> records(all.records.size());
-  std::iota(records.begin(), records.end(), 0);
-  std::vector<pl::OnlinePairEvaluation> rows;
-  const pl::OnlineAccuracy acc = pl::evaluate_online_model(model, om, all, records, opt, &rows);
-  if (acc.pairs == 0) throw InputError("--data", "no record whose offline solve converged: nothing to compare with");
-  if (!a.pairs.empty()) {
-    std::string csv = "file,index,status,in_domain,scaled,retimed,time_scale,joint_rmse,cost_ratio,total_us\n";
-    char line[512];
-    for (const pl::OnlinePairEvaluation& e : rows) {
-      const pl::DatasetRecord& rec = all.records[e.record];
-      std::snprintf(line, sizeof line, "%d,%d,%s,%d,%d,%d,%.17g,%.17g,%.17g,%.6g\n", file_of[e.record], rec.index,
-                    e.status.c_str(), e.in_domain, e.scaled, e.retimed, e.time_scale, e.joint_rmse, e.cost_ratio,
-                    e.total_us);
-      csv += line;
-    }
-    mpm::write_file_atomic(a.pairs, csv);
-  }
-  int skipped = 0;
-  for (const auto& r : all.records) skipped += r.status != "converged";
-  nlohmann::json j = pl::online_accuracy_to_json(acc);
+  const pl::OnlineEvaluation ev = pl::evaluate_online_model_on_files(model, om, a.data, opt);
+  if (!a.pairs.empty()) mpm::write_file_atomic(a.pairs, pl::online_pairs_csv(ev));
+  const pl::OnlineAccuracy& acc = ev.accuracy;
+  nlohmann::json j = pl::online_evaluation_to_json(ev);
   j["model"] = a.model;
-  j["records"] = all.records.size();
-  j["records_not_converged_offline"] = skipped;
   print(j, a.common.json, [&] {
-    std::printf("%d pairs (%d records, %d whose offline solve did not converge were skipped)\n", acc.pairs,
-                static_cast<int>(all.records.size()), skipped);
+    std::printf("%d pairs (%d records, %d whose offline solve did not converge were skipped)\n", acc.pairs, ev.records,
+                ev.records_not_converged_offline);
     std::printf("joint RMSE:  mean %.4g rad, median %.4g, p95 %.4g, max %.4g\n", acc.joint_rmse_mean,
                 acc.joint_rmse_median, acc.joint_rmse_p95, acc.joint_rmse_max);
     std::printf(

@@ -52,7 +52,7 @@ from ._core import (
     thesis_case,
 )
 from ._records import Record, RecordList
-from .online import OnlinePlanner, online  # docs/online.md
+from .online import OnlinePlanner, evaluate, online  # docs/online.md
 from .dataset import Dataset, dataset, read_dataset  # docs/dataset.md
 
 __version__ = "0.1.0"
@@ -64,7 +64,7 @@ __all__ = [
     "inverse_dynamics_derivatives", "jacobian_derivatives", "joint_names", "load_model", "load_result",
     "load_task", "mass_matrix", "model_from_yaml", "pareto", "plan", "profile", "sample_plan", "simulate",
     "solver_names", "task_from_dict", "task_from_yaml", "thesis_case", "as_task",
-    "Dataset", "dataset", "read_dataset", "OnlinePlanner", "online",
+    "Dataset", "dataset", "read_dataset", "OnlinePlanner", "online", "evaluate",
 ]
 
 

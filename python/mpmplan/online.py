@@ -52,3 +52,17 @@ def online(planner, start, goal, *, robot=None, base=(0.0, 0.0, 0.0), dense=4, m
     return _core._online(planner, _robot(robot), _numbers(start, 5, "start", joints), _numbers(goal, 5, "goal", joints),
                          _numbers(base, 3, "base", "numbers [x, y, phi]"), dense, max_time_scale, retry_stretched,
                          retime)
+
+
+def evaluate(planner, data, *, robot=None, dense=4, retry_stretched=True, retime=True):
+    """`mpm evaluate` in Python: the online model's accuracy on every record of the dataset file(s)
+    `data` (a path or a list of paths, made by `mpm dataset` or mpmplan.dataset for the same robot
+    and objective weights, ideally with a seed the model was not trained on) whose offline solve
+    converged. Returns a dict: the report of `mpm evaluate --json` (joint_rmse_*, cost_ratio_*,
+    cost_ratio_mean_converged, within_5_percent, not_converged, latency_us_*, records, ...) plus
+    `rows`, one dict per pair (file, index, status, in_domain, scaled, retimed, time_scale,
+    joint_rmse, cost_ratio, total_us). Bad input raises InputError naming it."""
+    if not isinstance(planner, OnlinePlanner):
+        planner = OnlinePlanner(planner)
+    files = [data] if isinstance(data, (str, bytes)) or hasattr(data, "__fspath__") else list(data)
+    return _core._evaluate(planner, _robot(robot), files, dense, retry_stretched, retime)

@@ -85,4 +85,46 @@ void bind_learning(py::module_& m) {
       },
       py::arg("planner"), py::arg("robot"), py::arg("start"), py::arg("goal"), py::arg("base"), py::arg("dense"),
       py::arg("max_time_scale"), py::arg("retry_stretched"), py::arg("retime"));
+  m.def(
+      "_evaluate",
+      [](OnlinePlanner& p, const mpm::Model& robot, const std::vector<py::object>& data, const py::object& dense,
+         const py::object& retry_stretched, const py::object& retime) {
+        mpm::validate_model(robot, "robot");
+        mpm::planning::OnlineOptions opt;
+        opt.dense_samples = static_cast<int>(mpm_python::int_arg(dense, "dense", 0, 1000));
+        if (!py::isinstance<py::bool_>(retry_stretched))
+          throw mpm::InputError("retry_stretched", "expected True or False");
+        opt.retry_stretched = retry_stretched.cast<bool>();
+        if (!py::isinstance<py::bool_>(retime)) throw mpm::InputError("retime", "expected True or False");
+        opt.retime = retime.cast<bool>();
+        if (p.model.robot_digest != mpm::model_digest(robot))
+          throw mpm::InputError(p.path, "trained for the robot with digest " + p.model.robot_digest +
+                                            ", not this one (" + mpm::model_digest(robot) + ")");
+        std::vector<std::string> files;
+        for (size_t i = 0; i < data.size(); ++i)
+          files.push_back(mpm_python::path_arg(data[i], "data[" + std::to_string(i) + "]"));
+        mpm::planning::OnlineEvaluation ev;
+        {
+          py::gil_scoped_release release;  // minutes for large datasets
+          ev = mpm::planning::evaluate_online_model_on_files(robot, p.model, files, opt);
+        }
+        nlohmann::json j = mpm::planning::online_evaluation_to_json(ev);
+        j["model"] = p.path;
+        nlohmann::json rows = nlohmann::json::array();
+        for (const auto& e : ev.pairs)
+          rows.push_back({{"file", e.file},
+                          {"index", e.index},
+                          {"status", e.status},
+                          {"in_domain", e.in_domain},
+                          {"scaled", e.scaled},
+                          {"retimed", e.retimed},
+                          {"time_scale", e.time_scale},
+                          {"joint_rmse", e.joint_rmse},
+                          {"cost_ratio", e.cost_ratio},
+                          {"total_us", e.total_us}});
+        j["rows"] = std::move(rows);
+        return py::module_::import("json").attr("loads")(j.dump());
+      },
+      py::arg("planner"), py::arg("robot"), py::arg("data"), py::arg("dense"), py::arg("retry_stretched"),
+      py::arg("retime"));
 }

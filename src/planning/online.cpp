@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <iterator>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -1292,6 +1293,7 @@ OnlineAccuracy evaluate_online_model(const Model& model, const OnlineModel& om, 
     const OnlineResult on = online_plan(model, om, ws, rec.start, rec.goal, {}, options);
     OnlinePairEvaluation e;
     e.record = i;
+    e.index = rec.index;
     e.status = on.plan.status;
     e.in_domain = on.in_domain;
     e.scaled = on.scaled;
@@ -1335,6 +1337,53 @@ OnlineAccuracy evaluate_online_model(const Model& model, const OnlineModel& om, 
   acc.latency_us_median = quantile(latency, 0.5);
   acc.latency_us_p99 = quantile(latency, 0.99);
   return acc;
+}
+
+OnlineEvaluation evaluate_online_model_on_files(const Model& model, const OnlineModel& om,
+                                                const std::vector<std::string>& files, const OnlineOptions& options) {
+  if (files.empty()) throw InputError("--data", "no dataset file given");
+  // Every file is checked before any query: a mismatch found after minutes of work helps no one.
+  Dataset all;
+  std::vector<int> file_of;
+  for (size_t f = 0; f < files.size(); ++f) {
+    Dataset d = read_dataset(files[f]);
+    check_dataset_fits_online_model(model, om, d, files[f]);
+    if (f == 0) {
+      all = std::move(d);
+    } else {
+      all.records.insert(all.records.end(), std::make_move_iterator(d.records.begin()),
+                         std::make_move_iterator(d.records.end()));
+    }
+    file_of.resize(all.records.size(), static_cast<int>(f));
+  }
+  OnlineEvaluation ev;
+  ev.records = static_cast<int>(all.records.size());
+  for (const DatasetRecord& r : all.records) ev.records_not_converged_offline += r.status != "converged";
+  if (ev.records_not_converged_offline == ev.records)
+    throw InputError("--data", "no record whose offline solve converged: nothing to compare with");
+  std::vector<int> records(all.records.size());
+  std::iota(records.begin(), records.end(), 0);
+  ev.accuracy = evaluate_online_model(model, om, all, records, options, &ev.pairs);
+  for (OnlinePairEvaluation& p : ev.pairs) p.file = file_of[p.record];
+  return ev;
+}
+
+nlohmann::json online_evaluation_to_json(const OnlineEvaluation& e) {
+  nlohmann::json j = online_accuracy_to_json(e.accuracy);
+  j["records"] = e.records;
+  j["records_not_converged_offline"] = e.records_not_converged_offline;
+  return j;
+}
+
+std::string online_pairs_csv(const OnlineEvaluation& e) {
+  std::string csv = "file,index,status,in_domain,scaled,retimed,time_scale,joint_rmse,cost_ratio,total_us\n";
+  char line[256];
+  for (const OnlinePairEvaluation& p : e.pairs) {
+    std::snprintf(line, sizeof line, "%d,%d,%s,%d,%d,%d,%.17g,%.17g,%.17g,%.6g\n", p.file, p.index, p.status.c_str(),
+                  p.in_domain, p.scaled, p.retimed, p.time_scale, p.joint_rmse, p.cost_ratio, p.total_us);
+    csv += line;
+  }
+  return csv;
 }
 
 void check_dataset_fits_online_model(const Model& model, const OnlineModel& om, const Dataset& data,

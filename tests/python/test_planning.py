@@ -209,3 +209,35 @@ def test_online_retime_gives_unequal_intervals_and_a_shorter_answer(source_dir):
             assert r.duration < equal.duration
             shorter += 1
     assert shorter >= 2
+
+
+def test_evaluate_matches_the_cli_and_its_rows(source_dir, cli_json, tmp_path):
+    model_file = source_dir / "examples" / "models" / "online_default.json"
+    path = tmp_path / "unseen.jsonl"
+    mpmplan.dataset(3, seed=13, threads=2).write(path)
+    report = mpmplan.evaluate(str(model_file), path)
+    rows = report["rows"]
+    converged = report["records"] - report["records_not_converged_offline"]
+    assert report["pairs"] == len(rows) == converged >= 1
+    ratios = [r["cost_ratio"] for r in rows]
+    assert report["cost_ratio_mean"] == pytest.approx(sum(ratios) / len(ratios), rel=1e-12)
+    assert report["not_converged"] == sum(r["status"] != "converged" for r in rows)
+    # Each row is the answer mpmplan.online gives for that record's pair.
+    records = {json.loads(line)["index"]: json.loads(line) for line in path.read_text().splitlines()[1:]}
+    planner = mpmplan.OnlinePlanner(str(model_file))
+    for r in rows:
+        rec = records[r["index"]]
+        answer = mpmplan.online(planner, rec["start"], rec["goal"])
+        assert answer.status == r["status"]
+        assert answer.online.retimed == r["retimed"]
+        assert answer.online.time_scale == pytest.approx(r["time_scale"], rel=1e-12)
+    # The same numbers as `mpm evaluate` on the same file (all but the measured latencies).
+    cli = cli_json("evaluate", "--model", model_file, "--data", path)
+    for key, value in cli.items():
+        if key.startswith("latency") or key == "model":
+            continue
+        assert report[key] == pytest.approx(value, rel=1e-12), key
+    with pytest.raises(mpmplan.InputError, match="missing.jsonl"):
+        mpmplan.evaluate(planner, [path, tmp_path / "missing.jsonl"])
+    with pytest.raises(mpmplan.InputError, match="dense"):
+        mpmplan.evaluate(planner, path, dense=-1)

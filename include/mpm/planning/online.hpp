@@ -251,7 +251,9 @@ struct OnlineAccuracy {
 
 /// One pair of evaluate_online_model: the online answer against the record's offline optimum.
 struct OnlinePairEvaluation {
-  int record = 0;      ///< index into Dataset::records
+  int record = 0;      ///< index into Dataset::records (of the merged files, for evaluate_online_model_on_files)
+  int file = 0;        ///< which file (evaluate_online_model_on_files)
+  int index = 0;       ///< DatasetRecord::index
   std::string status;  ///< the online answer's
   bool in_domain = true, scaled = false, retimed = false;
   double time_scale = 1;
@@ -272,6 +274,22 @@ OnlineModel train_online_model(const Model& model, const Dataset& data, const On
 OnlineAccuracy evaluate_online_model(const Model& model, const OnlineModel& om, const Dataset& data,
                                      const std::vector<int>& records, const OnlineOptions& options = {},
                                      std::vector<OnlinePairEvaluation>* pairs = nullptr);
+
+/// evaluate_online_model over every record of dataset files (mpm evaluate): each file is read and
+/// checked (check_dataset_fits_online_model) before any query.
+struct OnlineEvaluation {
+  OnlineAccuracy accuracy;
+  std::vector<OnlinePairEvaluation> pairs;
+  int records = 0;                        ///< in all files
+  int records_not_converged_offline = 0;  ///< skipped: no optimum to compare with
+};
+OnlineEvaluation evaluate_online_model_on_files(const Model& model, const OnlineModel& om,
+                                                const std::vector<std::string>& files,
+                                                const OnlineOptions& options = {});
+/// online_accuracy_to_json plus records and records_not_converged_offline (without the pairs).
+nlohmann::json online_evaluation_to_json(const OnlineEvaluation& e);
+/// The pairs as CSV: file,index,status,in_domain,scaled,retimed,time_scale,joint_rmse,cost_ratio,total_us.
+std::string online_pairs_csv(const OnlineEvaluation& e);
 
 /// Checks that `data` can measure `om`: the same robot (digest) and objective weights, the
 /// planner's own discretisation. Throws InputError naming `source` otherwise.
