@@ -35,6 +35,26 @@ mpm::Vector5 vector5(const std::vector<double>& v, const std::string& name) {
   return q;
 }
 
+// The options both bindings share, with the CLI's checks of --dense.
+mpm::planning::OnlineOptions online_options(const py::object& dense, const py::object& retry_stretched,
+                                            const py::object& retime) {
+  mpm::planning::OnlineOptions opt;
+  opt.dense_samples = static_cast<int>(mpm_python::int_arg(dense, "dense", 0, 1000));
+  if (!py::isinstance<py::bool_>(retry_stretched)) throw mpm::InputError("retry_stretched", "expected True or False");
+  opt.retry_stretched = retry_stretched.cast<bool>();
+  if (!py::isinstance<py::bool_>(retime)) throw mpm::InputError("retime", "expected True or False");
+  opt.retime = retime.cast<bool>();
+  return opt;
+}
+
+// Named by its file, as the CLI does: online_plan's own check can only say "online model".
+void check_planner_robot(const OnlinePlanner& p, const mpm::Model& robot) {
+  mpm::validate_model(robot, "robot");
+  if (p.model.robot_digest != mpm::model_digest(robot))
+    throw mpm::InputError(p.path, "trained for the robot with digest " + p.model.robot_digest + ", not this one (" +
+                                      mpm::model_digest(robot) + "): train one for this robot (mpm train)");
+}
+
 }  // namespace
 
 void bind_learning(py::module_& m) {
@@ -61,24 +81,13 @@ void bind_learning(py::module_& m) {
       [](OnlinePlanner& p, const mpm::Model& robot, const std::vector<double>& start, const std::vector<double>& goal,
          const std::vector<double>& base, const py::object& dense, const py::object& max_time_scale,
          const py::object& retry_stretched, const py::object& retime) {
-        mpm::validate_model(robot, "robot");
         if (base.size() != 3) throw mpm::InputError("base", "expected [x, y, phi]");
-        mpm::planning::OnlineOptions opt;
-        // The CLI's checks of --dense and --max-time-scale.
-        opt.dense_samples = static_cast<int>(mpm_python::int_arg(dense, "dense", 0, 1000));
+        mpm::planning::OnlineOptions opt = online_options(dense, retry_stretched, retime);
+        // The CLI's check of --max-time-scale.
         opt.max_time_scale = mpm_python::number_arg(max_time_scale, "max_time_scale");
         if (!(opt.max_time_scale >= 1 && opt.max_time_scale <= 1e3))
           throw mpm::InputError("max_time_scale", "expected 1 to 1000");
-        if (!py::isinstance<py::bool_>(retry_stretched))
-          throw mpm::InputError("retry_stretched", "expected True or False");
-        opt.retry_stretched = retry_stretched.cast<bool>();
-        if (!py::isinstance<py::bool_>(retime)) throw mpm::InputError("retime", "expected True or False");
-        opt.retime = retime.cast<bool>();
-        // Named by its file, as the CLI does: online_plan's own check can only say "online model".
-        if (p.model.robot_digest != mpm::model_digest(robot))
-          throw mpm::InputError(p.path, "trained for the robot with digest " + p.model.robot_digest +
-                                            ", not this one (" + mpm::model_digest(robot) +
-                                            "): train one for this robot (mpm train)");
+        check_planner_robot(p, robot);
         const mpm::planning::OnlineResult r = mpm::planning::online_plan(
             robot, p.model, *p.ws, vector5(start, "start"), vector5(goal, "goal"), {base[0], base[1], base[2]}, opt);
         return mpm_python::record_from_json(mpm::planning::online_result_to_json(r, p.path));
@@ -89,17 +98,8 @@ void bind_learning(py::module_& m) {
       "_evaluate",
       [](OnlinePlanner& p, const mpm::Model& robot, const std::vector<py::object>& data, const py::object& dense,
          const py::object& retry_stretched, const py::object& retime) {
-        mpm::validate_model(robot, "robot");
-        mpm::planning::OnlineOptions opt;
-        opt.dense_samples = static_cast<int>(mpm_python::int_arg(dense, "dense", 0, 1000));
-        if (!py::isinstance<py::bool_>(retry_stretched))
-          throw mpm::InputError("retry_stretched", "expected True or False");
-        opt.retry_stretched = retry_stretched.cast<bool>();
-        if (!py::isinstance<py::bool_>(retime)) throw mpm::InputError("retime", "expected True or False");
-        opt.retime = retime.cast<bool>();
-        if (p.model.robot_digest != mpm::model_digest(robot))
-          throw mpm::InputError(p.path, "trained for the robot with digest " + p.model.robot_digest +
-                                            ", not this one (" + mpm::model_digest(robot) + ")");
+        const mpm::planning::OnlineOptions opt = online_options(dense, retry_stretched, retime);
+        check_planner_robot(p, robot);
         std::vector<std::string> files;
         for (size_t i = 0; i < data.size(); ++i)
           files.push_back(mpm_python::path_arg(data[i], "data[" + std::to_string(i) + "]"));
