@@ -1,8 +1,12 @@
 #pragma once
 // Helpers shared by the subcommands of `mpm` (main.cpp and the cmd_*.cpp files): the common
 // options, argument checks and all-or-nothing output writing.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <iostream>
@@ -31,6 +35,20 @@ struct Common {
 // files): an explicit empty string (e.g. an unset shell variable) is bad input, not the default.
 inline std::string non_empty(const std::string& s) {
   return s.empty() ? "expected a file name, got an empty string" : std::string();
+}
+
+// An output file (`option PATH`) must be creatable: checked before any solve or training, so that a
+// bad path costs nothing.
+inline void check_out_file(const std::string& path, const std::string& option = "--out") {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw InputError(option + " " + path, "is a folder, expected a file name");
+  const fs::path parent = fs::absolute(path, ec).parent_path();
+  if (ec || !fs::is_directory(parent, ec))
+    throw InputError(option + " " + path, "its folder does not exist (" + parent.string() + ")");
+  if (::access(parent.c_str(), W_OK) != 0)
+    throw InputError(option + " " + path,
+                     "its folder " + parent.string() + " is not writable: " + std::strerror(errno));
 }
 
 inline void add_common(CLI::App* sub, Common& c, bool uses_robot = true) {

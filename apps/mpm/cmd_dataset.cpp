@@ -97,16 +97,6 @@ std::pair<int, int> parse_shard(const std::string& text) {
   return {static_cast<int>(k), static_cast<int>(m)};
 }
 
-// The output file must be creatable: checked before any solve so that a bad path costs nothing.
-void check_out_file(const std::string& out) {
-  std::error_code ec;
-  if (fs::is_directory(out, ec)) throw InputError("--out " + out, "is a folder, expected a file name");
-  const fs::path parent = fs::absolute(out, ec).parent_path();
-  if (!fs::is_directory(parent, ec)) throw InputError("--out " + out, "folder " + parent.string() + " does not exist");
-  if (::access(parent.c_str(), W_OK) != 0)
-    throw InputError("--out " + out, "folder " + parent.string() + " is not writable: " + std::strerror(errno));
-}
-
 // An in-place progress bar on a terminal (stderr): records done, rate and time left.
 class ProgressBar {
  public:

@@ -44,14 +44,7 @@ nlohmann::json report_json(const learning::NefikReport& r, const NefikModel& m) 
 int run_train(const NefikArgs& a, const CLI::App& sub) {
   const Model model = resolve_model(a.common);
   if (a.out.empty()) throw InputError("--out", "required");
-  {
-    // Checked before training, so that a bad path costs nothing.
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    const fs::path parent = fs::absolute(a.out, ec).parent_path();
-    if (ec || !fs::is_directory(parent, ec)) throw InputError("--out " + a.out, "its folder does not exist");
-    if (fs::is_directory(a.out, ec)) throw InputError("--out " + a.out, "is a folder, not a file");
-  }
+  check_out_file(a.out);
   learning::NefikTrainOptions o = learning::default_nefik_train_options();
   if (sub.count("--samples") > 0) o.samples = a.samples;
   if (a.seed_given) o.seed = o.anfis.seed = a.seed;

@@ -43,15 +43,6 @@ struct EvaluateArgs {
   bool retime = mpm::planning::OnlineOptions{}.retime;
 };
 
-// The model file (or --pairs CSV) must be writable before hours of work: probe its folder.
-void check_out_file(const std::string& path, const std::string& option) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::path parent = fs::absolute(path, ec).parent_path();
-  if (!fs::is_directory(parent, ec)) throw InputError(option + " " + path, "its folder does not exist");
-  if (fs::is_directory(path, ec)) throw InputError(option + " " + path, "is a folder, expected a file name");
-}
-
 int run_train(const TrainArgs& a) {
   namespace pl = mpm::planning;
   if (a.out.empty()) throw InputError("--out", "a model file is required");
